@@ -1,0 +1,44 @@
+# RoboFlow: `make demo` and `make test` set everything up in .venv and work on a
+# fresh machine. Installing is idempotent: a stamp file records that .venv
+# matches pyproject.toml, so a second run starts at once.
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.roboflow-installed
+PYTEST_ARGS ?=
+
+.PHONY: demo test test-all lint bench setup clean
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+## demo: run the sample program headlessly in the dry world and print its trace
+demo: setup
+	$(VENV)/bin/roboflow check programs/blocks_into_box.json
+	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world dry \
+	  --outcomes programs/outcomes/three_blocks.json --trace -
+
+## test: every test
+test: setup
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+test-all: test
+
+## lint: ruff over the code, mypy (strict) over the language core
+lint: setup
+	$(VENV)/bin/ruff check roboflow tests bench
+	$(VENV)/bin/mypy roboflow/lang
+
+## bench: the benchmarks under bench/
+bench: setup
+	$(PY) bench/interpreter.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

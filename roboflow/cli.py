@@ -1,0 +1,236 @@
+"""The ``roboflow`` command: check, run, fmt and schema (spec section 6).
+
+Every bad input ends in one line on standard error that says what to fix and
+exit status 2; no traceback reaches the user.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import IO
+
+from roboflow.atomic import atomic_write_text
+from roboflow.lang import (
+    DEFAULT_MAX_DEPTH,
+    DEFAULT_MAX_STEPS,
+    FileError,
+    JsonLinesTrace,
+    Machine,
+    Observer,
+    Problem,
+    ProgramError,
+    check_file,
+    format_document,
+    json_schema,
+    read_document,
+)
+from roboflow.procedures import REGISTRY
+from roboflow.worlds.dry import DryWorld, OutcomeScriptError, load_outcome_script
+
+EXIT_SUCCESS, EXIT_FAILURE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """Bad input the user must fix: printed as one line, exit status 2."""
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}{'s' * (n != 1)}"
+
+
+def _print_problems(problems: Sequence[Problem], stream: IO[str]) -> None:
+    for p in problems:
+        print(str(p), file=stream)
+
+
+def _limit(minimum: int, what: str):  # type: ignore[no-untyped-def]
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            msg = f"{what} must be a whole number, not {text!r}"
+            raise argparse.ArgumentTypeError(msg) from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{what} must be at least {minimum}, not {value}")
+        return value
+
+    return parse
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    checked = check_file(Path(args.program), REGISTRY)
+    if args.json:
+        json.dump(
+            {"valid": checked.valid, "problems": [p.to_json() for p in checked.problems]},
+            sys.stdout,
+        )
+        sys.stdout.write("\n")
+    else:
+        _print_problems(checked.problems, sys.stdout)
+        errors = sum(p.is_error for p in checked.problems)
+        warnings = len(checked.problems) - errors
+        verdict = "valid" if checked.valid else "invalid"
+        print(f"{args.program}: {verdict} ({_count(errors, 'error')}, "
+              f"{_count(warnings, 'warning')})")
+    return EXIT_SUCCESS if checked.valid else EXIT_INVALID
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    if args.world == "sim":
+        raise UsageError("the sim world is not part of this build yet: use --world dry")
+    if args.scene is not None or args.seed is not None:
+        raise UsageError("--scene and --seed are for --world sim")
+    checked = check_file(Path(args.program), REGISTRY)
+    if not checked.valid:
+        _print_problems([p for p in checked.problems if p.is_error], sys.stderr)
+        print(f"roboflow: {args.program} is not valid; nothing was run "
+              f"(see 'roboflow check {args.program}')", file=sys.stderr)
+        return EXIT_INVALID
+    script = {}
+    if args.outcomes is not None:
+        try:
+            script = load_outcome_script(Path(args.outcomes), checked.program, REGISTRY)
+        except OutcomeScriptError as exc:
+            raise UsageError(f"--outcomes {exc}") from None
+    observers: list[Observer] = []
+    trace_file: IO[str] | None = None
+    if args.trace == "-":
+        observers.append(JsonLinesTrace(sys.stdout))
+    elif args.trace is not None:
+        try:
+            trace_file = open(args.trace, "w", encoding="utf-8")  # noqa: SIM115
+        except OSError as exc:
+            raise UsageError(f"--trace {args.trace}: cannot be written ({exc.strerror})") from None
+        observers.append(JsonLinesTrace(trace_file))
+    try:
+        machine = Machine(
+            checked.program, REGISTRY, DryWorld(script),
+            max_steps=args.max_steps, max_depth=args.max_depth, observers=observers,
+        )
+        result = machine.run()
+    finally:
+        if trace_file is not None:
+            trace_file.close()
+    if args.trace != "-":
+        detail = f": {result.error}" if result.error else ""
+        print(f"{result.result} after {_count(result.steps, 'step')}{detail}")
+    elif result.error:
+        print(f"roboflow: {result.error}", file=sys.stderr)
+    return {"success": EXIT_SUCCESS, "failure": EXIT_FAILURE}.get(result.result, EXIT_ERROR)
+
+
+def cmd_fmt(args: argparse.Namespace) -> int:
+    source = Path(args.input)
+    try:
+        doc = read_document(source)
+    except ProgramError as exc:
+        _print_problems(exc.problems, sys.stderr)
+        return EXIT_INVALID
+    if args.output == "-":
+        suffix = "." + (args.to or ("json" if source.suffix == ".rf" else "rf"))
+    else:
+        suffix = Path(args.output).suffix
+        if suffix not in (".rf", ".json"):
+            raise UsageError(f"{args.output}: the output must end in .rf or .json")
+    text = format_document(doc, suffix)
+    if suffix == ".rf" and (doc.layout or doc.metadata):
+        print("roboflow: note: .rf text keeps the graphs only; layout and metadata are "
+              "not written", file=sys.stderr)
+    if args.output == "-":
+        sys.stdout.write(text)
+    else:
+        try:
+            atomic_write_text(Path(args.output), text)
+        except OSError as exc:
+            raise UsageError(f"{args.output}: cannot be written ({exc.strerror})") from None
+    return EXIT_SUCCESS
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    json.dump(json_schema(), sys.stdout, indent=2)
+    sys.stdout.write("\n")
+    return EXIT_SUCCESS
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="roboflow",
+        description="RoboFlow: flow-based visual programming for mobile manipulation. "
+                    "Check, run and convert programs (.rf text or .json files).",
+        epilog="Exit status of run: 0 success, 1 failure, 2 invalid program or input, "
+               "3 the run stopped with an error (a limit or a world fault).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser(
+        "check", help="report every problem of a program",
+        description="Validate a program and report every problem at once, each with its "
+                    "code, graph, node and message. Exit 0 when valid (warnings allowed), "
+                    "2 when not.",
+    )
+    p.add_argument("program", metavar="PROGRAM", help="a .rf or .json program file")
+    p.add_argument("--json", action="store_true",
+                   help='print {"valid": bool, "problems": [...]} as one JSON object')
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser(
+        "run", help="run a program headlessly",
+        description="Run a program in a world. Exit 0 success, 1 failure, 2 invalid "
+                    "program or input (nothing run), 3 stopped with an error.",
+    )
+    p.add_argument("program", metavar="PROGRAM", help="a .rf or .json program file")
+    p.add_argument("--world", required=True, choices=["dry", "sim"],
+                   help="dry: operations return scripted outcomes; sim: the simulated PR2")
+    p.add_argument("--outcomes", metavar="FILE",
+                   help='dry world: JSON object mapping "graph.node" to a list of outcome '
+                        "names, taken one per run of that Op; unlisted or used up: success")
+    p.add_argument("--max-steps", type=_limit(0, "--max-steps"), default=DEFAULT_MAX_STEPS,
+                   metavar="N", help=f"stop with an error after N steps "
+                                     f"(default {DEFAULT_MAX_STEPS})")
+    p.add_argument("--max-depth", type=_limit(1, "--max-depth"), default=DEFAULT_MAX_DEPTH,
+                   metavar="N", help=f"stop with an error when a call would make the stack "
+                                     f"deeper than N frames (default {DEFAULT_MAX_DEPTH})")
+    p.add_argument("--trace", metavar="-|FILE",
+                   help="write the trace as JSON Lines to standard output (-) or FILE")
+    p.add_argument("--scene", metavar="SCENE", help="sim world: the scene to run in")
+    p.add_argument("--seed", type=int, metavar="N", help="sim world: the randomization seed")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "fmt", help="convert between .rf and .json",
+        description="Convert a program between the .rf text syntax and the .json file "
+                    "format (by the output's suffix), or reformat it. Layout and metadata "
+                    "exist only in .json.",
+    )
+    p.add_argument("input", metavar="IN", help="a .rf or .json program file")
+    p.add_argument("output", metavar="OUT", help="a .rf or .json file to write, or - for stdout")
+    p.add_argument("--to", choices=["rf", "json"],
+                   help="with OUT -, the format to print (default: the other one)")
+    p.set_defaults(func=cmd_fmt)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of program files",
+                       description="Print the JSON Schema of .json program files.")
+    p.set_defaults(func=cmd_schema)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (UsageError, FileError) as exc:
+        print(f"roboflow: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    except BrokenPipeError:
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        print("roboflow: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

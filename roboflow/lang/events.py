@@ -1,0 +1,130 @@
+"""The event stream of a run: what observers see, and the JSON Lines trace.
+
+Tracing, debugging and statistics are observers of step events (as in
+BehaviorTree.CPP's loggers), not special cases inside the step rules: the
+interpreter calls ``on_step`` after each rule application and ``on_halt`` once
+when the run ends.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import IO, Any, Literal, Protocol
+
+Rule = Literal["op", "call", "success", "failure"]
+Result = Literal["success", "failure", "error"]
+
+
+class StepEvent:
+    """One rule application. ``graph``, ``node`` and ``depth`` describe the state
+    *before* the step; ``outcome`` is set on op steps only."""
+
+    __slots__ = ("step", "graph", "node", "rule", "outcome", "depth")
+
+    def __init__(
+        self, step: int, graph: str, node: str, rule: Rule, outcome: str | None, depth: int
+    ) -> None:
+        self.step = step
+        self.graph = graph
+        self.node = node
+        self.rule = rule
+        self.outcome = outcome
+        self.depth = depth
+
+    def to_json(self) -> dict[str, Any]:
+        """The trace record of spec section 6."""
+        out: dict[str, Any] = {
+            "step": self.step, "graph": self.graph, "node": self.node, "rule": self.rule,
+        }
+        if self.outcome is not None:
+            out["outcome"] = self.outcome
+        out["depth"] = self.depth
+        return out
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, StepEvent):
+            return NotImplemented
+        return self.to_json() == other.to_json()
+
+    def __repr__(self) -> str:
+        return f"StepEvent({self.to_json()!r})"
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended: its result, the number of steps taken, the error message when
+    the result is ``error``, and extra fields a world adds to the final record."""
+
+    result: Result
+    steps: int
+    error: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """The final trace record of spec section 6."""
+        out: dict[str, Any] = {"result": self.result, "steps": self.steps}
+        if self.error is not None:
+            out["error"] = self.error
+        out.update(self.extra)
+        return out
+
+
+class Observer(Protocol):
+    """Something that watches a run."""
+
+    def on_step(self, event: StepEvent) -> None: ...
+
+    def on_halt(self, result: RunResult) -> None: ...
+
+
+class TraceRecorder:
+    """Keeps every step event and the result in memory (tests, the debugger)."""
+
+    def __init__(self) -> None:
+        self.events: list[StepEvent] = []
+        self.result: RunResult | None = None
+
+    def on_step(self, event: StepEvent) -> None:
+        self.events.append(event)
+
+    def on_halt(self, result: RunResult) -> None:
+        self.result = result
+
+    def records(self) -> list[dict[str, Any]]:
+        out = [e.to_json() for e in self.events]
+        if self.result is not None:
+            out.append(self.result.to_json())
+        return out
+
+
+class JsonLinesTrace:
+    """Writes the trace of spec section 6 as JSON Lines, one object per step, then the
+    final record.
+
+    Records are written key by key in the spec's order; the fixed part of each
+    line (graph, node, rule) is rendered once per node and cached, which keeps
+    a traced run within a few times the cost of an untraced one.
+    """
+
+    def __init__(self, stream: IO[str]) -> None:
+        self._write = stream.write
+        self._stream = stream
+        self._fixed: dict[tuple[str, str, str, str | None], str] = {}
+
+    def on_step(self, event: StepEvent) -> None:
+        key = (event.graph, event.node, event.rule, event.outcome)
+        fixed = self._fixed.get(key)
+        if fixed is None:
+            fixed = (
+                f', "graph": {json.dumps(event.graph)}, "node": {json.dumps(event.node)}, '
+                f'"rule": "{event.rule}"'
+                + ("" if event.outcome is None else f', "outcome": {json.dumps(event.outcome)}')
+                + ', "depth": '
+            )
+            self._fixed[key] = fixed
+        self._write(f'{{"step": {event.step}{fixed}{event.depth}}}\n')
+
+    def on_halt(self, result: RunResult) -> None:
+        self._write(json.dumps(result.to_json()) + "\n")
+        self._stream.flush()
