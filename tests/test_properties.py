@@ -190,3 +190,17 @@ def test_json_lines_trace_agrees_with_the_events(program: Program) -> None:
     Machine(program, REGISTRY, DryWorld(), max_steps=50,
             observers=[recorder, JsonLinesTrace(stream)]).run()
     assert [json.loads(line) for line in stream.getvalue().splitlines()] == recorder.records()
+
+
+@settings(max_examples=300, deadline=None)
+@given(any_program, st.booleans())
+def test_the_fast_path_parses_exactly_like_the_general_parser(
+    program: Program, squeeze: bool
+) -> None:
+    from roboflow.lang.syntax import _Parser
+
+    assume(program.graphs)
+    text = print_program(program)
+    if squeeze:  # the same program with blanks removed where the grammar allows it
+        text = text.replace(", ", ",").replace(" -> ", "->").replace("\n", " ")
+    assert _Parser(text, fast=True).program() == _Parser(text, fast=False).program() == program

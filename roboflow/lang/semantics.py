@@ -207,11 +207,10 @@ class Machine:
         stop = min(self.max_steps, steps + budget)
         error: str | None = None
         rule: Rule
+        outcome = ""
         try:
             while n >= 0 and steps < stop:
                 kind = kinds[n]
-                outcome = None
-                depth = len(stack)
                 if kind == _OP:
                     site = sites[n]
                     try:
@@ -230,7 +229,7 @@ class Machine:
                     rule = "op"
                 elif kind == _CALL:
                     frame = frames[n]
-                    if depth >= max_depth:
+                    if len(stack) >= max_depth:
                         graph, node = self._names[n]
                         error = (
                             f"the call at {graph}.{node} would make the call stack deeper "
@@ -249,8 +248,13 @@ class Machine:
                     rule = "failure"
                 steps += 1
                 if observers:
+                    # the event describes the state before the step: undo the stack change
                     graph, node = self._names[n]
-                    event = StepEvent(steps, graph, node, rule, outcome, depth)
+                    if kind == _OP:
+                        event = StepEvent(steps, graph, node, rule, outcome, len(stack))
+                    else:
+                        depth = len(stack) + (-1 if kind == _CALL else 1)
+                        event = StepEvent(steps, graph, node, rule, None, depth)
                     for obs in observers:
                         obs.on_step(event)
                 n = nxt

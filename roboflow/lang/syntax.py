@@ -25,8 +25,29 @@ from .problems import Problem, ProgramError
 from .values import JSONValue, thaw
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
-_SPACE = re.compile(r"(?:\s+|#[^\n]*)+")
-_PUNCT = ("->", "{", "}", "(", ")", "[", "]", ",", ";", "=")
+# One match per token: skip blanks and comments, then an identifier, an arrow, or
+# any other single character (the grammar rejects what it does not expect).
+_TOKEN = re.compile(r"(?:\s+|#[^\n]*)*([A-Za-z_][A-Za-z0-9_]*|->|\S)?")
+_SPACE = re.compile(r"(?:\s+|#[^\n]*)*")
+# The fast path: an Op node whose parameters are all JSON scalars (the usual case)
+# is matched by one regular expression instead of token by token. It accepts a
+# subset of the grammar only; anything else (comments inside, arrays, escapes,
+# duplicate names) falls back to the general parser, which gives the same result
+# or the error with its position.
+_I = r"[A-Za-z_][A-Za-z0-9_]*"
+_S = r"\s*"
+_SCALAR = r'"[^"\\\x00-\x1f]*"|-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?|true|false|null'
+_P = rf"{_I}{_S}={_S}(?:{_SCALAR}){_S}"
+_FAST_OP = re.compile(
+    rf"({_I}){_S}->{_S}Op{_S}\({_S}({_I}){_S}\({_S}((?:{_P}(?:,{_S}{_P})*)?)\){_S},{_S}"
+    rf"\[{_S}((?:{_I}{_S}(?:,{_S}{_I}{_S})*)?)\]{_S}\)(?:{_S};)?",
+    re.ASCII,
+)
+_FAST_PARAM = re.compile(rf"({_I}){_S}={_S}({_SCALAR})", re.ASCII)
+_FAST_SUCC = re.compile(_I, re.ASCII)
+_CONSTANTS: dict[str, JSONValue] = {"true": True, "false": False, "null": None}
+_IDENT_START = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_")
+_EOF = ""
 
 
 def _reject_constant(name: str) -> JSONValue:
@@ -37,11 +58,27 @@ _DECODER = json.JSONDecoder(parse_constant=_reject_constant)
 
 
 class _Parser:
-    """A recursive-descent parser over the text; positions are character offsets."""
+    """A recursive-descent parser over a one-token lookahead.
 
-    def __init__(self, text: str) -> None:
+    ``tok`` is the current token's text (``""`` at the end of the text) and ``end``
+    the offset just after it; the token starts at ``end - len(tok)``.
+    """
+
+    def __init__(self, text: str, *, fast: bool = True) -> None:
         self.text = text
-        self.pos = 0
+        self.fast = fast
+        self.end = 0
+        self.tok = _EOF
+        self.advance()
+
+    def advance(self) -> None:
+        m = _TOKEN.match(self.text, self.end)
+        self.tok = m.group(1) or _EOF  # type: ignore[union-attr]
+        self.end = m.end()  # type: ignore[union-attr]
+
+    @property
+    def at(self) -> int:
+        return self.end - len(self.tok)
 
     # -- errors and positions ------------------------------------------------
 
@@ -51,48 +88,37 @@ class _Parser:
         return line, column
 
     def fail(self, message: str, pos: int | None = None) -> ProgramError:
-        line, column = self.where(self.pos if pos is None else pos)
+        line, column = self.where(self.at if pos is None else pos)
         return ProgramError(
             [Problem("E000", f"line {line}, column {column}: {message}", line=line, column=column)]
         )
 
     def found(self) -> str:
-        if self.pos >= len(self.text):
-            return "the end of the file"
-        m = _IDENT.match(self.text, self.pos)
-        if m:
-            return f"'{m.group()}'"
-        return f"'{self.text[self.pos]}'"
+        return "the end of the file" if self.tok == _EOF else f"'{self.tok}'"
 
     # -- tokens ----------------------------------------------------------------
 
-    def skip(self) -> None:
-        m = _SPACE.match(self.text, self.pos)
-        if m:
-            self.pos = m.end()
-
-    def peek(self, punct: str) -> bool:
-        self.skip()
-        return self.text.startswith(punct, self.pos)
-
     def expect(self, punct: str, context: str) -> None:
-        if not self.peek(punct):
+        if self.tok != punct:
             raise self.fail(f"expected '{punct}' {context}, found {self.found()}")
-        self.pos += len(punct)
+        self.advance()
+
+    def accept(self, punct: str) -> bool:
+        if self.tok == punct:
+            self.advance()
+            return True
+        return False
 
     def ident(self, what: str) -> str:
-        self.skip()
-        m = _IDENT.match(self.text, self.pos)
-        if not m:
+        name = self.tok
+        if name[:1] not in _IDENT_START or not name:
             raise self.fail(f"expected {what}, found {self.found()}")
-        self.pos = m.end()
-        return m.group()
+        self.advance()
+        return name
 
-    def json_value(self, name: str) -> JSONValue:
-        self.skip()
-        start = self.pos
+    def json_value(self, name: str, start: int) -> JSONValue:
         try:
-            value, end = _DECODER.raw_decode(self.text, self.pos)
+            value, end = _DECODER.raw_decode(self.text, start)
         except json.JSONDecodeError as exc:
             raise self.fail(
                 f"the value of parameter '{name}' is not valid JSON ({exc.msg})", exc.pos
@@ -101,17 +127,16 @@ class _Parser:
             raise self.fail(f"the value of parameter '{name}': {exc}", start) from None
         if isinstance(value, float) and not math.isfinite(value):
             raise self.fail(f"the value of parameter '{name}' must be a finite number", start)
-        self.pos = end
+        self.end = end
+        self.advance()
         return value
 
     # -- grammar ---------------------------------------------------------------
 
     def program(self) -> Program:
         graphs = []
-        self.skip()
-        while self.pos < len(self.text):
+        while self.tok != _EOF:
             graphs.append(self.graph())
-            self.skip()
         if not graphs:
             raise self.fail("the program is empty: write at least one graph, e.g. 'main { ... }'")
         return Program(tuple(graphs))
@@ -120,18 +145,17 @@ class _Parser:
         gid = self.ident("a graph name")
         self.expect("{", f"after the graph name '{gid}'")
         nodes: list[tuple[str, Node]] = []
-        while not self.peek("}"):
-            if self.pos >= len(self.text):
+        while not self.accept("}"):
+            if self.tok == _EOF:
                 raise self.fail(f"graph '{gid}' is not closed: expected '}}'")
-            nodes.append(self.node())
-        self.pos += 1
+            fast = self.fast_op() if self.fast else None
+            nodes.append(fast or self.node())
         return Graph(gid, tuple(nodes))
 
     def node(self) -> tuple[str, Node]:
         nid = self.ident("a node name or '}'")
         self.expect("->", f"after the node name '{nid}'")
-        self.skip()
-        start = self.pos
+        start = self.at
         word = self.ident("Op, Call, Success or Failure")
         body: Node
         if word == "Op":
@@ -151,38 +175,62 @@ class _Parser:
             body = Failure()
         else:
             raise self.fail(f"expected Op, Call, Success or Failure, found '{word}'", start)
-        if self.peek(";"):
-            self.pos += 1
+        self.accept(";")
         return nid, body
+
+    def fast_op(self) -> tuple[str, Node] | None:
+        """The node at the current token if it is a plain Op (see ``_FAST_OP``)."""
+        m = _FAST_OP.match(self.text, self.at)
+        if m is None:
+            return None
+        nid, otype, param_text, succ_text = m.groups()
+        params: dict[str, JSONValue] = {}
+        for name, raw in _FAST_PARAM.findall(param_text):
+            if name in params:
+                return None
+            if raw[0] == '"':
+                value: JSONValue = raw[1:-1]
+            elif raw in _CONSTANTS:
+                value = _CONSTANTS[raw]
+            else:
+                value = json.loads(raw)
+                if isinstance(value, float) and not math.isfinite(value):
+                    return None
+            params[name] = value
+        self.end = m.end()
+        self.advance()
+        successors = tuple(_FAST_SUCC.findall(succ_text))
+        return nid, Op(Operation(otype, params), successors)
 
     def op(self) -> Op:
         self.expect("(", "after Op")
         otype = self.ident("an operation (Manipulate, Navigate or LookAt)")
         self.expect("(", f"after the operation '{otype}'")
         params: dict[str, JSONValue] = {}
-        if not self.peek(")"):
+        if not self.accept(")"):
             while True:
-                self.skip()
-                at = self.pos
+                at = self.at
                 name = self.ident("a parameter name")
                 if name in params:
                     raise self.fail(f"parameter '{name}' is given twice", at)
-                self.expect("=", f"after the parameter name '{name}'")
-                params[name] = self.json_value(name)
-                if not self.peek(","):
+                if self.tok != "=":
+                    raise self.fail(f"expected '=' after the parameter name '{name}', "
+                                    f"found {self.found()}")
+                # the value starts after '=' and blanks: read it with the JSON decoder
+                start = _SPACE.match(self.text, self.end).end()  # type: ignore[union-attr]
+                params[name] = self.json_value(name, start)
+                if not self.accept(","):
                     break
-                self.pos += 1
-        self.expect(")", f"to close the parameters of {otype}")
+            self.expect(")", f"to close the parameters of {otype}")
         self.expect(",", "after the operation, before its successor list")
         self.expect("[", "to open the successor list")
         successors: list[str] = []
-        if not self.peek("]"):
+        if not self.accept("]"):
             while True:
                 successors.append(self.ident("a successor node name"))
-                if not self.peek(","):
+                if not self.accept(","):
                     break
-                self.pos += 1
-        self.expect("]", "to close the successor list")
+            self.expect("]", "to close the successor list")
         self.expect(")", "to close Op")
         return Op(Operation(otype, params), tuple(successors))
 

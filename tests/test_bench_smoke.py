@@ -1,0 +1,20 @@
+"""The benchmark scripts run (with tiny sizes) and print every figure; timings are not
+checked here."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from conftest import ROOT
+
+
+def test_interpreter_benchmark_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "interpreter.py"),
+         "--steps", "2000", "--ticks", "20", "--repeats", "1"],
+        capture_output=True, text=True, timeout=120, check=True,
+    )
+    for row in ("untraced interpreter", "traced (JSON Lines", "py_trees", "parse 1000-node",
+                "validate 1000-node"):
+        assert row in out.stdout
