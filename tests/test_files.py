@@ -126,3 +126,10 @@ def test_a_broken_callee_file_is_reported_at_the_call(tmp_path: Path) -> None:
 def test_document_name_comes_from_the_file(tmp_path: Path) -> None:
     path = _write(tmp_path, "fancy.rf", "main { a -> Op(LookAt(pose=\"p\"), [s]) s -> Success }")
     assert read_document(path) == Document(parse(path.read_text()), name="fancy")
+
+
+def test_deeply_nested_json_is_e000_not_a_crash() -> None:
+    with pytest.raises(ProgramError, match="nested too deeply"):
+        parse_document("[" * 100_000 + "]" * 100_000, ".json")
+    with pytest.raises(ProgramError, match="nested too deeply"):
+        parse("main { a -> Op(LookAt(pan=" + "[" * 100_000 + "]" * 100_000 + "), [a]) }")

@@ -36,7 +36,9 @@ def parse_document(text: str, suffix: str, name: str = "") -> Document:
         return Document(parse(text), name=name)
     try:
         data = json.loads(text, parse_constant=_no_constant)
-    except (json.JSONDecodeError, ValueError) as exc:
+    except RecursionError:
+        raise ProgramError([Problem("E000", "the JSON is nested too deeply")]) from None
+    except ValueError as exc:
         line = getattr(exc, "lineno", None)
         col = getattr(exc, "colno", None)
         where = f"line {line}, column {col}: " if line is not None else ""

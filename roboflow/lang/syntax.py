@@ -125,6 +125,9 @@ class _Parser:
             ) from None
         except ValueError as exc:
             raise self.fail(f"the value of parameter '{name}': {exc}", start) from None
+        except RecursionError:
+            raise self.fail(f"the value of parameter '{name}' is nested too deeply",
+                            start) from None
         if isinstance(value, float) and not math.isfinite(value):
             raise self.fail(f"the value of parameter '{name}' must be a finite number", start)
         self.end = end
