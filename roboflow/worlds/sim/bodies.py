@@ -1,0 +1,208 @@
+"""Building a scene's bodies in a PyBullet client: tables, shelves, walls, objects,
+containers, drawer cabinets and obstacles, all from primitive shapes."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import pybullet as p
+
+from .scene import Container, Drawer, Obstacle, Placed, Table, Wall
+
+Box = tuple[tuple[float, float, float], tuple[float, float, float]]  # half extents, offset
+
+
+@dataclass
+class Body:
+    """A body of the scene and what perception and goals need to know of it."""
+
+    id: int
+    name: str
+    role: str  # "object", "container", "table", "drawer", "obstacle", "wall"
+    shape: str = "box"
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    kind: str = ""
+
+
+def _quat(yaw: float) -> Sequence[float]:
+    return p.getQuaternionFromEuler((0.0, 0.0, yaw))
+
+
+def _tiles(box: Box, tile: float = 1.0) -> list[Box]:
+    """A box cut into pieces at most ``tile`` wide in x and y.
+
+    The TinyRenderer rasterizes a triangle that reaches behind the camera over a
+    huge area; floors and walls drawn as metre tiles render several times faster.
+    """
+    (hx, hy, hz), (ox, oy, oz) = box
+    nx, ny = max(1, math.ceil(2 * hx / tile)), max(1, math.ceil(2 * hy / tile))
+    px, py = hx / nx, hy / ny
+    return [((px, py, hz), (ox - hx + px * (2 * i + 1), oy - hy + py * (2 * j + 1), oz))
+            for i in range(nx) for j in range(ny)]
+
+
+_MAX_SHAPES = 16  # shapes per PyBullet shape array (more crash it with colours)
+
+
+def _compound(client: int, boxes: Sequence[Box], rgba: Sequence[float], mass: float,
+              position: Sequence[float], yaw: float) -> int:
+    """One rigid body made of boxes (half extents, offset from the body origin).
+
+    Large boxes are drawn as tiles; tiles beyond what one shape array holds go
+    into visual-only static bodies at the same place."""
+    col = p.createCollisionShapeArray(
+        [p.GEOM_BOX] * len(boxes), halfExtents=[list(h) for h, _ in boxes],
+        collisionFramePositions=[list(o) for _, o in boxes], physicsClientId=client)
+    tiles = [t for b in boxes for t in _tiles(b)]
+    chunks = [tiles[i:i + _MAX_SHAPES] for i in range(0, len(tiles), _MAX_SHAPES)]
+    visuals = [p.createVisualShapeArray(
+        [p.GEOM_BOX] * len(chunk), halfExtents=[list(h) for h, _ in chunk],
+        visualFramePositions=[list(o) for _, o in chunk], rgbaColors=[list(rgba)] * len(chunk),
+        physicsClientId=client) for chunk in chunks]
+    body = p.createMultiBody(mass, col, visuals[0], list(position), _quat(yaw),
+                             physicsClientId=client)
+    if mass == 0:
+        for vis in visuals[1:]:
+            p.createMultiBody(0.0, -1, vis, list(position), _quat(yaw), physicsClientId=client)
+    return body
+
+
+def table(client: int, spec: Table) -> Body:
+    hx, hy = spec.size[0] / 2, spec.size[1] / 2
+    top = 0.03
+    leg = 0.025
+    boxes: list[Box] = [((hx, hy, top / 2), (0, 0, spec.height - top / 2))]
+    for lx in (-hx + leg, hx - leg):
+        for ly in (-hy + leg, hy - leg):
+            boxes.append(((leg, leg, (spec.height - top) / 2), (lx, ly, (spec.height - top) / 2)))
+    for level in spec.levels:
+        boxes.append(((hx, hy, top / 2), (0, 0, level - top / 2)))
+    body = _compound(client, boxes, (*spec.color, 1), 0.0, (*spec.center, 0.0), spec.yaw)
+    return Body(body, spec.name, "table", size=(spec.size[0], spec.size[1], spec.height),
+                color=spec.color)
+
+
+def wall(client: int, spec: Wall, index: int) -> Body:
+    (x0, y0), (x1, y1) = spec.start, spec.end
+    length = math.hypot(x1 - x0, y1 - y0)
+    yaw = math.atan2(y1 - y0, x1 - x0)
+    boxes: list[Box] = [((length / 2, spec.thickness / 2, spec.height / 2),
+                         (0, 0, spec.height / 2))]
+    body = _compound(client, boxes, (*spec.color, 1), 0.0, ((x0 + x1) / 2, (y0 + y1) / 2, 0),
+                     yaw)
+    return Body(body, f"wall{index + 1}", "wall", size=(length, spec.thickness, spec.height))
+
+
+def obstacle(client: int, spec: Obstacle) -> Body:
+    boxes: list[Box] = [((spec.size[0] / 2, spec.size[1] / 2, spec.size[2] / 2),
+                         (0, 0, spec.size[2] / 2))]
+    body = _compound(client, boxes, (*spec.color, 1), 0.0, (*spec.at, 0.0), spec.yaw)
+    return Body(body, spec.name, "obstacle", size=spec.size, color=spec.color)
+
+
+def container(client: int, spec: Container, base_z: float) -> Body:
+    """An open box (or a round-ish trash can, drawn as an open box) with a floor."""
+    sx, sy, sz = spec.size
+    w = spec.wall
+    boxes: list[Box] = [
+        ((sx / 2, sy / 2, w / 2), (0, 0, w / 2)),
+        ((w / 2, sy / 2, sz / 2), (-sx / 2 + w / 2, 0, sz / 2)),
+        ((w / 2, sy / 2, sz / 2), (sx / 2 - w / 2, 0, sz / 2)),
+        ((sx / 2, w / 2, sz / 2), (0, -sy / 2 + w / 2, sz / 2)),
+        ((sx / 2, w / 2, sz / 2), (0, sy / 2 - w / 2, sz / 2)),
+    ]
+    body = _compound(client, boxes, (*spec.color, 1), 0.0, (*spec.at, base_z), 0.0)
+    return Body(body, spec.name, "container", shape=spec.kind, size=spec.size,
+                color=spec.color, kind=spec.kind)
+
+
+def movable(client: int, obj: Placed) -> Body:
+    """A free object: box, cylinder or sphere under physics."""
+    sx, sy, sz = obj.size
+    rgba = (*obj.color, 1.0)
+    if obj.shape == "box":
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2],
+                                     physicsClientId=client)
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2],
+                                  rgbaColor=rgba, physicsClientId=client)
+    elif obj.shape == "cylinder":
+        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=sx / 2, height=sz,
+                                     physicsClientId=client)
+        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=sx / 2, length=sz, rgbaColor=rgba,
+                                  physicsClientId=client)
+    else:
+        col = p.createCollisionShape(p.GEOM_SPHERE, radius=sx / 2, physicsClientId=client)
+        vis = p.createVisualShape(p.GEOM_SPHERE, radius=sx / 2, rgbaColor=rgba,
+                                  physicsClientId=client)
+    body = p.createMultiBody(obj.mass, col, vis, list(obj.position), _quat(obj.yaw),
+                             physicsClientId=client)
+    p.changeDynamics(body, -1, lateralFriction=1.0, spinningFriction=0.001,
+                     rollingFriction=0.0005, physicsClientId=client)
+    return Body(body, obj.name, "object", shape=obj.shape, size=obj.size, color=obj.color,
+                kind=obj.kind)
+
+
+def drawer_cabinet(client: int, spec: Drawer) -> Body:
+    """A static carcass and a drawer on a prismatic joint with a handle in front.
+
+    The drawer slides along the cabinet's -x; joint position 0 is closed."""
+    sx, sy, sz = spec.size
+    w = 0.015
+    dh = spec.drawer_height
+    top_of_drawer = sz - 0.03
+    carcass: list[Box] = [
+        ((sx / 2, sy / 2, w / 2), (0, 0, sz - w / 2)),                  # top
+        ((sx / 2, w / 2, sz / 2), (0, -sy / 2 + w / 2, sz / 2)),         # sides
+        ((sx / 2, w / 2, sz / 2), (0, sy / 2 - w / 2, sz / 2)),
+        ((w / 2, sy / 2, sz / 2), (sx / 2 - w / 2, 0, sz / 2)),          # back
+        ((sx / 2, sy / 2, w / 2), (0, 0, top_of_drawer - dh - w)),       # shelf under drawer
+        ((w / 2, sy / 2 - w, (top_of_drawer - dh - w) / 2),
+         (-sx / 2 + w / 2, 0, (top_of_drawer - dh - w) / 2)),           # closed front below
+    ]
+    halves = [list(h) for h, _ in carcass]
+    offsets = [list(o) for _, o in carcass]
+    col = p.createCollisionShapeArray([p.GEOM_BOX] * len(carcass), halfExtents=halves,
+                                      collisionFramePositions=offsets, physicsClientId=client)
+    vis = p.createVisualShapeArray([p.GEOM_BOX] * len(carcass), halfExtents=halves,
+                                   visualFramePositions=offsets,
+                                   rgbaColors=[[*spec.color, 1]] * len(carcass),
+                                   physicsClientId=client)
+    ix, iy = sx - 2 * w - 0.01, sy - 2 * w - 0.01
+    dw = 0.008
+    drawer: list[Box] = [
+        ((ix / 2, iy / 2, dw / 2), (0, 0, dw / 2)),                        # bottom
+        ((dw / 2, iy / 2, dh / 2), (-ix / 2 + dw / 2, 0, dh / 2)),         # front
+        ((dw / 2, iy / 2, dh / 2), (ix / 2 - dw / 2, 0, dh / 2)),          # back
+        ((ix / 2, dw / 2, dh / 2), (0, -iy / 2 + dw / 2, dh / 2)),         # sides
+        ((ix / 2, dw / 2, dh / 2), (0, iy / 2 - dw / 2, dh / 2)),
+        ((0.015, 0.06, 0.012), (-ix / 2 - 0.03, 0, dh * 0.6)),             # handle bar
+        ((0.012, 0.01, 0.012), (-ix / 2 - 0.012, -0.05, dh * 0.6)),        # handle posts
+        ((0.012, 0.01, 0.012), (-ix / 2 - 0.012, 0.05, dh * 0.6)),
+    ]
+    dcol = p.createCollisionShapeArray([p.GEOM_BOX] * len(drawer),
+                                       halfExtents=[list(h) for h, _ in drawer],
+                                       collisionFramePositions=[list(o) for _, o in drawer],
+                                       physicsClientId=client)
+    dvis = p.createVisualShapeArray([p.GEOM_BOX] * len(drawer),
+                                    halfExtents=[list(h) for h, _ in drawer],
+                                    visualFramePositions=[list(o) for _, o in drawer],
+                                    rgbaColors=[[0.8, 0.75, 0.6, 1]] * len(drawer),
+                                    physicsClientId=client)
+    body = p.createMultiBody(
+        0.0, col, vis, [*spec.at, 0.0], _quat(spec.yaw),
+        linkMasses=[1.0], linkCollisionShapeIndices=[dcol], linkVisualShapeIndices=[dvis],
+        linkPositions=[[0.0, 0.0, top_of_drawer - dh]], linkOrientations=[[0, 0, 0, 1]],
+        linkInertialFramePositions=[[0, 0, 0]], linkInertialFrameOrientations=[[0, 0, 0, 1]],
+        linkParentIndices=[0], linkJointTypes=[p.JOINT_PRISMATIC], linkJointAxis=[[-1, 0, 0]],
+        physicsClientId=client,
+    )
+    p.changeDynamics(body, 0, jointLowerLimit=0.0, jointUpperLimit=spec.travel,
+                     linearDamping=0.5, jointDamping=2.0, physicsClientId=client)
+    p.resetJointState(body, 0, spec.opening, physicsClientId=client)
+    # a weak motor stands for the friction of the runners: the drawer stays where it is put
+    p.setJointMotorControl2(body, 0, p.VELOCITY_CONTROL, targetVelocity=0, force=3.0,
+                            physicsClientId=client)
+    return Body(body, spec.name, "drawer", size=spec.size, color=spec.color)

@@ -1,0 +1,108 @@
+"""Perception with the head camera: render, segment, and describe what is seen.
+
+The camera image is rendered by PyBullet's TinyRenderer with a segmentation
+mask. An object is detected only when enough of its pixels are visible in the
+current view, so where the head looks matters. Its descriptor is measured from
+the pixels, not read from the scene: colour is the mean colour of its pixels,
+size and position come from its pixels' depths back-projected into the world
+(the centre of their bounding box). The shape is the recognizer's category,
+the one thing taken from the body itself.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .quiet import quiet_stdout  # noqa: F401,I001  (must come before pybullet)
+import pybullet as p
+
+from .simulation import Simulation
+
+WIDTH, HEIGHT = 320, 240
+FOV = 55.0  # vertical, degrees
+NEAR, FAR = 0.05, 8.0
+MIN_PIXELS = 25
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One object seen by the camera."""
+
+    body: int  # the simulator's id of what was seen (for tests and the debugger)
+    name: str
+    shape: str
+    size: tuple[float, float, float]
+    color: tuple[float, float, float]
+    position: tuple[float, float, float]  # world frame
+    pixels: int
+    role: str  # "object" or "container"
+
+    def to_json(self) -> dict[str, object]:
+        return {"name": self.name, "shape": self.shape, "size": list(self.size),
+                "color": list(self.color), "position": list(self.position),
+                "pixels": self.pixels, "role": self.role}
+
+
+@dataclass
+class Frame:
+    rgb: np.ndarray  # HxWx3 uint8
+    depth: np.ndarray  # HxW metres
+    mask: np.ndarray  # HxW body ids (-1 for background)
+
+
+def _matrices(sim: Simulation) -> tuple[list[float], list[float]]:
+    cam = sim.camera_pose()
+    eye = cam.translation
+    forward = cam.rotation[:, 2]
+    down = cam.rotation[:, 1]
+    view = p.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), (-down).tolist())
+    proj = p.computeProjectionMatrixFOV(FOV, WIDTH / HEIGHT, NEAR, FAR)
+    return list(view), list(proj)
+
+
+def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT) -> Frame:
+    """The head camera's image, depth (metres) and segmentation mask."""
+    view, proj = _matrices(sim)
+    _, _, rgba, depth_buf, seg = p.getCameraImage(
+        width, height, view, proj, renderer=p.ER_TINY_RENDERER,
+        physicsClientId=sim.client)
+    rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+    zb = np.asarray(depth_buf, dtype=np.float64).reshape(height, width)
+    depth = FAR * NEAR / (FAR - (FAR - NEAR) * zb)
+    mask = np.asarray(seg, dtype=np.int64).reshape(height, width)
+    return Frame(rgb, depth, mask)
+
+
+def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> list[Detection]:
+    """What the camera sees now: objects and containers with enough visible pixels."""
+    frame = frame or render(sim)
+    h, w = frame.mask.shape
+    f = (h / 2) / math.tan(math.radians(FOV) / 2)
+    cam = sim.camera_pose()
+    by_id = {b.id: b for b in sim.bodies.values() if b.role in ("object", "container")}
+    ids, counts = np.unique(frame.mask, return_counts=True)
+    out = []
+    for body_id, count in zip(ids.tolist(), counts.tolist(), strict=True):
+        body = by_id.get(body_id)
+        if body is None or count < MIN_PIXELS:
+            continue
+        vs, us = np.nonzero(frame.mask == body_id)
+        z = frame.depth[vs, us]
+        local = np.stack([(us + 0.5 - w / 2) / f * z, (vs + 0.5 - h / 2) / f * z, z])
+        world = cam.rotation @ local + cam.translation[:, None]
+        lo, hi = world.min(axis=1), world.max(axis=1)
+        centre = (lo + hi) / 2
+        if noise > 0:
+            centre = centre + sim.rng.normal(0.0, noise, 3)
+        color = frame.rgb[vs, us].mean(axis=0) / 255.0
+        out.append(Detection(
+            body=body_id, name=body.name, shape=body.shape,
+            size=tuple(float(v) for v in hi - lo),  # type: ignore[arg-type]
+            color=tuple(float(v) for v in color),  # type: ignore[arg-type]
+            position=tuple(float(v) for v in centre),  # type: ignore[arg-type]
+            pixels=int(count), role=body.role,
+        ))
+    return out

@@ -1,0 +1,158 @@
+"""The simulated PR2 in one PyBullet client: base, torso, head, arms and grippers.
+
+The base moves on three planar joints (x, y, yaw) driven by velocity-limited
+position motors, so it collides for real and an obstacle stops it. Arms, head
+and grippers are position-controlled with velocity limits: a motion is one
+target per joint, reached at a realistic speed by the physics, with no Python
+work between simulation steps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pybullet as p
+
+from .assets import pr2_planar_urdf
+from .kinematics import arm_joint_names
+from .quiet import quiet_stdout
+
+TUCKED = {
+    "r": (-0.05, 1.10, -1.56, -2.12, -1.42, -1.84, 0.21),
+    "l": (0.05, 1.25, 1.79, -1.68, -1.73, -0.10, -0.09),
+}
+"""Arms folded against the body: the posture for driving."""
+
+GRIPPER_OPEN = 0.52
+GRIPPER_CLOSED = 0.0
+ARM_SPEED = 0.9  # rad/s, the fastest joint of a synchronized arm motion
+HEAD_SPEED = 2.0  # rad/s
+BASE_SPEED = 0.5  # m/s
+BASE_TURN_SPEED = 0.8  # rad/s
+
+_FINGERS = ("l_finger", "r_finger", "l_finger_tip", "r_finger_tip",
+            "l_parallel_root", "r_parallel_root")
+
+
+class PR2:
+    """The robot's body in a physics client, with its joint and link indices."""
+
+    def __init__(self, client: int, pose: Sequence[float] = (0.0, 0.0, 0.0),
+                 torso: float = 0.2) -> None:
+        self.client = client
+        with quiet_stdout():
+            self.id = p.loadURDF(
+                str(pr2_planar_urdf()), useFixedBase=True,
+                flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_MERGE_FIXED_LINKS,
+                physicsClientId=client,
+            )
+        self.joint: dict[str, int] = {}
+        self.link: dict[str, int] = {}
+        self.limits: dict[str, tuple[float, float]] = {}
+        self.effort: dict[str, float] = {}
+        for i in range(p.getNumJoints(self.id, physicsClientId=client)):
+            info = p.getJointInfo(self.id, i, physicsClientId=client)
+            self.link[info[12].decode()] = i
+            if info[2] != p.JOINT_FIXED:
+                name = info[1].decode()
+                self.joint[name] = i
+                self.limits[name] = (info[8], info[9])
+                self.effort[name] = info[10]
+        self.base_joints = [self.joint[n] for n in ("base_x_joint", "base_y_joint",
+                                                    "base_yaw_joint")]
+        self.arm = {s: [self.joint[n] for n in arm_joint_names(s)] for s in "rl"}
+        self.fingers = {s: [self.joint[f"{s}_gripper_{f}_joint"] for f in _FINGERS]
+                        for s in "rl"}
+        self.head = [self.joint["head_pan_joint"], self.joint["head_tilt_joint"]]
+        self.torso_height = torso
+        self.palm = {s: self.link.get(f"{s}_gripper_palm_link", self.link[f"{s}_wrist_roll_link"])
+                     for s in "rl"}
+        # Start: everything still, arms tucked, grippers open.
+        self.reset_joint(self.base_joints, list(pose))
+        self.reset_joint([self.joint["torso_lift_joint"]], [torso])
+        for s in "rl":
+            self.reset_joint(self.arm[s], TUCKED[s])
+            self.reset_joint(self.fingers[s], [GRIPPER_OPEN] * len(_FINGERS))
+        self.reset_joint(self.head, [0.0, 0.0])
+        self.hold_all()
+
+    # -- low level -------------------------------------------------------------
+
+    def reset_joint(self, joints: Sequence[int], values: Sequence[float]) -> None:
+        for j, v in zip(joints, values, strict=True):
+            p.resetJointState(self.id, j, v, 0.0, physicsClientId=self.client)
+
+    def positions(self, joints: Sequence[int]) -> np.ndarray:
+        states = p.getJointStates(self.id, joints, physicsClientId=self.client)
+        return np.array([s[0] for s in states])
+
+    def drive(self, joints: Sequence[int], targets: Sequence[float],
+              speeds: Sequence[float], forces: Sequence[float]) -> None:
+        """Position motors towards ``targets`` with per-joint velocity limits."""
+        for j, t, v, f in zip(joints, targets, speeds, forces, strict=True):
+            p.setJointMotorControl2(self.id, j, p.POSITION_CONTROL, targetPosition=t,
+                                    maxVelocity=max(v, 1e-3), force=f, positionGain=0.3,
+                                    physicsClientId=self.client)
+
+    def hold_all(self) -> None:
+        """Hold every joint where it is (the motors' initial targets)."""
+        names = list(self.joint)
+        joints = [self.joint[n] for n in names]
+        for n, j, q in zip(names, joints, self.positions(joints), strict=True):
+            force = 5000.0 if n.startswith("base_") else max(self.effort[n], 20.0)
+            if "gripper" in n:
+                force = 10.0
+            self.drive([j], [q], [1.0], [force])
+
+    # -- the body --------------------------------------------------------------
+
+    def base_pose(self) -> tuple[float, float, float]:
+        x, y, yaw = self.positions(self.base_joints)
+        return float(x), float(y), float(math.atan2(math.sin(yaw), math.cos(yaw)))
+
+    def base_yaw_unwrapped(self) -> float:
+        return float(self.positions(self.base_joints[2:])[0])
+
+    def head_angles(self) -> tuple[float, float]:
+        pan, tilt = self.positions(self.head)
+        return float(pan), float(tilt)
+
+    def arm_angles(self, side: str) -> np.ndarray:
+        return self.positions(self.arm[side])
+
+    def command_arm(self, side: str, targets: Sequence[float]) -> float:
+        """Start a synchronized joint motion; returns its nominal duration (s)."""
+        current = self.arm_angles(side)
+        delta = np.abs(np.asarray(targets) - current)
+        duration = max(float(delta.max()) / ARM_SPEED, 0.3)
+        speeds = np.maximum(delta / duration, 0.05)
+        forces = [max(self.effort[n], 10.0) for n in arm_joint_names(side)]
+        self.drive(self.arm[side], targets, speeds, forces)
+        return duration
+
+    def command_gripper(self, side: str, opening: float) -> None:
+        self.drive(self.fingers[side], [opening] * len(_FINGERS), [1.5] * len(_FINGERS),
+                   [10.0] * len(_FINGERS))
+
+    def command_head(self, pan: float, tilt: float) -> float:
+        lo_p, hi_p = self.limits["head_pan_joint"]
+        lo_t, hi_t = self.limits["head_tilt_joint"]
+        target = (min(max(pan, lo_p), hi_p), min(max(tilt, lo_t), hi_t))
+        current = self.positions(self.head)
+        delta = np.abs(np.asarray(target) - current)
+        duration = max(float(delta.max()) / HEAD_SPEED, 0.1)
+        self.drive(self.head, target, np.maximum(delta / duration, 0.05), [50.0, 50.0])
+        return duration
+
+    def command_base(self, x: float, y: float, yaw: float, speed: float = BASE_SPEED) -> float:
+        """Drive the base towards (x, y, yaw) along a straight line; returns the duration."""
+        cx, cy, _ = self.base_pose()
+        cyaw = self.base_yaw_unwrapped()
+        dyaw = math.atan2(math.sin(yaw - cyaw), math.cos(yaw - cyaw))
+        dist = math.hypot(x - cx, y - cy)
+        duration = max(dist / speed, abs(dyaw) / BASE_TURN_SPEED, 0.05)
+        speeds = [abs(x - cx) / duration, abs(y - cy) / duration, abs(dyaw) / duration]
+        self.drive(self.base_joints, [x, y, cyaw + dyaw], speeds, [3000.0, 3000.0, 3000.0])
+        return duration

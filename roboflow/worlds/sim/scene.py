@@ -1,0 +1,296 @@
+"""Scenes: the JSON format of a simulated place, its randomization and its goal.
+
+A scene names the floor and walls, tables and shelves, the objects (primitive
+shapes with size, colour and mass), containers, drawer cabinets, obstacles, the
+named locations, the robot's start, how ``--seed`` varies it, fault injection,
+and an optional goal checked at the end of a run. :func:`resolve` turns a scene
+and a seed into one concrete layout (every count, position, colour and size
+decided), so that building the physics is deterministic and separate.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+Color = Annotated[tuple[float, float, float], Field(description="RGB, each 0..1")]
+Shape = Literal["box", "cylinder", "sphere"]
+
+SCENES_DIR = Path(__file__).parent / "scenes"
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Region(_Model):
+    """An axis-aligned rectangle on a support, in world x, y."""
+
+    min: Vec2
+    max: Vec2
+
+
+class Count(_Model):
+    min: int = Field(ge=0, le=20)
+    max: int = Field(ge=0, le=20)
+
+
+class Jitter(_Model):
+    color: float = Field(0.0, ge=0, le=0.5, description="+- per RGB channel")
+    size: float = Field(0.0, ge=0, le=0.5, description="+- fraction of each dimension")
+    yaw: float = Field(0.0, ge=0, le=math.pi, description="+- radians")
+
+
+class Table(_Model):
+    name: str
+    center: Vec2
+    size: Vec2 = Field(description="x, y extent of the top, metres")
+    height: float = Field(0.72, gt=0.1, le=2.0)
+    yaw: float = 0.0
+    color: Color = (0.55, 0.4, 0.25)
+    levels: tuple[float, ...] = Field((), description="extra board heights: a shelf")
+
+
+class Wall(_Model):
+    start: Vec2
+    end: Vec2
+    thickness: float = 0.1
+    height: float = 1.2
+    color: Color = (0.85, 0.85, 0.8)
+
+
+class ObjectSpec(_Model):
+    """Objects to place: one at ``at``, or ``count`` of them within ``region``."""
+
+    name: str
+    shape: Shape
+    size: Vec3 = Field(description="box: x, y, z; cylinder: diameter, diameter, height; "
+                                   "sphere: diameter thrice")
+    color: Color
+    mass: float = Field(0.1, gt=0, le=20)
+    on: str | None = Field(None, description="the table (or drawer) it stands on")
+    at: Vec2 | None = None
+    z: float | None = Field(None, description="height of the bottom when not on a table")
+    region: Region | None = None
+    count: int | Count = 1
+    yaw: float = 0.0
+    jitter: Jitter = Jitter()
+    kind: str = Field("object", description="a free-form category, e.g. 'paper_cup'")
+    appear_at: float | None = Field(None, ge=0, description="inserted at this sim time (s)")
+    min_spacing: float = 0.09
+
+    @model_validator(mode="after")
+    def _placed(self) -> ObjectSpec:
+        if (self.at is None) == (self.region is None):
+            raise ValueError(f"object '{self.name}': give exactly one of at or region")
+        return self
+
+
+class Container(_Model):
+    name: str
+    kind: Literal["open_box", "trash_can"] = "open_box"
+    size: Vec3 = Field(description="outer x, y, z")
+    at: Vec2
+    on: str | None = None
+    color: Color = (0.3, 0.45, 0.8)
+    wall: float = 0.01
+
+
+class Drawer(_Model):
+    """A cabinet with one drawer on a prismatic joint, opening along the cabinet's -x
+    (its front faces the robot when yaw is 0 and the robot stands at smaller x)."""
+
+    name: str
+    at: Vec2
+    yaw: float = 0.0
+    size: Vec3 = (0.4, 0.5, 0.5)
+    drawer_height: float = 0.12
+    travel: float = 0.3
+    opening: float = Field(0.0, ge=0)
+    color: Color = (0.7, 0.7, 0.72)
+
+
+class Obstacle(_Model):
+    name: str
+    size: Vec3
+    at: Vec2
+    yaw: float = 0.0
+    color: Color = (0.5, 0.5, 0.5)
+    known: bool = Field(True, description="on the robot's map; False: a surprise blockage")
+
+
+class RobotStart(_Model):
+    pose: Vec3 = (0.0, 0.0, 0.0)
+    torso: float = Field(0.2, ge=0.0, le=0.31)
+
+
+class Faults(_Model):
+    grasp_slip: float = Field(0.0, ge=0, le=1, description="probability a grasp slips")
+
+
+class Descriptor(_Model):
+    """Which objects a goal speaks of: any field left out matches everything."""
+
+    name: str | None = None
+    shape: Shape | None = None
+    kind: str | None = None
+
+
+class Inside(_Model):
+    inside: str = Field(description="container name")
+    objects: Descriptor = Descriptor()
+    min_count: int = 0
+
+
+class InDrawer(_Model):
+    in_drawer: str
+    objects: Descriptor = Descriptor()
+    min_count: int = 1
+
+
+class DrawerClosed(_Model):
+    drawer_closed: str
+
+
+class Near(_Model):
+    near: str = Field(description="location name")
+    within: float = 0.3
+
+
+class Held(_Model):
+    held: Descriptor
+    arm: Literal["r", "l", "any"] = "any"
+
+
+Predicate = Inside | InDrawer | DrawerClosed | Near | Held
+
+
+class Goal(_Model):
+    all: tuple[Predicate, ...]
+
+
+class Scene(_Model):
+    """A simulated place (see the module docstring)."""
+
+    name: str
+    description: str = ""
+    floor: Vec2 = (12.0, 12.0)
+    walls: tuple[Wall, ...] = ()
+    tables: tuple[Table, ...] = ()
+    objects: tuple[ObjectSpec, ...] = ()
+    containers: tuple[Container, ...] = ()
+    drawers: tuple[Drawer, ...] = ()
+    obstacles: tuple[Obstacle, ...] = ()
+    locations: dict[str, Vec3] = Field(default_factory=dict)
+    robot: RobotStart = RobotStart()
+    faults: Faults = Faults()
+    goal: Goal | None = None
+
+
+class SceneError(ValueError):
+    """A scene that cannot be found or read: the message says what to fix."""
+
+
+def list_scenes() -> list[str]:
+    """The names of the scenes shipped with the simulator."""
+    return sorted(p.stem for p in SCENES_DIR.glob("*.json"))
+
+
+def load_scene(name_or_path: str) -> Scene:
+    """A shipped scene by name, or a scene file by path."""
+    path = Path(name_or_path)
+    if path.suffix != ".json":
+        path = SCENES_DIR / f"{name_or_path}.json"
+        if not path.is_file():
+            raise SceneError(f"no scene named '{name_or_path}': use one of "
+                             f"{', '.join(list_scenes())}, or a path to a .json scene")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except (OSError, ValueError) as exc:
+        raise SceneError(f"{path}: cannot be read as JSON ({exc})") from None
+    try:
+        return Scene.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(x) for x in err["loc"])
+        raise SceneError(f"{path}: {loc}: {err['msg']}") from None
+
+
+# -- resolving randomization ---------------------------------------------------
+
+
+class Placed(_Model):
+    """One object with every random choice made."""
+
+    name: str
+    shape: Shape
+    size: Vec3
+    color: Color
+    mass: float
+    position: Vec3  # centre
+    yaw: float
+    kind: str
+    appear_at: float | None = None
+
+
+def support_height(scene: Scene, on: str | None, z: float | None) -> float:
+    if on is None:
+        return z or 0.0
+    for t in scene.tables:
+        if t.name == on:
+            return t.height
+    for c in scene.containers:
+        if c.name == on:
+            return support_height(scene, c.on, None)
+    raise SceneError(f"'{on}' is no table or container of scene '{scene.name}'")
+
+
+def resolve(scene: Scene, seed: int) -> list[Placed]:
+    """Decide every count, position, size, colour and yaw for ``seed``."""
+    rng = np.random.default_rng(seed)
+    placed: list[Placed] = []
+    for spec in scene.objects:
+        count = spec.count if isinstance(spec.count, int) else \
+            int(rng.integers(spec.count.min, spec.count.max + 1))
+        base_z = support_height(scene, spec.on, spec.z)
+        taken: list[Vec2] = [(p.position[0], p.position[1]) for p in placed]
+        for i in range(count):
+            j = spec.jitter
+            size = tuple(float(s * (1 + rng.uniform(-j.size, j.size))) for s in spec.size)
+            color = tuple(float(np.clip(c + rng.uniform(-j.color, j.color), 0, 1))
+                          for c in spec.color)
+            yaw = float(spec.yaw + rng.uniform(-j.yaw, j.yaw))
+            if spec.at is not None:
+                xy = spec.at
+            else:
+                assert spec.region is not None
+                xy = _free_spot(rng, spec.region, taken, spec.min_spacing, spec.name)
+            taken.append(xy)
+            name = spec.name if count == 1 and isinstance(spec.count, int) else f"{spec.name}{i + 1}"
+            placed.append(Placed(
+                name=name, shape=spec.shape, size=size, color=color,  # type: ignore[arg-type]
+                mass=spec.mass, position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
+                kind=spec.kind, appear_at=spec.appear_at,
+            ))
+    return placed
+
+
+def _free_spot(rng: np.random.Generator, region: Region, taken: Sequence[Vec2],
+               spacing: float, name: str) -> Vec2:
+    for _ in range(500):
+        x = float(rng.uniform(region.min[0], region.max[0]))
+        y = float(rng.uniform(region.min[1], region.max[1]))
+        if all(math.hypot(x - tx, y - ty) >= spacing for tx, ty in taken):
+            return (x, y)
+    raise SceneError(f"cannot place every '{name}' in its region {spacing} m apart: "
+                     f"make the region larger or the count smaller")

@@ -1,0 +1,258 @@
+"""One simulated place: a PyBullet client of its own with a scene and a PR2.
+
+Everything physical goes through :class:`Simulation`: it counts physics steps
+(simulated time), inserts objects that appear during a run, holds grasps as
+fixed constraints, and evaluates the scene's goal. No module-level client:
+several simulations can live in one process.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .quiet import quiet_stdout  # noqa: I001  (must come before pybullet)
+import pybullet as p
+
+from . import bodies
+from .bodies import Body
+from .kinematics import ArmKinematics, HeadKinematics
+from .robot import PR2
+from .scene import (
+    Descriptor,
+    DrawerClosed,
+    Held,
+    InDrawer,
+    Inside,
+    Near,
+    Placed,
+    Scene,
+    resolve,
+    support_height,
+)
+
+TIME_STEP = 1.0 / 120.0
+CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
+
+
+@dataclass
+class Grasp:
+    constraint: int
+    body: Body
+    slips_at: float | None  # sim time at which the fault injection lets it go
+
+
+class Simulation:
+    """A scene, a robot and their physics, stepped at a fixed time step."""
+
+    def __init__(self, scene: Scene, seed: int = 0, *, gui: bool = False) -> None:
+        self.scene = scene
+        self.seed = seed
+        self.rng = np.random.default_rng(seed + 1_000_003)
+        with quiet_stdout():
+            self.client = p.connect(p.GUI if gui else p.DIRECT)
+        c = self.client
+        p.setTimeStep(TIME_STEP, physicsClientId=c)
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSolverIterations=10, deterministicOverlappingPairs=1,
+                                    physicsClientId=c)
+        self.steps = 0
+        self.bodies: dict[str, Body] = {}
+        for i, w in enumerate(scene.walls):
+            self._add(bodies.wall(c, w, i))
+        for t in scene.tables:
+            self._add(bodies.table(c, t))
+        for d in scene.drawers:
+            self._add(bodies.drawer_cabinet(c, d))
+        for o in scene.obstacles:
+            self._add(bodies.obstacle(c, o))
+        for k in scene.containers:
+            self._add(bodies.container(c, k, support_height(scene, k.on, None)))
+        self.pending: list[Placed] = []
+        for obj in resolve(scene, seed):
+            if obj.appear_at:
+                self.pending.append(obj)
+            else:
+                self._add(bodies.movable(c, obj))
+        self.pending.sort(key=lambda o: o.appear_at or 0.0)
+        # The floor comes last: the renderer draws bodies in order, and what is drawn
+        # first hides the floor behind it from being shaded at all.
+        fx, fy = scene.floor
+        floor = bodies._compound(c, [((fx / 2, fy / 2, 0.01), (0, 0, -0.01))],
+                                 (0.92, 0.92, 0.9, 1), 0.0, (0, 0, 0), 0.0)
+        self.floor = Body(floor, "floor", "floor")
+        self.robot = PR2(c, scene.robot.pose, scene.robot.torso)
+        self.arms = {s: ArmKinematics(s, scene.robot.torso) for s in "rl"}
+        self.head = HeadKinematics()
+        self.grasps: dict[str, Grasp] = {}
+        # the base rolls on the floor without touching it
+        for link in range(-1, p.getNumJoints(self.robot.id, physicsClientId=c)):
+            p.setCollisionFilterPair(self.robot.id, floor, link, -1, 0, physicsClientId=c)
+        self.settle()
+
+    def _add(self, body: Body) -> None:
+        self.bodies[body.name] = body
+
+    def close(self) -> None:
+        if self.client >= 0:
+            p.disconnect(physicsClientId=self.client)
+            self.client = -1
+
+    # -- time --------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the start."""
+        return self.steps * TIME_STEP
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` steps, inserting due objects and slipping
+        grasps whose time has come."""
+        c = self.client
+        for _ in range(n):
+            p.stepSimulation(physicsClientId=c)
+            self.steps += 1
+        now = self.time
+        while self.pending and (self.pending[0].appear_at or 0.0) <= now:
+            self._add(bodies.movable(c, self.pending.pop(0)))
+        for side, g in list(self.grasps.items()):
+            if g.slips_at is not None and now >= g.slips_at:
+                self.release(side)
+
+    def settle(self, seconds: float = 0.25) -> None:
+        self.step(max(1, round(seconds / TIME_STEP)))
+
+    def run_until(self, done: Callable[[], bool], timeout: float) -> bool:
+        """Step until ``done()`` (checked at 20 Hz) or ``timeout`` simulated seconds."""
+        limit = self.steps + math.ceil(timeout / TIME_STEP)
+        while self.steps < limit:
+            self.step(CHECK_EVERY)
+            if done():
+                return True
+        return False
+
+    # -- poses ---------------------------------------------------------------------
+
+    def base_transform(self) -> pin.SE3:
+        """The base frame (base_footprint) in the world."""
+        x, y, yaw = self.robot.base_pose()
+        return pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, 0.0]))
+
+    def tool_pose(self, side: str) -> pin.SE3:
+        """The tool frame of arm ``side`` in the world."""
+        return self.base_transform() * self.arms[side].fk(self.robot.arm_angles(side))
+
+    def camera_pose(self) -> pin.SE3:
+        pan, tilt = self.robot.head_angles()
+        return self.base_transform() * self.head.camera(pan, tilt, self.robot.torso_height)
+
+    def position(self, body: Body) -> np.ndarray:
+        pos, _ = p.getBasePositionAndOrientation(body.id, physicsClientId=self.client)
+        return np.array(pos)
+
+    # -- grasps -------------------------------------------------------------------
+
+    def grasp(self, side: str, reach: float = 0.045) -> Body | None:
+        """Hold the object between the fingers of ``side`` (a fixed constraint), if any."""
+        tool = self.tool_pose(side).translation
+        best: tuple[float, Body] | None = None
+        for b in self.bodies.values():
+            if b.role != "object" or any(g.body is b for g in self.grasps.values()):
+                continue
+            d = float(np.linalg.norm(self.position(b) - tool))
+            if d <= reach + max(b.size) / 2 and (best is None or d < best[0]):
+                best = (d, b)
+        if best is None:
+            return None
+        body = best[1]
+        c, robot = self.client, self.robot
+        palm = robot.palm[side]
+        link_pos, link_orn = p.getLinkState(robot.id, palm, physicsClientId=c)[:2]
+        obj_pos, obj_orn = p.getBasePositionAndOrientation(body.id, physicsClientId=c)
+        inv_pos, inv_orn = p.invertTransform(link_pos, link_orn)
+        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)
+        cid = p.createConstraint(robot.id, palm, body.id, -1, p.JOINT_FIXED, [0, 0, 0],
+                                 rel_pos, [0, 0, 0], rel_orn, physicsClientId=c)
+        p.changeConstraint(cid, maxForce=200, physicsClientId=c)
+        for link in range(p.getNumJoints(robot.id, physicsClientId=c)):
+            p.setCollisionFilterPair(robot.id, body.id, link, -1, 0, physicsClientId=c)
+        slip = self.scene.faults.grasp_slip
+        slips_at = None
+        if slip > 0 and self.rng.random() < slip:
+            slips_at = self.time + float(self.rng.uniform(0.5, 2.0))
+        self.grasps[side] = Grasp(cid, body, slips_at)
+        return body
+
+    def release(self, side: str) -> Body | None:
+        g = self.grasps.pop(side, None)
+        if g is None:
+            return None
+        c, robot = self.client, self.robot
+        p.removeConstraint(g.constraint, physicsClientId=c)
+        for link in range(p.getNumJoints(robot.id, physicsClientId=c)):
+            p.setCollisionFilterPair(robot.id, g.body.id, link, -1, 1, physicsClientId=c)
+        return g.body
+
+    def held(self, side: str) -> Body | None:
+        g = self.grasps.get(side)
+        return g.body if g else None
+
+    # -- goal ---------------------------------------------------------------------
+
+    def _matching(self, d: Descriptor) -> list[Body]:
+        return [b for b in self.bodies.values() if b.role == "object"
+                and (d.name is None or b.name == d.name or b.name.rstrip("0123456789") == d.name)
+                and (d.shape is None or b.shape == d.shape)
+                and (d.kind is None or b.kind == d.kind)]
+
+    def inside(self, obj: Body, container: Body) -> bool:
+        """True when ``obj``'s centre lies within the container's walls."""
+        cpos = self.position(container)
+        opos = self.position(obj)
+        sx, sy, sz = container.size
+        return (abs(opos[0] - cpos[0]) < sx / 2 and abs(opos[1] - cpos[1]) < sy / 2
+                and cpos[2] - 0.01 < opos[2] < cpos[2] + sz + 0.05)
+
+    def in_drawer(self, obj: Body, drawer: Body) -> bool:
+        c = self.client
+        lo, hi = p.getAABB(drawer.id, 0, physicsClientId=c)
+        opos = self.position(obj)
+        return bool(all(lo[i] - 0.005 < opos[i] < hi[i] + 0.05 for i in range(3)))
+
+    def drawer_opening(self, drawer: Body) -> float:
+        return float(p.getJointState(drawer.id, 0, physicsClientId=self.client)[0])
+
+    def goal_reached(self) -> bool | None:
+        """The scene's goal, or None when the scene has none."""
+        goal = self.scene.goal
+        if goal is None:
+            return None
+        for pred in goal.all:
+            if isinstance(pred, Inside):
+                box = self.bodies[pred.inside]
+                objs = self._matching(pred.objects)
+                if not all(self.inside(o, box) for o in objs) or len(objs) < pred.min_count:
+                    return False
+            elif isinstance(pred, InDrawer):
+                drawer = self.bodies[pred.in_drawer]
+                inside = [o for o in self._matching(pred.objects) if self.in_drawer(o, drawer)]
+                if len(inside) < pred.min_count:
+                    return False
+            elif isinstance(pred, DrawerClosed):
+                if self.drawer_opening(self.bodies[pred.drawer_closed]) > 0.02:
+                    return False
+            elif isinstance(pred, Near):
+                x, y, _ = self.robot.base_pose()
+                lx, ly, _ = self.scene.locations[pred.near]
+                if math.hypot(x - lx, y - ly) > pred.within:
+                    return False
+            elif isinstance(pred, Held):
+                sides = "rl" if pred.arm == "any" else pred.arm
+                matching = self._matching(pred.held)
+                if not any(self.held(s) in matching for s in sides):
+                    return False
+        return True
