@@ -10,8 +10,9 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from roboflow.atomic import atomic_write_text
 from roboflow.lang import (
@@ -29,6 +30,7 @@ from roboflow.lang import (
     read_document,
 )
 from roboflow.procedures import REGISTRY
+from roboflow.procedures.library import Library, LibraryError, check_library
 from roboflow.worlds.dry import DryWorld, OutcomeScriptError, load_outcome_script
 
 EXIT_SUCCESS, EXIT_FAILURE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3
@@ -63,6 +65,10 @@ def _limit(minimum: int, what: str):  # type: ignore[no-untyped-def]
 
 def cmd_check(args: argparse.Namespace) -> int:
     checked = check_file(Path(args.program), REGISTRY)
+    if args.library is not None:
+        library, where = _library(args, Path(args.program))
+        checked = replace(checked, problems=[
+            *checked.problems, *check_library(checked.program, library, str(where))])
     if args.json:
         json.dump(
             {"valid": checked.valid, "problems": [p.to_json() for p in checked.problems]},
@@ -79,23 +85,62 @@ def cmd_check(args: argparse.Namespace) -> int:
     return EXIT_SUCCESS if checked.valid else EXIT_INVALID
 
 
+def _library(args: argparse.Namespace, program: Path) -> tuple[Library, Path]:
+    directory = Path(args.library) if args.library else program.resolve().parent / "library"
+    if args.library and not directory.is_dir():
+        raise UsageError(f"--library {args.library}: no such directory")
+    try:
+        return Library.load(directory), directory
+    except LibraryError as exc:
+        raise UsageError(f"library: {exc}") from None
+
+
+def _open_world(args: argparse.Namespace, library: Library) -> Any:
+    """The world of ``--world``; the sim world is imported only when asked for."""
+    if args.world == "dry":
+        if args.scene is not None or args.seed is not None or args.gui:
+            raise UsageError("--scene, --seed and --gui are for --world sim")
+        return None
+    if args.outcomes is not None:
+        raise UsageError("--outcomes is for --world dry")
+    if args.scene is None:
+        raise UsageError("--world sim needs --scene SCENE (one of the shipped scenes, "
+                         "or a path to a .json scene)")
+    from roboflow.worlds.sim.scene import SceneError, load_scene
+    from roboflow.worlds.sim.world import SimWorld
+
+    try:
+        scene = load_scene(args.scene)
+    except SceneError as exc:
+        raise UsageError(f"--scene {exc}") from None
+    return SimWorld(scene, args.seed or 0, library, gui=args.gui)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    if args.world == "sim":
-        raise UsageError("the sim world is not part of this build yet: use --world dry")
-    if args.scene is not None or args.seed is not None:
-        raise UsageError("--scene and --seed are for --world sim")
-    checked = check_file(Path(args.program), REGISTRY)
+    program_path = Path(args.program)
+    checked = check_file(program_path, REGISTRY)
     if not checked.valid:
         _print_problems([p for p in checked.problems if p.is_error], sys.stderr)
         print(f"roboflow: {args.program} is not valid; nothing was run "
               f"(see 'roboflow check {args.program}')", file=sys.stderr)
         return EXIT_INVALID
+    library, where = _library(args, program_path)
+    sim_world = _open_world(args, library)
+    if sim_world is not None:
+        problems = check_library(checked.program, library, str(where))
+        if problems:
+            sim_world.close()
+            _print_problems(problems, sys.stderr)
+            print(f"roboflow: {args.program} uses procedures the library lacks; nothing was run",
+                  file=sys.stderr)
+            return EXIT_INVALID
     script = {}
     if args.outcomes is not None:
         try:
             script = load_outcome_script(Path(args.outcomes), checked.program, REGISTRY)
         except OutcomeScriptError as exc:
             raise UsageError(f"--outcomes {exc}") from None
+    world = sim_world if sim_world is not None else DryWorld(script)
     observers: list[Observer] = []
     trace_file: IO[str] | None = None
     if args.trace == "-":
@@ -108,16 +153,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         observers.append(JsonLinesTrace(trace_file))
     try:
         machine = Machine(
-            checked.program, REGISTRY, DryWorld(script),
+            checked.program, REGISTRY, world,
             max_steps=args.max_steps, max_depth=args.max_depth, observers=observers,
+            final_fields=sim_world.final_fields if sim_world is not None else None,
         )
         result = machine.run()
     finally:
         if trace_file is not None:
             trace_file.close()
+        if sim_world is not None:
+            sim_world.close()
     if args.trace != "-":
         detail = f": {result.error}" if result.error else ""
-        print(f"{result.result} after {_count(result.steps, 'step')}{detail}")
+        extra = "".join(f", {k} {v}" for k, v in result.extra.items())
+        print(f"{result.result} after {_count(result.steps, 'step')}{extra}{detail}")
     elif result.error:
         print(f"roboflow: {result.error}", file=sys.stderr)
     return {"success": EXIT_SUCCESS, "failure": EXIT_FAILURE}.get(result.result, EXIT_ERROR)
@@ -150,6 +199,14 @@ def cmd_fmt(args: argparse.Namespace) -> int:
     return EXIT_SUCCESS
 
 
+def cmd_scenes(args: argparse.Namespace) -> int:
+    from roboflow.worlds.sim.scene import list_scenes, load_scene
+
+    for name in list_scenes():
+        print(f"{name:24} {load_scene(name).description}")
+    return EXIT_SUCCESS
+
+
 def cmd_schema(args: argparse.Namespace) -> int:
     json.dump(json_schema(), sys.stdout, indent=2)
     sys.stdout.write("\n")
@@ -175,6 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("program", metavar="PROGRAM", help="a .rf or .json program file")
     p.add_argument("--json", action="store_true",
                    help='print {"valid": bool, "problems": [...]} as one JSON object')
+    p.add_argument("--library", metavar="DIR",
+                   help="also report actions, locations and head poses that the procedure "
+                        "library DIR does not have (E010)")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser(
@@ -196,8 +256,15 @@ def build_parser() -> argparse.ArgumentParser:
                                      f"deeper than N frames (default {DEFAULT_MAX_DEPTH})")
     p.add_argument("--trace", metavar="-|FILE",
                    help="write the trace as JSON Lines to standard output (-) or FILE")
-    p.add_argument("--scene", metavar="SCENE", help="sim world: the scene to run in")
-    p.add_argument("--seed", type=int, metavar="N", help="sim world: the randomization seed")
+    p.add_argument("--scene", metavar="SCENE",
+                   help="sim world: a shipped scene's name (see 'roboflow scenes') or a "
+                        ".json scene file")
+    p.add_argument("--seed", type=int, metavar="N",
+                   help="sim world: the randomization seed (default 0)")
+    p.add_argument("--library", metavar="DIR",
+                   help="sim world: the procedure library (default: library/ beside PROGRAM)")
+    p.add_argument("--gui", action="store_true",
+                   help="sim world: show the PyBullet window (needs a display)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(
@@ -211,6 +278,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", choices=["rf", "json"],
                    help="with OUT -, the format to print (default: the other one)")
     p.set_defaults(func=cmd_fmt)
+
+    p = sub.add_parser("scenes", help="list the scenes shipped with the simulator",
+                       description="List the simulator's scenes with their descriptions.")
+    p.set_defaults(func=cmd_scenes)
 
     p = sub.add_parser("schema", help="print the JSON Schema of program files",
                        description="Print the JSON Schema of .json program files.")

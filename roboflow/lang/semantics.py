@@ -17,8 +17,9 @@ single-stepping (the debugger) and whole runs use.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from .events import Observer, Result, Rule, RunResult, StepEvent
 from .model import Call, Failure, Op, Operation, Program, Success
@@ -84,7 +85,10 @@ class Machine:
         max_steps: int = DEFAULT_MAX_STEPS,
         max_depth: int = DEFAULT_MAX_DEPTH,
         observers: Iterable[Observer] = (),
+        final_fields: Callable[[], dict[str, Any]] | None = None,
     ) -> None:
+        """``final_fields``, if given, is called when the run ends; what it returns is
+        added to the final record (the sim world's goal and times)."""
         problems = validate(program, registry)
         if has_errors(problems):
             raise ProgramError([p for p in problems if p.is_error])
@@ -95,6 +99,7 @@ class Machine:
         self.max_steps = max_steps
         self.max_depth = max_depth
         self.observers: list[Observer] = list(observers)
+        self._final_fields = final_fields
         self._compile(program, registry)
         self._n = self._entries[0]
         self._stack: list[tuple[int, int, int]] = [(0, TOP, BOTTOM)]
@@ -275,6 +280,9 @@ class Machine:
         return self._halt(RunResult("error", steps, error))
 
     def _halt(self, result: RunResult) -> RunResult:
+        if self._final_fields is not None:
+            result = RunResult(result.result, result.steps, result.error,
+                               {**result.extra, **self._final_fields()})
         self._result = result
         for obs in self.observers:
             obs.on_halt(result)

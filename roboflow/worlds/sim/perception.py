@@ -15,10 +15,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from .quiet import quiet_stdout  # noqa: F401,I001  (must come before pybullet)
 import pybullet as p
 
+from .quiet import quiet_stdout  # noqa: F401,I001  (must come before pybullet)
 from .simulation import Simulation
 
 WIDTH, HEIGHT = 320, 240

@@ -25,6 +25,18 @@ TUCKED = {
 }
 """Arms folded against the body: the posture for driving."""
 
+
+def _via(side: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    out = list(TUCKED[side])
+    out[0] = -1.2 if side == "r" else 1.2  # swing the folded arm out to the side...
+    up = list(out)
+    up[1] = -0.3  # ...then lift it, clear of a table in front
+    return tuple(out), tuple(up)
+
+
+UNTUCK_VIA = {s: _via(s) for s in "rl"}
+"""Postures an arm passes through between tucked and working over a table."""
+
 GRIPPER_OPEN = 0.52
 GRIPPER_CLOSED = 0.0
 ARM_SPEED = 0.9  # rad/s, the fastest joint of a synchronized arm motion
@@ -122,15 +134,16 @@ class PR2:
     def arm_angles(self, side: str) -> np.ndarray:
         return self.positions(self.arm[side])
 
-    def command_arm(self, side: str, targets: Sequence[float]) -> float:
-        """Start a synchronized joint motion; returns its nominal duration (s)."""
-        current = self.arm_angles(side)
-        delta = np.abs(np.asarray(targets) - current)
-        duration = max(float(delta.max()) / ARM_SPEED, 0.3)
-        speeds = np.maximum(delta / duration, 0.05)
-        forces = [max(self.effort[n], 10.0) for n in arm_joint_names(side)]
-        self.drive(self.arm[side], targets, speeds, forces)
-        return duration
+    def command_arm(self, side: str, targets: Sequence[float], within: float) -> None:
+        """Set the arm's motors towards ``targets``, to be reached in ``within`` seconds
+        (the velocity along the way is fed forward)."""
+        velocities = (np.asarray(targets) - self.arm_angles(side)) / within
+        # The real arms hang on counterbalance springs; stronger motors stand in for them.
+        forces = [3.0 * max(self.effort[n], 10.0) for n in arm_joint_names(side)]
+        p.setJointMotorControlArray(
+            self.id, self.arm[side], p.POSITION_CONTROL, targetPositions=list(targets),
+            targetVelocities=velocities.tolist(), forces=forces, positionGains=[0.2] * 7,
+            velocityGains=[1.0] * 7, physicsClientId=self.client)
 
     def command_gripper(self, side: str, opening: float) -> None:
         self.drive(self.fingers[side], [opening] * len(_FINGERS), [1.5] * len(_FINGERS),

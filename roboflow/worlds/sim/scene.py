@@ -276,7 +276,8 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
                 assert spec.region is not None
                 xy = _free_spot(rng, spec.region, taken, spec.min_spacing, spec.name)
             taken.append(xy)
-            name = spec.name if count == 1 and isinstance(spec.count, int) else f"{spec.name}{i + 1}"
+            single = count == 1 and isinstance(spec.count, int)
+            name = spec.name if single else f"{spec.name}{i + 1}"
             placed.append(Placed(
                 name=name, shape=spec.shape, size=size, color=color,  # type: ignore[arg-type]
                 mass=spec.mass, position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,

@@ -14,13 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-
-from .quiet import quiet_stdout  # noqa: I001  (must come before pybullet)
 import pybullet as p
 
 from . import bodies
 from .bodies import Body
 from .kinematics import ArmKinematics, HeadKinematics
+from .quiet import quiet_stdout  # noqa: I001  (must come before pybullet)
 from .robot import PR2
 from .scene import (
     Descriptor,

@@ -1,0 +1,154 @@
+"""The procedure library: instantiated procedures shared by programs.
+
+Three kinds of entries, one JSON file each under a library directory:
+
+- ``actions/NAME.json``: a demonstrated manipulation: the landmarks (descriptors
+  of the objects it was demonstrated on, as perception measured them) and a
+  sparse sequence of end-effector poses, each relative to a landmark or to the
+  robot base, with the gripper state and the joint values seen at
+  demonstration time (the IK seed);
+- ``locations/NAME.json``: a base pose (x, y, yaw) for Navigate;
+- ``head_poses/NAME.json``: pan and tilt for LookAt.
+
+``check_library`` reports the parameters of a program that name entries the
+library does not have (``roboflow check --library DIR``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from roboflow.atomic import atomic_write_text
+from roboflow.lang import Op, Problem, Program
+
+Vec3 = tuple[float, float, float]
+Unit = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class _Entry(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Landmark(_Entry):
+    """What an object looked like when the action was demonstrated on it."""
+
+    name: str
+    shape: str
+    size: Vec3
+    color: tuple[Unit, Unit, Unit]
+    inside: bool = Field(False, description="it stood inside a container")
+
+
+class ActionPose(_Entry):
+    """One key pose of the end effector."""
+
+    frame: str = Field(description="'base', or the name of one of the action's landmarks")
+    position: Vec3
+    orientation: tuple[float, float, float, float] = Field(description="quaternion x, y, z, w")
+    gripper: Literal["open", "closed"]
+    seed: tuple[float, ...] = Field(description="the arm's 7 joint values when demonstrated")
+
+
+class Action(_Entry):
+    name: str
+    arm: Literal["r", "l"] = "r"
+    description: str = ""
+    landmarks: tuple[Landmark, ...] = ()
+    poses: tuple[ActionPose, ...]
+
+
+class Location(_Entry):
+    name: str
+    x: float
+    y: float
+    yaw: float = 0.0
+
+
+class HeadPose(_Entry):
+    name: str
+    pan: float
+    tilt: float
+
+
+KINDS: dict[str, type[_Entry]] = {
+    "actions": Action, "locations": Location, "head_poses": HeadPose,
+}
+
+
+class LibraryError(ValueError):
+    """A library entry that cannot be read: says which file and what is wrong."""
+
+
+@dataclass
+class Library:
+    """Actions, locations and head poses by name."""
+
+    actions: dict[str, Action] = field(default_factory=dict)
+    locations: dict[str, Location] = field(default_factory=dict)
+    head_poses: dict[str, HeadPose] = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, directory: Path) -> Library:
+        """Read every entry of a library directory (missing folders are empty)."""
+        lib = cls()
+        for kind, model in KINDS.items():
+            folder = directory / kind
+            if not folder.is_dir():
+                continue
+            for path in sorted(folder.glob("*.json")):
+                try:
+                    entry = model.model_validate(json.loads(path.read_text(encoding="utf-8")))
+                except (OSError, ValueError, ValidationError) as exc:
+                    raise LibraryError(f"{path}: {_first_error(exc)}") from None
+                if getattr(entry, "name", None) != path.stem:
+                    raise LibraryError(f"{path}: its name must be '{path.stem}', like the file")
+                getattr(lib, kind)[path.stem] = entry
+        return lib
+
+    def save(self, directory: Path, entry: Action | Location | HeadPose) -> Path:
+        """Write one entry atomically (keeping the previous file as NAME.json.bak)."""
+        kind = {Action: "actions", Location: "locations", HeadPose: "head_poses"}[type(entry)]
+        folder = directory / kind
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{entry.name}.json"
+        if path.exists():
+            atomic_write_text(path.with_suffix(".json.bak"), path.read_text(encoding="utf-8"))
+        atomic_write_text(path, json.dumps(entry.model_dump(mode="json"), indent=2) + "\n")
+        getattr(self, kind)[entry.name] = entry
+        return path
+
+
+def _first_error(exc: Exception) -> str:
+    if isinstance(exc, ValidationError):
+        err = exc.errors()[0]
+        return f"{'.'.join(str(x) for x in err['loc'])}: {err['msg']}"
+    return str(exc)
+
+
+def check_library(program: Program, library: Library, where: str) -> list[Problem]:
+    """E010 problems for actions, locations and head poses the library lacks."""
+    wanted = (("Manipulate", "action", library.actions, "action"),
+              ("Navigate", "location", library.locations, "location"),
+              ("LookAt", "pose", library.head_poses, "head pose"))
+    out = []
+    for g in program.graphs:
+        for nid, node in g.nodes:
+            if not isinstance(node, Op):
+                continue
+            for otype, param, entries, what in wanted:
+                value = node.operation.params.get(param)
+                if node.operation.type == otype and isinstance(value, str) \
+                        and value not in entries:
+                    known = ", ".join(sorted(entries)) or "none"
+                    out.append(Problem(
+                        "E010",
+                        f"node '{nid}' uses {what} '{value}', which the library {where} does "
+                        f"not have (it has: {known}): demonstrate it or pick another",
+                        graph=g.id, node=nid,
+                    ))
+    return out

@@ -1,0 +1,93 @@
+"""Recording demonstrated actions in the simulator (programming by demonstration).
+
+A demonstration starts by perceiving the scene: the detected objects are the
+candidate landmarks, described as perception measured them. Each time the
+demonstrator saves a pose, the tool frame is stored relative to the nearest
+landmark within ``LANDMARK_RADIUS`` (the pr2_pbd rule the paper builds on),
+otherwise relative to the robot base, with the gripper state and the arm's
+joint values as the IK seed. Only landmarks some pose is relative to are kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from roboflow.procedures.library import Action, ActionPose, Landmark
+
+from .kinematics import rot_to_quat
+from .manipulation import is_inside, move_arm
+from .perception import Detection, detect
+from .simulation import Simulation
+
+LANDMARK_RADIUS = 0.3  # m
+
+
+@dataclass
+class Recorder:
+    """Records one action's key poses on one arm."""
+
+    sim: Simulation
+    side: str = "r"
+    detections: list[Detection] = field(default_factory=list)
+    poses: list[tuple[str, ActionPose]] = field(default_factory=list)
+
+    def perceive(self) -> list[Detection]:
+        """Look with the head camera; what is seen becomes the candidate landmarks."""
+        self.detections = detect(self.sim)
+        return self.detections
+
+    def landmark_name(self, d: Detection) -> str:
+        return d.name.rstrip("0123456789") or d.name
+
+    def save_pose(self, gripper: str) -> ActionPose:
+        """Store the tool frame now, relative to the nearest landmark or the base."""
+        sim = self.sim
+        tool = sim.tool_pose(self.side)
+        nearest: tuple[float, Detection] | None = None
+        for d in self.detections:
+            dist = float(np.linalg.norm(tool.translation - np.array(d.position)))
+            if dist <= LANDMARK_RADIUS and (nearest is None or dist < nearest[0]):
+                nearest = (dist, d)
+        base = sim.base_transform()
+        if nearest is None:
+            frame_name, rel = "base", base.actInv(tool)
+        else:
+            d = nearest[1]
+            frame = pin.SE3(base.rotation, np.array(d.position))
+            frame_name, rel = self.landmark_name(d), frame.actInv(tool)
+        pose = ActionPose(
+            frame=frame_name,
+            position=tuple(float(v) for v in rel.translation),  # type: ignore[arg-type]
+            orientation=tuple(float(v) for v in rot_to_quat(rel.rotation)),  # type: ignore[arg-type]
+            gripper=gripper,  # type: ignore[arg-type]
+            seed=tuple(round(float(v), 5) for v in sim.robot.arm_angles(self.side)),
+        )
+        self.poses.append((nearest[1].name if nearest else "base", pose))
+        return pose
+
+    def move_to(self, target: pin.SE3, seed: np.ndarray | None = None) -> bool:
+        """Move the tool frame to a world pose (IK and a real motion): how a scripted
+        demonstrator guides the arm."""
+        local = self.sim.base_transform().actInv(target)
+        solution = self.sim.arms[self.side].ik(local, seed if seed is not None
+                                               else self.sim.robot.arm_angles(self.side))
+        return solution is not None and move_arm(self.sim, self.side, solution.q)
+
+    def action(self, name: str, description: str = "") -> Action:
+        """The recorded action, with the landmarks its poses refer to."""
+        used = []
+        for body_name, _ in self.poses:
+            d = next((d for d in self.detections if d.name == body_name), None)
+            if d is not None and d not in used:
+                used.append(d)
+        landmarks = tuple(
+            Landmark(name=self.landmark_name(d), shape=d.shape,
+                     size=tuple(round(v, 4) for v in d.size),  # type: ignore[arg-type]
+                     color=tuple(round(min(max(v, 0.0), 1.0), 4) for v in d.color),  # type: ignore[arg-type]
+                     inside=is_inside(d, self.detections))
+            for d in used)
+        return Action(name=name, arm=self.side, description=description,  # type: ignore[arg-type]
+                      landmarks=landmarks, poses=tuple(p for _, p in self.poses))

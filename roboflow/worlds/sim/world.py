@@ -1,0 +1,145 @@
+"""The sim world: the denotation of RoboFlow's operations on a simulated PR2.
+
+``SimWorld.perform`` is ``[[o]](σ, ns)``: it performs the operation in the
+simulator and answers the outcome. The configuration σ is the simulator's
+state, which the world holds (one physics client per world); the interpreter
+passes ``config`` through untouched.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from roboflow.lang import OpSite, WorldFault
+from roboflow.procedures.library import Library
+
+from . import manipulation, navigation
+from .perception import Detection, detect
+from .scene import Scene, load_scene
+from .simulation import Simulation
+
+
+class SimWorld:
+    """A world whose operations the simulated PR2 really performs."""
+
+    def __init__(self, scene: Scene | str, seed: int = 0, library: Library | None = None,
+                 *, gui: bool = False, perception_noise: float = 0.0) -> None:
+        self.scene = load_scene(scene) if isinstance(scene, str) else scene
+        self.seed = seed
+        self.library = library or Library()
+        self.sim = Simulation(self.scene, seed, gui=gui)
+        self.noise = perception_noise
+        self.last_detections: list[Detection] = []
+        self._wall_start = time.perf_counter()
+
+    def close(self) -> None:
+        self.sim.close()
+
+    def __enter__(self) -> SimWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- the denotation ---------------------------------------------------------------
+
+    def perform(self, site: OpSite, config: Any) -> tuple[Any, str]:
+        params = site.operation.params
+        kind = site.operation.type
+        if kind == "LookAt":
+            self.look_at(params)
+            return config, "success"
+        if kind == "Navigate":
+            return config, self.navigate(params)
+        if kind == "Manipulate":
+            return config, self.manipulate(params)
+        raise WorldFault(f"the simulated robot cannot perform {kind}")
+
+    def look_at(self, params: Any) -> None:
+        sim = self.sim
+        if "pose" in params:
+            pose = self.library.head_poses.get(params["pose"])
+            if pose is None:
+                raise WorldFault(f"the library has no head pose '{params['pose']}'")
+            pan, tilt = pose.pan, pose.tilt
+        elif "target" in params:
+            local = sim.base_transform().actInv(np.array(params["target"], dtype=float))
+            pan, tilt = sim.head.aim(local, sim.robot.torso_height)
+        else:
+            pan, tilt = float(params["pan"]), float(params["tilt"])
+        duration = sim.robot.command_head(pan, tilt)
+        sim.settle(duration + 0.2)
+
+    def navigate(self, params: Any) -> str:
+        if "location" in params:
+            loc = self.library.locations.get(params["location"])
+            if loc is None:
+                scene_loc = self.scene.locations.get(params["location"])
+                if scene_loc is None:
+                    raise WorldFault(f"neither the library nor the scene has a location "
+                                     f"'{params['location']}'")
+                x, y, yaw = scene_loc
+            else:
+                x, y, yaw = loc.x, loc.y, loc.yaw
+        else:
+            x, y, yaw = float(params["x"]), float(params["y"]), float(params.get("yaw") or 0.0)
+        self.tuck()
+        return "success" if navigation.navigate(self.sim, x, y, yaw) else "failed"
+
+    def manipulate(self, params: Any) -> str:
+        action = self.library.actions.get(params["action"])
+        if action is None:
+            raise WorldFault(f"the library has no action '{params['action']}'")
+        threshold = float(params.get("similarity", 0.8))
+        self.last_detections = detect(self.sim, noise=self.noise)
+        matched = manipulation.match(action.landmarks, self.last_detections, threshold)
+        if matched is None:
+            return "not_found"
+        plan = manipulation.plan(self.sim, action, matched)
+        if plan is None:
+            return "unreachable"
+        return "success" if manipulation.execute(self.sim, plan) else "failed"
+
+    def tuck(self) -> None:
+        """Fold both arms for driving (only those that are not folded already)."""
+        for side in "rl":
+            manipulation.tuck(self.sim, side)
+
+    # -- reports -----------------------------------------------------------------------
+
+    def final_fields(self) -> dict[str, Any]:
+        """What the sim world adds to the trace's final record."""
+        out: dict[str, Any] = {}
+        goal = self.sim.goal_reached()
+        if goal is not None:
+            out["goal"] = goal
+        out["sim_time"] = round(self.sim.time, 4)
+        out["wall_time"] = round(time.perf_counter() - self._wall_start, 3)
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """The robot's state for debuggers: base pose, head, hands, last detections."""
+        sim = self.sim
+        x, y, yaw = sim.robot.base_pose()
+        pan, tilt = sim.robot.head_angles()
+        return {
+            "base": {"x": round(x, 4), "y": round(y, 4), "yaw": round(yaw, 4)},
+            "head": {"pan": round(pan, 4), "tilt": round(tilt, 4)},
+            "holding": {s: (b.name if (b := sim.held(s)) else None) for s in "rl"},
+            "detections": [d.to_json() for d in self.last_detections],
+            "sim_time": round(sim.time, 4),
+        }
+
+
+def default_library_dir(program: Path) -> Path:
+    """Where a program's library lives: ``library/`` beside the program file."""
+    return program.resolve().parent / "library"
+
+
+def _angle(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
