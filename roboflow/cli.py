@@ -127,7 +127,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     library, where = _library(args, program_path)
     sim_world = _open_world(args, library)
     if sim_world is not None:
-        problems = check_library(checked.program, library, str(where))
+        problems = check_library(checked.program, sim_world.library, f"{where} (or the scene)")
         if problems:
             sim_world.close()
             _print_problems(problems, sys.stderr)

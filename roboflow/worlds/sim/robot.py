@@ -40,7 +40,6 @@ UNTUCK_VIA = {s: _via(s) for s in "rl"}
 GRIPPER_OPEN = 0.52
 GRIPPER_CLOSED = 0.0
 ARM_SPEED = 0.9  # rad/s, the fastest joint of a synchronized arm motion
-HEAD_SPEED = 2.0  # rad/s
 BASE_SPEED = 0.5  # m/s
 BASE_TURN_SPEED = 0.8  # rad/s
 
@@ -149,15 +148,16 @@ class PR2:
         self.drive(self.fingers[side], [opening] * len(_FINGERS), [1.5] * len(_FINGERS),
                    [10.0] * len(_FINGERS))
 
-    def command_head(self, pan: float, tilt: float) -> float:
+    def command_head(self, pan: float, tilt: float) -> tuple[float, float]:
+        """Turn the head towards (pan, tilt), clipped to its limits; returns the target."""
         lo_p, hi_p = self.limits["head_pan_joint"]
         lo_t, hi_t = self.limits["head_tilt_joint"]
         target = (min(max(pan, lo_p), hi_p), min(max(tilt, lo_t), hi_t))
-        current = self.positions(self.head)
-        delta = np.abs(np.asarray(target) - current)
-        duration = max(float(delta.max()) / HEAD_SPEED, 0.1)
-        self.drive(self.head, target, np.maximum(delta / duration, 0.05), [50.0, 50.0])
-        return duration
+        p.setJointMotorControlArray(
+            self.id, self.head, p.POSITION_CONTROL, targetPositions=list(target),
+            forces=[60.0, 60.0], positionGains=[0.1, 0.1], velocityGains=[1.0, 1.0],
+            physicsClientId=self.client)
+        return target
 
     def command_base(self, x: float, y: float, yaw: float, speed: float = BASE_SPEED) -> float:
         """Drive the base towards (x, y, yaw) along a straight line; returns the duration."""

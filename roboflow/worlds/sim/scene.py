@@ -67,8 +67,14 @@ class Wall(_Model):
     color: Color = (0.85, 0.85, 0.8)
 
 
+class Spot(_Model):
+    on: str
+    at: Vec2
+
+
 class ObjectSpec(_Model):
-    """Objects to place: one at ``at``, or ``count`` of them within ``region``."""
+    """Objects to place: one at ``at``, ``count`` of them within ``region``, or one at
+    a spot drawn from ``one_of``."""
 
     name: str
     shape: Shape
@@ -80,6 +86,7 @@ class ObjectSpec(_Model):
     at: Vec2 | None = None
     z: float | None = Field(None, description="height of the bottom when not on a table")
     region: Region | None = None
+    one_of: tuple[Spot, ...] = ()
     count: int | Count = 1
     yaw: float = 0.0
     jitter: Jitter = Jitter()
@@ -89,8 +96,8 @@ class ObjectSpec(_Model):
 
     @model_validator(mode="after")
     def _placed(self) -> ObjectSpec:
-        if (self.at is None) == (self.region is None):
-            raise ValueError(f"object '{self.name}': give exactly one of at or region")
+        if sum((self.at is not None, self.region is not None, bool(self.one_of))) != 1:
+            raise ValueError(f"object '{self.name}': give exactly one of at, region or one_of")
         return self
 
 
@@ -165,12 +172,20 @@ class Near(_Model):
     within: float = 0.3
 
 
+class Stacked(_Model):
+    """The matching objects stand one on another (within ``within`` m in x, y)."""
+
+    stacked: Descriptor
+    within: float = 0.04
+    min_count: int = 2
+
+
 class Held(_Model):
     held: Descriptor
     arm: Literal["r", "l", "any"] = "any"
 
 
-Predicate = Inside | InDrawer | DrawerClosed | Near | Held
+Predicate = Inside | InDrawer | DrawerClosed | Near | Held | Stacked
 
 
 class Goal(_Model):
@@ -262,8 +277,13 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
     for spec in scene.objects:
         count = spec.count if isinstance(spec.count, int) else \
             int(rng.integers(spec.count.min, spec.count.max + 1))
-        base_z = support_height(scene, spec.on, spec.z)
+        on = spec.on
+        if spec.one_of:
+            spot = spec.one_of[int(rng.integers(len(spec.one_of)))]
+            on = spot.on
+        base_z = support_height(scene, on, spec.z)
         taken: list[Vec2] = [(p.position[0], p.position[1]) for p in placed]
+        spots = _spots(rng, spec, count, taken)
         for i in range(count):
             j = spec.jitter
             size = tuple(float(s * (1 + rng.uniform(-j.size, j.size))) for s in spec.size)
@@ -272,9 +292,10 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
             yaw = float(spec.yaw + rng.uniform(-j.yaw, j.yaw))
             if spec.at is not None:
                 xy = spec.at
+            elif spec.one_of:
+                xy = spot.at
             else:
-                assert spec.region is not None
-                xy = _free_spot(rng, spec.region, taken, spec.min_spacing, spec.name)
+                xy = spots[i]
             taken.append(xy)
             single = count == 1 and isinstance(spec.count, int)
             name = spec.name if single else f"{spec.name}{i + 1}"
@@ -286,12 +307,25 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
     return placed
 
 
-def _free_spot(rng: np.random.Generator, region: Region, taken: Sequence[Vec2],
-               spacing: float, name: str) -> Vec2:
-    for _ in range(500):
-        x = float(rng.uniform(region.min[0], region.max[0]))
-        y = float(rng.uniform(region.min[1], region.max[1]))
-        if all(math.hypot(x - tx, y - ty) >= spacing for tx, ty in taken):
-            return (x, y)
-    raise SceneError(f"cannot place every '{name}' in its region {spacing} m apart: "
+def _spots(rng: np.random.Generator, spec: ObjectSpec, count: int,
+           taken: Sequence[Vec2]) -> list[Vec2]:
+    """``count`` points in the spec's region, ``min_spacing`` apart from each other and
+    from what is placed already (whole sets are drawn again until one fits)."""
+    if spec.region is None:
+        return []
+    region, spacing = spec.region, spec.min_spacing
+    for _ in range(200):
+        out: list[Vec2] = []
+        for _ in range(count):
+            for _ in range(50):
+                x = float(rng.uniform(region.min[0], region.max[0]))
+                y = float(rng.uniform(region.min[1], region.max[1]))
+                if all(math.hypot(x - tx, y - ty) >= spacing for tx, ty in [*taken, *out]):
+                    out.append((x, y))
+                    break
+            else:
+                break
+        if len(out) == count:
+            return out
+    raise SceneError(f"cannot place {count} '{spec.name}' in its region {spacing} m apart: "
                      f"make the region larger or the count smaller")

@@ -30,6 +30,7 @@ from .scene import (
     Near,
     Placed,
     Scene,
+    Stacked,
     resolve,
     support_height,
 )
@@ -248,6 +249,13 @@ class Simulation:
                 x, y, _ = self.robot.base_pose()
                 lx, ly, _ = self.scene.locations[pred.near]
                 if math.hypot(x - lx, y - ly) > pred.within:
+                    return False
+            elif isinstance(pred, Stacked):
+                objs = self._matching(pred.stacked)
+                if len(objs) < pred.min_count:
+                    return False
+                xy = np.array([self.position(o)[:2] for o in objs])
+                if np.max(np.linalg.norm(xy - xy.mean(axis=0), axis=1)) > pred.within:
                     return False
             elif isinstance(pred, Held):
                 sides = "rl" if pred.arm == "any" else pred.arm

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from roboflow.lang import OpSite, WorldFault
-from roboflow.procedures.library import Library
+from roboflow.procedures.library import Library, Location
 
 from . import manipulation, navigation
 from .perception import Detection, detect
@@ -32,6 +32,8 @@ class SimWorld:
         self.scene = load_scene(scene) if isinstance(scene, str) else scene
         self.seed = seed
         self.library = library or Library()
+        for name, (x, y, yaw) in self.scene.locations.items():  # the library's win
+            self.library.locations.setdefault(name, Location(name=name, x=x, y=y, yaw=yaw))
         self.sim = Simulation(self.scene, seed, gui=gui)
         self.noise = perception_noise
         self.last_detections: list[Detection] = []
@@ -72,20 +74,20 @@ class SimWorld:
             pan, tilt = sim.head.aim(local, sim.robot.torso_height)
         else:
             pan, tilt = float(params["pan"]), float(params["tilt"])
-        duration = sim.robot.command_head(pan, tilt)
-        sim.settle(duration + 0.2)
+        target = sim.robot.command_head(pan, tilt)
+
+        def arrived() -> bool:
+            return bool(np.max(np.abs(np.subtract(sim.robot.head_angles(), target))) < 0.01)
+
+        sim.run_until(arrived, 5.0)
 
     def navigate(self, params: Any) -> str:
         if "location" in params:
             loc = self.library.locations.get(params["location"])
             if loc is None:
-                scene_loc = self.scene.locations.get(params["location"])
-                if scene_loc is None:
-                    raise WorldFault(f"neither the library nor the scene has a location "
-                                     f"'{params['location']}'")
-                x, y, yaw = scene_loc
-            else:
-                x, y, yaw = loc.x, loc.y, loc.yaw
+                raise WorldFault(f"neither the library nor the scene has a location "
+                                 f"'{params['location']}'")
+            x, y, yaw = loc.x, loc.y, loc.yaw
         else:
             x, y, yaw = float(params["x"]), float(params["y"]), float(params.get("yaw") or 0.0)
         self.tuck()

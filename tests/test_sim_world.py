@@ -1,0 +1,267 @@
+"""The simulated PR2, for real: PyBullet scenes built to cause each outcome of each
+procedure, blocks_into_box on 0, 1, 3 and 5 blocks, determinism, perception
+against ground truth."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from conftest import PROGRAMS
+from roboflow.lang import Machine, Op, OpSite, TraceRecorder, parse, read_document
+from roboflow.procedures import REGISTRY
+from roboflow.procedures.library import Library
+from roboflow.worlds.sim.kinematics import ArmKinematics
+from roboflow.worlds.sim.perception import detect
+from roboflow.worlds.sim.scene import Scene, list_scenes, load_scene, resolve
+from roboflow.worlds.sim.world import SimWorld
+
+LIBRARY = Library.load(PROGRAMS / "library")
+BLOCKS = json.loads((Path(load_scene.__globals__["SCENES_DIR"]) / "blocks.json").read_text())
+
+
+def scene(base: dict[str, Any], **changes: Any) -> Scene:
+    data = json.loads(json.dumps(base))
+    for path, value in changes.items():
+        target = data
+        keys = path.split("__")
+        for k in keys[:-1]:
+            target = target[int(k)] if k.isdigit() else target[k]
+        target[keys[-1]] = value
+    return Scene.model_validate(data)
+
+
+def perform(world: SimWorld, text: str) -> str:
+    """The outcome of one Op (written in .rf syntax) performed by ``world``."""
+    op = parse(f"main {{ a -> {text} }}").graph("main").node("a")
+    assert isinstance(op, Op)
+    site = OpSite("main", "a", op.operation, REGISTRY[op.operation.type].outcomes, "main.a")
+    _, outcome = world.perform(site, None)
+    assert outcome in site.outcomes
+    return outcome
+
+
+MANIP = 'Op(Manipulate(action="block_into_box"), [s, f, f, f])'
+
+
+# -- scenes, kinematics, perception ---------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list_scenes())
+def test_every_shipped_scene_builds(name: str) -> None:
+    with SimWorld(name, seed=3) as world:
+        assert world.sim.time > 0
+        assert world.sim.goal_reached() in (True, False, None)
+
+
+def test_randomization_is_driven_by_the_seed() -> None:
+    varied = scene(BLOCKS, objects__0__count={"min": 0, "max": 5})
+    counts = {len(resolve(varied, s)) for s in range(12)}
+    assert len(counts) > 2 and counts <= set(range(6))
+    assert resolve(varied, 4) == resolve(varied, 4)
+
+
+def test_ik_round_trips_and_respects_limits() -> None:
+    arm = ArmKinematics("r", 0.2)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        theta = rng.uniform(arm.lower, arm.upper)
+        target = arm.fk(theta)
+        result = arm.ik(target, np.clip(theta + rng.normal(0, 0.2, 7), arm.lower, arm.upper))
+        assert result is not None
+        assert np.all(result.q >= arm.lower - 1e-9) and np.all(result.q <= arm.upper + 1e-9)
+        reached = arm.fk(result.q)
+        assert np.linalg.norm(reached.translation - target.translation) < 1e-3
+    far = pin.SE3(np.eye(3), np.array([2.0, 0.0, 1.0]))
+    assert arm.ik(far, restarts=2) is None
+
+
+def test_detections_agree_with_ground_truth() -> None:
+    """Against each body's axis-aligned bounding box: centre within 1.5 cm, each
+    extent within 20 %, colour within 0.25 of the body's (shading darkens it)."""
+    import pybullet as p
+
+    with SimWorld("blocks", seed=5, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        seen = {d.name: d for d in detect(world.sim)}
+        assert set(seen) == {"block1", "block2", "block3", "box"}
+        for name, d in seen.items():
+            body = world.sim.bodies[name]
+            lo, hi = (np.array(v) for v in p.getAABB(body.id, -1,
+                                                       physicsClientId=world.sim.client))
+            assert np.linalg.norm(np.array(d.position) - (lo + hi) / 2) < 0.015, name
+            assert np.allclose(d.size, hi - lo, rtol=0.2), name
+            assert np.all(np.abs(np.array(d.color) - body.color) < 0.25), name
+
+
+def test_only_what_is_in_view_is_detected() -> None:
+    with SimWorld("blocks", seed=5, library=LIBRARY) as world:
+        world.look_at({"pan": 2.5, "tilt": 0.3})
+        assert detect(world.sim) == []
+
+
+# -- LookAt ----------------------------------------------------------------------------
+
+
+def test_lookat_forms_move_the_head_and_always_succeed() -> None:
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        assert perform(world, "Op(LookAt(pan=0.5, tilt=0.3), [s])") == "success"
+        assert np.allclose(world.sim.robot.head_angles(), (0.5, 0.3), atol=0.02)
+        assert perform(world, 'Op(LookAt(pose="table"), [s])') == "success"
+        assert np.allclose(world.sim.robot.head_angles(), (0.0, 0.6), atol=0.02)
+        assert perform(world, "Op(LookAt(target=[0.63, -0.3, 0.77]), [s])") == "success"
+        cam = world.sim.camera_pose()
+        ray = cam.actInv(np.array([0.63, -0.3, 0.77]))
+        assert math.hypot(ray[0], ray[1]) / ray[2] < 0.03  # the point is at the centre
+
+
+# -- Manipulate --------------------------------------------------------------------------
+
+
+def test_manipulate_success_puts_a_block_into_the_box() -> None:
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        assert perform(world, MANIP) == "success"
+        inside = [b for b in world.sim.bodies.values()
+                  if b.role == "object" and world.sim.inside(b, world.sim.bodies["box"])]
+        assert len(inside) == 1
+
+
+def test_manipulate_not_found_when_no_block_is_in_view() -> None:
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        world.look_at({"pan": -2.0, "tilt": 0.6})
+        assert perform(world, MANIP) == "not_found"
+
+
+def test_similarity_threshold_decides_what_matches() -> None:
+    green = scene(BLOCKS, objects__0__color=[0.15, 0.75, 0.2])
+    with SimWorld(green, seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        assert perform(world, MANIP) == "not_found"
+        assert perform(world, 'Op(Manipulate(action="block_into_box", similarity=0.6), '
+                              '[s, f, f, f])') == "success"
+
+
+def test_manipulate_unreachable_when_the_block_is_too_far() -> None:
+    far = scene(BLOCKS, objects__0__region={"min": [0.95, 0.0], "max": [1.0, 0.2]},
+                objects__0__count=1)
+    with SimWorld(far, seed=1, library=LIBRARY) as world:
+        world.look_at({"target": [0.95, 0.1, 0.72]})
+        assert perform(world, MANIP) == "unreachable"
+
+
+def test_manipulate_failed_when_an_obstacle_blocks_the_arm() -> None:
+    post = scene(BLOCKS, obstacles=[{"name": "post", "size": [0.04, 0.3, 1.25],
+                                      "at": [0.56, -0.14]}])
+    with SimWorld(post, seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        assert perform(world, MANIP) == "failed"
+
+
+def test_manipulate_failed_when_the_grasp_slips() -> None:
+    slippery = scene(BLOCKS, faults={"grasp_slip": 1.0})
+    with SimWorld(slippery, seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        assert perform(world, MANIP) == "failed"
+        assert world.sim.held("r") is None
+
+
+# -- Navigate ----------------------------------------------------------------------------
+
+
+NAV = 'Op(Navigate(location="far_room"), [s, f])'
+
+
+def test_navigate_reaches_the_far_room() -> None:
+    with SimWorld("corridor", seed=0) as world:
+        assert perform(world, NAV) == "success"
+        assert world.sim.goal_reached() is True
+
+
+def test_navigate_fails_when_a_wall_closes_the_way() -> None:
+    closed = load_scene("corridor").model_dump()
+    closed["walls"] = [*closed["walls"], {"start": [1.0, -0.6], "end": [1.0, 0.6]},
+                       {"start": [1.0, 1.2], "end": [1.0, 2.4]}]
+    with SimWorld(Scene.model_validate(closed), seed=0) as world:
+        t0 = world.sim.time
+        assert perform(world, NAV) == "failed"
+        assert world.sim.time - t0 < 1.0  # no path: it does not even start
+
+
+def test_navigate_replans_around_an_unknown_blockage() -> None:
+    with SimWorld("corridor_blocked", seed=0) as world:
+        assert perform(world, NAV) == "success"
+        assert world.sim.robot.base_pose()[1] > 1.0 or world.sim.goal_reached()
+
+
+def test_navigate_fails_when_the_way_stays_blocked() -> None:
+    blocked = load_scene("corridor_blocked").model_dump()
+    crate = {"name": "crate2", "size": [0.5, 1.0, 0.6], "at": [1.0, 1.8], "known": False}
+    blocked["obstacles"] = [*blocked["obstacles"], crate]
+    with SimWorld(Scene.model_validate(blocked), seed=0) as world:
+        assert perform(world, NAV) == "failed"
+
+
+def test_objects_appear_during_the_run() -> None:
+    late = scene(BLOCKS, objects=[*BLOCKS["objects"], {
+        "name": "late", "shape": "box", "size": [0.05, 0.05, 0.05], "color": [0.85, 0.15, 0.1],
+        "on": "table", "at": [0.55, -0.02], "appear_at": 5.0}])
+    with SimWorld(late, seed=1, library=LIBRARY) as world:
+        assert "late" not in world.sim.bodies
+        world.sim.settle(5.0)
+        assert "late" in world.sim.bodies
+
+
+# -- whole programs ----------------------------------------------------------------------
+
+
+def run_blocks(count: int, seed: int) -> tuple[dict[str, Any], list[dict[str, Any]], Any]:
+    variant = scene(BLOCKS, objects__0__count=count)
+    program = read_document(PROGRAMS / "blocks_into_box.json").program
+    with SimWorld(variant, seed=seed, library=LIBRARY) as world:
+        rec = TraceRecorder()
+        result = Machine(program, REGISTRY, world, observers=[rec],
+                         final_fields=world.final_fields).run()
+        final = {name: tuple(np.round(world.sim.position(b), 6))
+                 for name, b in world.sim.bodies.items() if b.role == "object"}
+    return result.to_json(), rec.records()[:-1], final
+
+
+@pytest.mark.parametrize("count", [0, 1, 3, 5])
+def test_blocks_into_box_on_any_number_of_blocks(count: int) -> None:
+    result, trace, _ = run_blocks(count, seed=2)
+    assert result["result"] == "success" and result["goal"] is True
+    finds = [r["outcome"] for r in trace if r["node"] == "find"]
+    assert finds == ["success"] * count + ["not_found"]
+    assert result["sim_time"] > 0 and result["wall_time"] > 0
+
+
+def test_same_scene_and_seed_same_run() -> None:
+    a = run_blocks(2, seed=7)
+    b = run_blocks(2, seed=7)
+    assert a[1] == b[1] and a[2] == b[2]
+    assert {k: v for k, v in a[0].items() if k != "wall_time"} == \
+        {k: v for k, v in b[0].items() if k != "wall_time"}
+
+
+def test_same_run_across_processes() -> None:
+    def trace() -> list[dict[str, Any]]:
+        out = subprocess.run(
+            [sys.executable, "-m", "roboflow.cli", "run", str(PROGRAMS / "blocks_into_box.json"),
+             "--world", "sim", "--scene", "blocks", "--seed", "11", "--trace", "-"],
+            capture_output=True, text=True, timeout=300, check=True)
+        lines = [json.loads(line) for line in out.stdout.splitlines()]
+        lines[-1].pop("wall_time")
+        return lines
+
+    first = trace()
+    assert first[-1]["result"] == "success" and first[-1]["goal"] is True
+    assert trace() == first
