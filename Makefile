@@ -39,6 +39,7 @@ lint: setup
 ## bench: the benchmarks under bench/
 bench: setup
 	$(PY) bench/interpreter.py
+	$(PY) bench/sim.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -63,6 +63,16 @@ def _limit(minimum: int, what: str):  # type: ignore[no-untyped-def]
     return parse
 
 
+def _probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number from 0 to 1, not {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be from 0 to 1, not {value}")
+    return value
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     checked = check_file(Path(args.program), REGISTRY)
     if args.library is not None:
@@ -98,8 +108,9 @@ def _library(args: argparse.Namespace, program: Path) -> tuple[Library, Path]:
 def _open_world(args: argparse.Namespace, library: Library) -> Any:
     """The world of ``--world``; the sim world is imported only when asked for."""
     if args.world == "dry":
-        if args.scene is not None or args.seed is not None or args.gui:
-            raise UsageError("--scene, --seed and --gui are for --world sim")
+        if args.scene is not None or args.seed is not None or args.gui \
+                or args.grasp_slip is not None:
+            raise UsageError("--scene, --seed, --gui and --grasp-slip are for --world sim")
         return None
     if args.outcomes is not None:
         raise UsageError("--outcomes is for --world dry")
@@ -113,7 +124,7 @@ def _open_world(args: argparse.Namespace, library: Library) -> Any:
         scene = load_scene(args.scene)
     except SceneError as exc:
         raise UsageError(f"--scene {exc}") from None
-    return SimWorld(scene, args.seed or 0, library, gui=args.gui)
+    return SimWorld(scene, args.seed or 0, library, gui=args.gui, grasp_slip=args.grasp_slip)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -265,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sim world: the procedure library (default: library/ beside PROGRAM)")
     p.add_argument("--gui", action="store_true",
                    help="sim world: show the PyBullet window (needs a display)")
+    p.add_argument("--grasp-slip", type=_probability, metavar="P",
+                   help="sim world: fault injection, the probability that a grasp slips "
+                        "(overrides the scene's)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(

@@ -18,3 +18,13 @@ def test_interpreter_benchmark_runs() -> None:
     for row in ("untraced interpreter", "traced (JSON Lines", "py_trees", "parse 1000-node",
                 "validate 1000-node"):
         assert row in out.stdout
+
+
+def test_sim_benchmark_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "sim.py"), "--seeds", "1", "--ik", "20"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )
+    for row in ("real-time factor", "wall / bare stepSimulation", "perception pass",
+                "IK seeded"):
+        assert row in out.stdout

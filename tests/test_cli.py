@@ -170,3 +170,46 @@ def test_help_describes_every_option(roboflow_cmd: list[str]) -> None:
 def test_schema_prints_json_schema(roboflow_cmd: list[str]) -> None:
     out = rf(roboflow_cmd, "schema")
     assert out.returncode == 0 and json.loads(out.stdout)["title"] == "RoboFlow program"
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--world", "sim"], "needs --scene"),
+        (["--world", "sim", "--scene", "moon"], "no scene named 'moon'"),
+        (["--world", "sim", "--scene", "blocks", "--outcomes", "x.json"], "for --world dry"),
+        (["--world", "dry", "--scene", "blocks"], "for --world sim"),
+        (["--world", "sim", "--scene", "blocks", "--grasp-slip", "2"], "from 0 to 1"),
+        (["--world", "sim", "--scene", "blocks", "--library", "/no/such"], "no such directory"),
+    ],
+)
+def test_sim_run_bad_input_exits_2(roboflow_cmd: list[str], args: list[str],
+                                   fragment: str) -> None:
+    out = rf(roboflow_cmd, "run", str(FIG), *args)
+    assert out.returncode == 2 and fragment in out.stderr and "Traceback" not in out.stderr
+
+
+def test_sim_run_refuses_procedures_the_library_lacks(
+    roboflow_cmd: list[str], tmp_path: Path
+) -> None:
+    path = write(tmp_path, "p.rf", 'main { a -> Op(Manipulate(action="juggle"), [s, f, f, f]) '
+                                   "s -> Success f -> Failure }")
+    out = rf(roboflow_cmd, "run", path, "--world", "sim", "--scene", "blocks",
+             "--library", str(PROGRAMS / "library"))
+    assert out.returncode == 2 and "action 'juggle'" in out.stderr
+
+
+def test_check_library_reports_unknown_entries(roboflow_cmd: list[str], tmp_path: Path) -> None:
+    path = write(tmp_path, "p.rf", 'main { a -> Op(Navigate(location="mars"), [b, f]) '
+                                   'b -> Op(LookAt(pose="table"), [s]) s -> Success f -> Failure }')
+    out = rf(roboflow_cmd, "check", path, "--json", "--library", str(PROGRAMS / "library"))
+    assert out.returncode == 2
+    [p] = json.loads(out.stdout)["problems"]
+    assert (p["code"], p["node"]) == ("E010", "a") and "location 'mars'" in p["message"]
+    assert rf(roboflow_cmd, "check", str(FIG), "--library",
+              str(PROGRAMS / "library")).returncode == 0
+
+
+def test_scenes_lists_the_shipped_scenes(roboflow_cmd: list[str]) -> None:
+    out = rf(roboflow_cmd, "scenes")
+    assert out.returncode == 0 and out.stdout.startswith("blocks ")

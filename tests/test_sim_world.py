@@ -265,3 +265,20 @@ def test_same_run_across_processes() -> None:
     first = trace()
     assert first[-1]["result"] == "success" and first[-1]["goal"] is True
     assert trace() == first
+
+
+def test_objects_appear_before_a_given_operation() -> None:
+    late = scene(BLOCKS, objects__0__count=1, objects=[*BLOCKS["objects"][:0], {
+        "name": "late", "shape": "box", "size": [0.05, 0.05, 0.05], "color": [0.85, 0.15, 0.1],
+        "on": "table", "at": [0.55, 0.05], "appear_at_op": 2}])
+    with SimWorld(late, seed=1, library=LIBRARY) as world:
+        assert perform(world, "Op(LookAt(pose=\"table\"), [s])") == "success"
+        assert "late" not in world.sim.bodies
+        assert perform(world, MANIP) == "success"  # the 2nd operation: the block came first
+        assert world.sim.inside(world.sim.bodies["late"], world.sim.bodies["box"])
+
+
+def test_grasp_slip_is_also_a_run_option() -> None:
+    with SimWorld("blocks", seed=1, library=LIBRARY, grasp_slip=1.0) as world:
+        world.look_at({"pose": "table"})
+        assert perform(world, MANIP) == "failed"

@@ -92,6 +92,8 @@ class ObjectSpec(_Model):
     jitter: Jitter = Jitter()
     kind: str = Field("object", description="a free-form category, e.g. 'paper_cup'")
     appear_at: float | None = Field(None, ge=0, description="inserted at this sim time (s)")
+    appear_at_op: int | None = Field(
+        None, ge=1, description="inserted just before the world performs its N-th operation")
     min_spacing: float = 0.09
 
     @model_validator(mode="after")
@@ -256,6 +258,7 @@ class Placed(_Model):
     yaw: float
     kind: str
     appear_at: float | None = None
+    appear_at_op: int | None = None
 
 
 def support_height(scene: Scene, on: str | None, z: float | None) -> float:
@@ -302,7 +305,7 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
             placed.append(Placed(
                 name=name, shape=spec.shape, size=size, color=color,  # type: ignore[arg-type]
                 mass=spec.mass, position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
-                kind=spec.kind, appear_at=spec.appear_at,
+                kind=spec.kind, appear_at=spec.appear_at, appear_at_op=spec.appear_at_op,
             ))
     return placed
 

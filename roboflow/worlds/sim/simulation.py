@@ -72,10 +72,13 @@ class Simulation:
             self._add(bodies.obstacle(c, o))
         for k in scene.containers:
             self._add(bodies.container(c, k, support_height(scene, k.on, None)))
-        self.pending: list[Placed] = []
+        self.pending: list[Placed] = []  # inserted when their time comes
+        self.pending_ops: list[Placed] = []  # inserted before the N-th operation
         for obj in resolve(scene, seed):
             if obj.appear_at:
                 self.pending.append(obj)
+            elif obj.appear_at_op:
+                self.pending_ops.append(obj)
             else:
                 self._add(bodies.movable(c, obj))
         self.pending.sort(key=lambda o: o.appear_at or 0.0)
@@ -122,6 +125,12 @@ class Simulation:
         for side, g in list(self.grasps.items()):
             if g.slips_at is not None and now >= g.slips_at:
                 self.release(side)
+
+    def before_operation(self, n: int) -> None:
+        """Insert the objects due before the world's ``n``-th operation."""
+        for obj in [o for o in self.pending_ops if (o.appear_at_op or 0) <= n]:
+            self.pending_ops.remove(obj)
+            self._add(bodies.movable(self.client, obj))
 
     def settle(self, seconds: float = 0.25) -> None:
         self.step(max(1, round(seconds / TIME_STEP)))

@@ -20,7 +20,7 @@ from roboflow.procedures.library import Library, Location
 
 from . import manipulation, navigation
 from .perception import Detection, detect
-from .scene import Scene, load_scene
+from .scene import Faults, Scene, load_scene
 from .simulation import Simulation
 
 
@@ -28,8 +28,12 @@ class SimWorld:
     """A world whose operations the simulated PR2 really performs."""
 
     def __init__(self, scene: Scene | str, seed: int = 0, library: Library | None = None,
-                 *, gui: bool = False, perception_noise: float = 0.0) -> None:
+                 *, gui: bool = False, perception_noise: float = 0.0,
+                 grasp_slip: float | None = None) -> None:
+        """``grasp_slip`` overrides the scene's fault injection (a run option)."""
         self.scene = load_scene(scene) if isinstance(scene, str) else scene
+        if grasp_slip is not None:
+            self.scene = self.scene.model_copy(update={"faults": Faults(grasp_slip=grasp_slip)})
         self.seed = seed
         self.library = library or Library()
         for name, (x, y, yaw) in self.scene.locations.items():  # the library's win
@@ -38,6 +42,7 @@ class SimWorld:
         self.noise = perception_noise
         self.last_detections: list[Detection] = []
         self._wall_start = time.perf_counter()
+        self.operations = 0
 
     def close(self) -> None:
         self.sim.close()
@@ -53,6 +58,8 @@ class SimWorld:
     def perform(self, site: OpSite, config: Any) -> tuple[Any, str]:
         params = site.operation.params
         kind = site.operation.type
+        self.operations += 1
+        self.sim.before_operation(self.operations)
         if kind == "LookAt":
             self.look_at(params)
             return config, "success"

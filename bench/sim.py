@@ -1,0 +1,122 @@
+"""Benchmark of the simulated PR2, measured in one run against a baseline.
+
+- Real-time factor (simulated seconds per wall second) of blocks_into_box on the
+  `blocks` scene, headless. Goal >= 20x.
+- That run's wall time divided by the wall time of bare stepSimulation for the
+  same number of physics steps in the same scene, measured in the same run (how
+  close we are to the physics limit). Goal <= 1.2.
+- One perception pass (render 320x240 + detection). Goal < 30 ms.
+- IK median and 95th percentile, seeded as demonstrations seed it and unseeded.
+
+Run with `make bench` or `.venv/bin/python bench/sim.py [--seeds 1 2 3]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import pybullet as p  # noqa: I001
+
+from roboflow.lang import Machine, read_document
+from roboflow.procedures import REGISTRY
+from roboflow.procedures.library import Library
+from roboflow.worlds.sim import quiet_stdout  # noqa: F401  (before pybullet)
+from roboflow.worlds.sim.kinematics import ArmKinematics
+from roboflow.worlds.sim.perception import detect, render
+from roboflow.worlds.sim.world import SimWorld
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def program_run(seed: int, library: Library) -> tuple[float, float, int, bool]:
+    """(wall seconds, sim seconds, physics steps, goal) of blocks_into_box."""
+    program = read_document(ROOT / "programs" / "blocks_into_box.json").program
+    t0 = time.perf_counter()
+    with SimWorld("blocks", seed=seed, library=library) as world:
+        result = Machine(program, REGISTRY, world, final_fields=world.final_fields).run()
+        steps = world.sim.steps
+    wall = time.perf_counter() - t0
+    return wall, float(result.extra["sim_time"]), steps, bool(result.extra.get("goal"))
+
+
+def bare_stepping(seed: int, steps: int) -> float:
+    """Wall seconds of scene construction plus `steps` bare stepSimulation calls."""
+    t0 = time.perf_counter()
+    with SimWorld("blocks", seed=seed) as world:
+        client = world.sim.client
+        for _ in range(steps - world.sim.steps):
+            p.stepSimulation(physicsClientId=client)
+    return time.perf_counter() - t0
+
+
+def perception_ms(repeats: int) -> list[float]:
+    with SimWorld("blocks", seed=1) as world:
+        world.look_at({"pan": 0.0, "tilt": 0.6})
+        out = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            detect(world.sim, render(world.sim))
+            out.append((time.perf_counter() - t0) * 1e3)
+    return out
+
+
+def ik_ms(n: int, seeded: bool) -> list[float]:
+    arm = ArmKinematics("r", 0.2)
+    rng = np.random.default_rng(0)
+    out = []
+    for _ in range(n):
+        theta = rng.uniform(arm.lower, arm.upper)
+        target = arm.fk(theta)
+        seed = np.clip(theta + rng.normal(0, 0.2, 7), arm.lower, arm.upper) if seeded else None
+        t0 = time.perf_counter()
+        arm.ik(target, seed)
+        out.append((time.perf_counter() - t0) * 1e3)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    parser.add_argument("--ik", type=int, default=500, help="IK problems")
+    args = parser.parse_args()
+    library = Library.load(ROOT / "programs" / "library")
+
+    rtfs, ratios = [], []
+    for seed in args.seeds:
+        wall, sim_time, steps, goal = program_run(seed, library)
+        bare = bare_stepping(seed, steps)
+        rtfs.append(sim_time / wall)
+        ratios.append(wall / bare)
+        print(f"seed {seed}: {sim_time:.1f} s simulated in {wall:.2f} s wall "
+              f"({steps} physics steps; bare stepping {bare:.2f} s), goal {goal}")
+    percep = perception_ms(20)
+    seeded, unseeded = ik_ms(args.ik, True), ik_ms(args.ik // 5, False)
+
+    def pct(xs: list[float], q: float) -> float:
+        return float(np.percentile(xs, q))
+
+    rows: list[tuple[str, str, str, bool | None]] = [
+        ("real-time factor (median)", f"{statistics.median(rtfs):.1f}x", ">= 20x",
+         statistics.median(rtfs) >= 20),
+        ("wall / bare stepSimulation (median)", f"{statistics.median(ratios):.2f}", "<= 1.2",
+         statistics.median(ratios) <= 1.2),
+        ("perception pass 320x240 (median)", f"{statistics.median(percep):.1f} ms", "< 30 ms",
+         statistics.median(percep) < 30),
+        ("IK seeded: median / p95", f"{pct(seeded, 50):.3f} / {pct(seeded, 95):.3f} ms",
+         "median < 1 ms", pct(seeded, 50) < 1),
+        ("IK unseeded: median / p95", f"{pct(unseeded, 50):.3f} / {pct(unseeded, 95):.3f} ms",
+         "", None),
+    ]
+    width = max(len(r[0]) for r in rows)
+    print(f"{'measure'.ljust(width)}  {'figure':>22}  goal")
+    for name, figure, goal, ok in rows:
+        mark = "" if ok is None else ("  ok" if ok else "  MISSED")
+        print(f"{name.ljust(width)}  {figure:>22}  {goal}{mark}")
+
+
+if __name__ == "__main__":
+    main()
