@@ -19,11 +19,13 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## demo: run the sample program headlessly in the dry world and print its trace
+## demo: run the sample program headlessly, in the dry world and on the simulated PR2
 demo: setup
-	$(VENV)/bin/roboflow check programs/blocks_into_box.json
+	$(VENV)/bin/roboflow check programs/blocks_into_box.json --library programs/library
 	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world dry \
 	  --outcomes programs/outcomes/three_blocks.json --trace -
+	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world sim --scene blocks \
+	  --seed 1 --trace -
 
 ## test: every test
 test: setup
