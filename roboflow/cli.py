@@ -210,6 +210,30 @@ def cmd_fmt(args: argparse.Namespace) -> int:
     return EXIT_SUCCESS
 
 
+def cmd_serve(args: argparse.Namespace) -> int:
+    import os
+
+    import uvicorn
+
+    from roboflow.server import Settings, create_app, is_loopback
+
+    token = os.environ.get("ROBOFLOW_TOKEN") or None
+    if not is_loopback(args.host) and not token:
+        raise UsageError(f"--host {args.host} lets other machines in: set ROBOFLOW_TOKEN to a "
+                         f"secret first (every request must then carry it), or use 127.0.0.1")
+    programs = Path(args.programs)
+    if not programs.is_dir():
+        raise UsageError(f"--programs {args.programs}: no such directory")
+    editor = Path(args.editor) if args.editor else \
+        Path(__file__).resolve().parent.parent / "web" / "dist"
+    settings = Settings(programs=programs.resolve(),
+                        library=Path(args.library).resolve() if args.library else None,
+                        token=token, cors_origins=tuple(args.cors or ()), editor=editor)
+    print(f"roboflow: serving {programs} on http://{args.host}:{args.port}/", file=sys.stderr)
+    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="warning")
+    return EXIT_SUCCESS
+
+
 def cmd_scenes(args: argparse.Namespace) -> int:
     from roboflow.worlds.sim.scene import list_scenes, load_scene
 
@@ -292,6 +316,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", choices=["rf", "json"],
                    help="with OUT -, the format to print (default: the other one)")
     p.set_defaults(func=cmd_fmt)
+
+    p = sub.add_parser(
+        "serve", help="start the server (API and editor)",
+        description="Serve the editor and the HTTP/WebSocket API. Binds to 127.0.0.1; any "
+                    "other address needs the environment variable ROBOFLOW_TOKEN, which every "
+                    "request must then carry (Authorization: Bearer TOKEN).",
+    )
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--programs", default="programs", metavar="DIR",
+                   help="the program store (default ./programs)")
+    p.add_argument("--library", metavar="DIR",
+                   help="the procedure library (default: library/ in the program store)")
+    p.add_argument("--cors", action="append", metavar="ORIGIN",
+                   help="allow cross-origin requests from ORIGIN (repeatable; off by default)")
+    p.add_argument("--editor", metavar="DIR",
+                   help="the built editor to serve at / (default: web/dist)")
+    p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("scenes", help="list the scenes shipped with the simulator",
                        description="List the simulator's scenes with their descriptions.")

@@ -62,9 +62,21 @@ def _matrices(sim: Simulation) -> tuple[list[float], list[float]]:
     return list(view), list(proj)
 
 
-def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT) -> Frame:
-    """The head camera's image, depth (metres) and segmentation mask."""
-    view, proj = _matrices(sim)
+def overview_matrices(sim: Simulation, width: int, height: int) -> tuple[list[float], list[float]]:
+    """A third-person view: from behind and above the robot's left shoulder."""
+    base = sim.base_transform()
+    eye = base.act(np.array([-0.9, 2.2, 2.3]))
+    target = base.act(np.array([0.6, 0.0, 0.5]))
+    view = p.computeViewMatrix(eye.tolist(), target.tolist(), [0, 0, 1])
+    proj = p.computeProjectionMatrixFOV(50.0, width / height, 0.1, 20.0)
+    return list(view), list(proj)
+
+
+def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
+           overview: bool = False) -> Frame:
+    """The head camera's image, depth (metres) and segmentation mask (or, with
+    ``overview``, the third-person view's)."""
+    view, proj = overview_matrices(sim, width, height) if overview else _matrices(sim)
     _, _, rgba, depth_buf, seg = p.getCameraImage(
         width, height, view, proj, renderer=p.ER_TINY_RENDERER,
         physicsClientId=sim.client)

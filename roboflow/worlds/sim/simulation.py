@@ -37,6 +37,7 @@ from .scene import (
 
 TIME_STEP = 1.0 / 120.0
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
+PROGRESS_EVERY = 60  # physics steps between progress reports (0.5 s simulated)
 
 
 @dataclass
@@ -61,6 +62,8 @@ class Simulation:
         p.setPhysicsEngineParameter(numSolverIterations=10, deterministicOverlappingPairs=1,
                                     physicsClientId=c)
         self.steps = 0
+        self.on_progress: Callable[[float], None] | None = None
+        """Called with the simulated time about twice a simulated second (debuggers)."""
         self.bodies: dict[str, Body] = {}
         for i, w in enumerate(scene.walls):
             self._add(bodies.wall(c, w, i))
@@ -116,10 +119,13 @@ class Simulation:
         """Advance the physics by ``n`` steps, inserting due objects and slipping
         grasps whose time has come."""
         c = self.client
+        before = self.steps
         for _ in range(n):
             p.stepSimulation(physicsClientId=c)
-            self.steps += 1
+        self.steps += n
         now = self.time
+        if self.on_progress and self.steps // PROGRESS_EVERY != before // PROGRESS_EVERY:
+            self.on_progress(round(now, 4))
         while self.pending and (self.pending[0].appear_at or 0.0) <= now:
             self._add(bodies.movable(c, self.pending.pop(0)))
         for side, g in list(self.grasps.items()):

@@ -19,7 +19,8 @@ from roboflow.lang import OpSite, WorldFault
 from roboflow.procedures.library import Library, Location
 
 from . import manipulation, navigation
-from .perception import Detection, detect
+from .perception import Detection, detect, render
+from .png import encode_png
 from .scene import Faults, Scene, load_scene
 from .simulation import Simulation
 
@@ -120,6 +121,13 @@ class SimWorld:
             manipulation.tuck(self.sim, side)
 
     # -- reports -----------------------------------------------------------------------
+
+    def camera_png(self, view: str = "head", width: int = 320, height: int = 240) -> bytes:
+        """The head camera (``head``) or a third-person view (``overview``) as PNG."""
+        if view not in ("head", "overview"):
+            raise ValueError(f"no view '{view}': use head or overview")
+        frame = render(self.sim, width, height, overview=view == "overview")
+        return encode_png(frame.rgb)
 
     def final_fields(self) -> dict[str, Any]:
         """What the sim world adds to the trace's final record."""

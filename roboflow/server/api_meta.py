@@ -1,0 +1,135 @@
+"""Routes that hold no state: the operation registry, validation, conversion between
+the file format and ``.rf`` text, the scenes, and a health check."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, Request
+from pydantic import BaseModel, Field, model_validator
+
+from roboflow.lang import (
+    CALL_OUTCOMES,
+    Document,
+    ProgramError,
+    dump_document,
+    load_document,
+    parse,
+    print_program,
+)
+from roboflow.procedures import REGISTRY
+
+from .api_programs import ProblemModel, problems_of, store_of
+from .errors import ApiError
+
+router = APIRouter(prefix="/api", tags=["language"])
+
+
+class OperationOut(BaseModel):
+    name: str
+    outcomes: list[str]
+    description: str
+    params_schema: dict[str, Any]
+
+
+class RegistryOut(BaseModel):
+    operations: list[OperationOut]
+    call_outcomes: list[str]
+    library: dict[str, list[str]]
+    programs: list[str]
+
+
+class SourceIn(BaseModel):
+    """A program as a file document (``program``) or as ``.rf`` text (``rf``)."""
+
+    program: dict[str, Any] | None = None
+    rf: str | None = Field(None, max_length=1_000_000)
+    name: str = ""
+
+    @model_validator(mode="after")
+    def _one(self) -> SourceIn:
+        if (self.program is None) == (self.rf is None):
+            raise ValueError("give exactly one of program (a file document) or rf (text)")
+        return self
+
+
+class ValidateOut(BaseModel):
+    valid: bool
+    problems: list[ProblemModel]
+
+
+class ConvertOut(BaseModel):
+    program: dict[str, Any]
+    rf: str
+
+
+class SceneOut(BaseModel):
+    name: str
+    description: str
+    locations: list[str]
+
+
+def _document(src: SourceIn) -> Document:
+    try:
+        if src.rf is not None:
+            return Document(parse(src.rf), name=src.name)
+        return load_document(src.program)
+    except ProgramError as exc:
+        raise ApiError(422, "the program cannot be read: fix the problems listed", code="E000",
+                       problems=[p.to_json() for p in exc.problems]) from None
+
+
+@router.get("/health", summary="Is the server up")
+def health() -> dict[str, str]:
+    return {"status": "ok"}
+
+
+@router.get("/registry", response_model=RegistryOut, summary="Operation types and the palette")
+def registry(request: Request) -> RegistryOut:
+    from .api_library import load_library
+
+    library = load_library(request)
+    return RegistryOut(
+        operations=[OperationOut(name=t.name, outcomes=list(t.outcomes),
+                                 description=t.description, params_schema=t.params_schema())
+                    for t in REGISTRY.values()],
+        call_outcomes=list(CALL_OUTCOMES),
+        library={"actions": sorted(library.actions), "locations": sorted(library.locations),
+                 "head_poses": sorted(library.head_poses)},
+        programs=store_of(request).names(),
+    )
+
+
+@router.post("/validate", response_model=ValidateOut, summary="Every problem of a program")
+def validate_program(src: SourceIn, request: Request) -> ValidateOut:
+    """Calls to saved programs are linked in; malformed input comes back as E000."""
+    if src.rf is not None:
+        try:
+            data = dump_document(Document(parse(src.rf), name=src.name))
+        except ProgramError as exc:
+            problems = [p.to_json() for p in exc.problems]
+            return ValidateOut(valid=False, problems=problems)  # type: ignore[arg-type]
+    else:
+        data = src.program or {}
+    problems = problems_of(store_of(request), data)
+    return ValidateOut(valid=not any(p["severity"] == "error" for p in problems),
+                       problems=problems)  # type: ignore[arg-type]
+
+
+@router.post("/convert", response_model=ConvertOut, summary="File document <-> .rf text")
+def convert(src: SourceIn) -> ConvertOut:
+    """Either way, both forms come back (layout and metadata exist only in the file)."""
+    doc = _document(src)
+    return ConvertOut(program=dump_document(doc), rf=print_program(doc.program))
+
+
+@router.get("/scenes", response_model=list[SceneOut], summary="The simulator's scenes")
+def scenes() -> list[SceneOut]:
+    from roboflow.worlds.sim.scene import list_scenes, load_scene
+
+    out = []
+    for name in list_scenes():
+        s = load_scene(name)
+        out.append(SceneOut(name=name, description=s.description, locations=sorted(s.locations)))
+    return out
+
