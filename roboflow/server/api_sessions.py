@@ -351,12 +351,23 @@ async def events(websocket: WebSocket, sid: str) -> None:
     await websocket.accept()
     watcher = Watcher(asyncio.get_running_loop(), asyncio.Event())
     entry.watchers.append(watcher)
+    gone = asyncio.Event()
+
+    async def listen() -> None:  # notice a client that leaves while nothing happens
+        while (await websocket.receive())["type"] != "websocket.disconnect":
+            pass
+        gone.set()
+        watcher.wake.set()
+
+    reader = asyncio.create_task(listen())
     try:
         state = await manager.query(entry, entry.session.state)
         await websocket.send_json({"type": "state", "data": state})
         while True:
             await watcher.wake.wait()
             watcher.wake.clear()
+            if gone.is_set():
+                return
             batch = list(watcher.events)
             watcher.events.clear()
             steps: list[dict[str, Any]] = []
@@ -378,5 +389,6 @@ async def events(websocket: WebSocket, sid: str) -> None:
     except (WebSocketDisconnect, RuntimeError):
         pass
     finally:
+        reader.cancel()
         if watcher in entry.watchers:
             entry.watchers.remove(watcher)

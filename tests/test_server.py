@@ -1,0 +1,394 @@
+"""The server through its HTTP API: programs and history, library, validation,
+debugging sessions (dry and sim), events, errors, limits and the token."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from conftest import PROGRAMS
+from roboflow.lang import dump_document, parse
+from roboflow.lang.fileformat import Document
+from roboflow.server import Settings, create_app
+
+CALLS = """
+main { go -> Call(sub, ok, ko) ok -> Success ko -> Failure }
+sub {
+  look -> Op(LookAt(pose="table"), [nav])
+  nav  -> Op(Navigate(location="start"), [yes, no])
+  yes  -> Success
+  no   -> Failure
+}
+"""
+
+
+def doc(text: str, name: str = "") -> dict[str, Any]:
+    return dump_document(Document(parse(text), name=name))
+
+
+@pytest.fixture
+def programs(tmp_path: Path) -> Path:
+    root = tmp_path / "programs"
+    shutil.copytree(PROGRAMS, root)
+    return root
+
+
+@pytest.fixture
+def client(programs: Path) -> Iterator[TestClient]:
+    with TestClient(create_app(Settings(programs=programs, max_body=200_000))) as c:
+        yield c
+
+
+def problem(response: Any, status: int) -> dict[str, Any]:
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"].startswith("application/problem+json")
+    body = response.json()
+    assert body["status"] == status and body["detail"]
+    return dict(body)
+
+
+# -- programs -------------------------------------------------------------------------
+
+
+def test_list_and_read_programs(client: TestClient) -> None:
+    assert [p["name"] for p in client.get("/api/programs").json()] == ["blocks_into_box"]
+    r = client.get("/api/programs/blocks_into_box")
+    assert r.status_code == 200 and r.headers["ETag"] == r.json()["etag"]
+    assert r.json()["valid"] is True and r.json()["program"]["graphs"][0]["id"] == "main"
+    assert client.get("/api/programs/blocks_into_box/rf").text.startswith("main {")
+    problem(client.get("/api/programs/nothing"), 404)
+
+
+def test_save_keeps_every_version_and_checks_etags(client: TestClient) -> None:
+    first = client.put("/api/programs/calls", json=doc(CALLS))
+    assert first.status_code == 201 and first.json()["valid"] is True
+    etag = first.headers["ETag"]
+    changed = doc(CALLS.replace('pose="table"', "pan=0.1, tilt=0.2"))
+    second = client.put("/api/programs/calls", json=changed, headers={"If-Match": etag})
+    assert second.status_code == 200 and second.json()["version"] == 2
+    stale = client.put("/api/programs/calls", json=doc(CALLS), headers={"If-Match": etag})
+    assert "changed by someone else" in problem(stale, 412)["detail"]
+    assert client.get("/api/programs/calls").json()["etag"] == second.json()["etag"]
+    versions = client.get("/api/programs/calls/versions").json()
+    assert [v["version"] for v in versions] == [1, 2] and versions[-1]["current"]
+    old = client.get("/api/programs/calls/versions/1").json()
+    assert old["program"]["graphs"] == first.json()["program"]["graphs"]
+    restored = client.post("/api/programs/calls/versions/1/restore")
+    assert restored.json()["version"] == 3
+    assert restored.json()["program"]["graphs"] == first.json()["program"]["graphs"]
+    problem(client.put("/api/programs/calls", json=doc(CALLS),
+                       headers={"If-None-Match": "*"}), 409)
+
+
+def test_drafts_with_problems_are_saved_and_report_them(client: TestClient) -> None:
+    r = client.put("/api/programs/draft", json=doc("main { a -> Op(Navigate(location=\"x\"), "
+                                                   "[b]) b -> Success }"))
+    assert r.status_code == 201 and r.json()["valid"] is False
+    assert [p["code"] for p in r.json()["problems"]] == ["E006"]
+    assert client.get("/api/programs/draft").status_code == 200
+
+
+def test_malformed_programs_are_refused_with_e000(client: TestClient) -> None:
+    body = problem(client.put("/api/programs/bad", json={"graphs": [{"id": "1x"}]}), 422)
+    assert body["code"] == "E000" and body["problems"][0]["code"] == "E000"
+    problem(client.put("/api/programs/bad", content=b"{not json",
+                       headers={"content-type": "application/json"}), 422)
+    assert client.get("/api/programs/bad").status_code == 404
+
+
+def test_delete_keeps_the_last_version_in_history(client: TestClient, programs: Path) -> None:
+    client.put("/api/programs/calls", json=doc(CALLS))
+    assert client.delete("/api/programs/calls").status_code == 204
+    problem(client.get("/api/programs/calls"), 404)
+    assert (programs / ".history" / "calls" / "1.json").is_file()
+
+
+@pytest.mark.parametrize("name", ["..", ".hidden", "a" * 65, "1abc", "a-b", "%2e%2e%2fetc"])
+def test_bad_names_are_refused(client: TestClient, name: str) -> None:
+    r = client.put(f"/api/programs/{name}", json=doc(CALLS))
+    assert r.status_code in (400, 404, 405), r.text
+    assert r.headers["content-type"].startswith("application/problem+json")
+
+
+def test_traversal_never_leaves_the_store(client: TestClient, programs: Path) -> None:
+    r = client.get("/api/programs/..%2F..%2Fetc%2Fpasswd")
+    assert r.status_code in (400, 404)
+    assert not (programs.parent / "etc").exists()
+
+
+def test_oversize_bodies_get_413(client: TestClient) -> None:
+    big = {"graphs": [], "metadata": {"pad": "x" * 300_000}}
+    problem(client.put("/api/programs/big", json=big), 413)
+
+
+def test_concurrent_saves_keep_every_version(client: TestClient) -> None:
+    client.put("/api/programs/busy", json=doc(CALLS))
+    errors: list[int] = []
+
+    def save(i: int) -> None:
+        body = doc(CALLS)
+        body["metadata"] = {"writer": i}
+        r = client.put("/api/programs/busy", json=body)
+        if r.status_code != 200:
+            errors.append(r.status_code)
+
+    threads = [threading.Thread(target=save, args=(i,)) for i in range(16)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    versions = client.get("/api/programs/busy/versions").json()
+    assert len(versions) == 17
+    writers = {client.get(f"/api/programs/busy/versions/{v['version']}").json()["program"]
+               ["metadata"].get("writer") for v in versions}
+    assert writers == {None, *range(16)}
+
+
+# -- language routes and library ------------------------------------------------------
+
+
+def test_registry_validate_convert_and_scenes(client: TestClient) -> None:
+    reg = client.get("/api/registry").json()
+    ops = {o["name"]: o for o in reg["operations"]}
+    assert ops["Manipulate"]["outcomes"] == ["success", "not_found", "unreachable", "failed"]
+    assert "similarity" in ops["Manipulate"]["params_schema"]["properties"]
+    assert reg["library"]["actions"] == ["block_into_box"]
+    v = client.post("/api/validate", json={"rf": "main { s -> Success }"}).json()
+    assert v["valid"] is False and v["problems"][0]["code"] == "E005"
+    v = client.post("/api/validate", json={"rf": "main {"}).json()
+    assert v["problems"][0]["code"] == "E000"
+    conv = client.post("/api/convert", json={"rf": CALLS}).json()
+    assert conv["program"]["graphs"][1]["id"] == "sub"
+    back = client.post("/api/convert", json={"program": conv["program"]}).json()
+    assert parse(back["rf"]) == parse(CALLS)
+    problem(client.post("/api/convert", json={"rf": CALLS, "program": {}}), 422)
+    assert "blocks" in {s["name"] for s in client.get("/api/scenes").json()}
+
+
+def test_library_read_and_write(client: TestClient, programs: Path) -> None:
+    lib = client.get("/api/library").json()
+    assert "block_into_box" in lib["actions"] and "table" in lib["head_poses"]
+    r = client.put("/api/library/locations/door", json={"x": 1.0, "y": 2.0, "yaw": 0.5})
+    assert r.status_code == 200 and r.json()["name"] == "door"
+    assert (programs / "library" / "locations" / "door.json").is_file()
+    assert client.get("/api/library/locations/door").json()["y"] == 2.0
+    problem(client.put("/api/library/head_poses/up", json={"pan": "left"}), 422)
+    problem(client.get("/api/library/actions/nope"), 404)
+    problem(client.get("/api/library/gadgets"), 422)
+
+
+# -- dry sessions -------------------------------------------------------------------------
+
+
+def start(client: TestClient, **body: Any) -> dict[str, Any]:
+    body.setdefault("world", {"kind": "dry"})
+    r = client.post("/api/sessions", json=body)
+    assert r.status_code == 201, r.text
+    return dict(r.json())
+
+
+def test_stepping_a_dry_session(client: TestClient) -> None:
+    client.put("/api/programs/calls", json=doc(CALLS))
+    s = start(client, program="calls")
+    sid = s["id"]
+    assert (s["state"]["graph"], s["state"]["node"], s["state"]["steps"]) == ("main", "go", 0)
+    st = client.post(f"/api/sessions/{sid}/step").json()["state"]
+    assert (st["graph"], st["node"]) == ("sub", "look")
+    assert [f["graph"] for f in st["stack"]] == ["sub", "main"]
+    assert st["stack"][0] == {"graph": "sub", "on_success": "ok", "on_failure": "ko"}
+    st = client.post(f"/api/sessions/{sid}/step_out").json()["state"]
+    assert (st["graph"], st["node"], st["steps"]) == ("main", "ok", 4)
+    st = client.post(f"/api/sessions/{sid}/step").json()["state"]
+    assert st["result"] == {"result": "success", "steps": 5}
+    problem(client.post(f"/api/sessions/{sid}/step"), 409)
+    st = client.post(f"/api/sessions/{sid}/restart").json()["state"]
+    assert st["steps"] == 0
+    st = client.post(f"/api/sessions/{sid}/step_over").json()["state"]
+    assert (st["graph"], st["node"], st["steps"]) == ("main", "ok", 4)
+
+
+def test_breakpoints_forced_outcomes_and_rewind(client: TestClient) -> None:
+    client.put("/api/programs/calls", json=doc(CALLS))
+    sid = start(client, program="calls", breakpoints=[{"graph": "sub", "node": "nav"}])["id"]
+    client.post(f"/api/sessions/{sid}/continue")
+    st = wait_idle(client, sid)
+    assert (st["graph"], st["node"], st["steps"]) == ("sub", "nav", 2)
+    r = client.post(f"/api/sessions/{sid}/force",
+                    json={"graph": "sub", "node": "nav", "outcome": "failed"})
+    assert r.json()["state"]["forced"] == [{"graph": "sub", "node": "nav", "outcome": "failed"}]
+    problem(client.post(f"/api/sessions/{sid}/force",
+                        json={"graph": "sub", "node": "nav", "outcome": "exploded"}), 409)
+    before = client.get(f"/api/sessions/{sid}").json()["state"]
+    client.post(f"/api/sessions/{sid}/continue")
+    st = wait_idle(client, sid)
+    assert st["result"]["result"] == "failure"
+    trace = client.get(f"/api/sessions/{sid}/trace").json()["records"]
+    assert trace[2]["outcome"] == "failed" and trace[2]["forced"] is True
+    st = client.post(f"/api/sessions/{sid}/rewind", json={"step": 2}).json()["state"]
+    assert {k: v for k, v in st.items() if k != "forced"} == \
+        {k: v for k, v in before.items() if k != "forced"}
+    again = client.get(f"/api/sessions/{sid}/trace").json()["records"]
+    assert [strip(r) for r in again] == [strip(r) for r in trace[:2]]
+    problem(client.post(f"/api/sessions/{sid}/rewind", json={"step": 99}), 409)
+    client.delete(f"/api/sessions/{sid}/breakpoints/sub/nav")
+    client.post(f"/api/sessions/{sid}/continue")
+    assert wait_idle(client, sid)["result"]["result"] == "success"
+
+
+def strip(record: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in record.items() if k not in ("wall_time",)}
+
+
+def wait_idle(client: TestClient, sid: str, timeout: float = 60) -> dict[str, Any]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        st = client.get(f"/api/sessions/{sid}").json()["state"]
+        if not st["running"]:
+            return dict(st)
+        time.sleep(0.02)
+    raise AssertionError("the session did not stop")
+
+
+def test_pause_interrupts_a_long_continue(client: TestClient) -> None:
+    sid = start(client, program="blocks_into_box", max_steps=1_000_000)["id"]
+    r = client.post(f"/api/sessions/{sid}/continue")
+    assert r.status_code == 202
+    time.sleep(0.2)
+    assert client.get("/api/programs").status_code == 200  # other requests go on meanwhile
+    st = client.post(f"/api/sessions/{sid}/pause").json()["state"]
+    assert not st["running"] and st["result"] is None and 0 < st["steps"] < 1_000_000
+
+
+def test_trace_paging_filtering_and_download(client: TestClient) -> None:
+    sid = start(client, program="blocks_into_box",
+                world={"kind": "dry", "outcomes": {"main.find": ["success", "not_found"]}})["id"]
+    client.post(f"/api/sessions/{sid}/continue")
+    wait_idle(client, sid)
+    page = client.get(f"/api/sessions/{sid}/trace?offset=1&limit=2").json()
+    assert page["total"] == 5 and [r["step"] for r in page["records"]] == [2, 3]
+    finds = client.get(f"/api/sessions/{sid}/trace?node=find").json()["records"]
+    assert [r["outcome"] for r in finds] == ["success", "not_found"]
+    assert client.get(f"/api/sessions/{sid}/trace?rule=success").json()["total"] == 1
+    lines = client.get(f"/api/sessions/{sid}/trace.jsonl").text.splitlines()
+    first = json.loads(lines[0])
+    assert list(first)[:6] == ["step", "graph", "node", "rule", "outcome", "depth"]
+    assert "wall_time" in first
+    assert json.loads(lines[-1]) == {"result": "success", "steps": 5}
+
+
+def test_session_errors(client: TestClient) -> None:
+    problem(client.get("/api/sessions/nope"), 404)
+    problem(client.post("/api/sessions/nope/step"), 404)
+    body = problem(client.post("/api/sessions", json={
+        "inline": doc("main { s -> Success }"), "world": {"kind": "dry"}}), 422)
+    assert body["problems"][0]["code"] == "E005"
+    problem(client.post("/api/sessions", json={"program": "blocks_into_box", "world": {
+        "kind": "dry", "outcomes": {"main.find": ["exploded"]}}}), 422)
+    problem(client.post("/api/sessions", json={"program": "zzz", "world": {"kind": "dry"}}), 404)
+    problem(client.post("/api/sessions", json={"world": {"kind": "moon"}}), 422)
+    sid = start(client, program="blocks_into_box")["id"]
+    problem(client.get(f"/api/sessions/{sid}/camera/head.png"), 409)
+    problem(client.put(f"/api/sessions/{sid}/breakpoints/main/nowhere"), 409)
+    assert client.delete(f"/api/sessions/{sid}").status_code == 204
+    problem(client.get(f"/api/sessions/{sid}"), 404)
+
+
+def test_session_limit(programs: Path) -> None:
+    with TestClient(create_app(Settings(programs=programs, max_sessions=2))) as c:
+        start(c, program="blocks_into_box")
+        start(c, program="blocks_into_box")
+        problem(c.post("/api/sessions", json={"program": "blocks_into_box",
+                                             "world": {"kind": "dry"}}), 429)
+
+
+def test_two_clients_watch_one_session(client: TestClient) -> None:
+    sid = start(client, program="blocks_into_box")["id"]
+    with client.websocket_connect(f"/api/sessions/{sid}/events") as a, \
+            client.websocket_connect(f"/api/sessions/{sid}/events") as b:
+        assert a.receive_json()["type"] == "state" and b.receive_json()["type"] == "state"
+        client.post(f"/api/sessions/{sid}/step")
+        for ws in (a, b):
+            kinds = []
+            while "steps" not in kinds:
+                msg = ws.receive_json()
+                kinds.append(msg["type"])
+                if msg["type"] == "steps":
+                    assert msg["records"][0]["node"] == "look"
+
+
+# -- sim sessions ---------------------------------------------------------------------------
+
+
+def test_sim_session_steps_rewinds_exactly_and_shows_the_camera(client: TestClient) -> None:
+    s = start(client, program="blocks_into_box", world={"kind": "sim", "scene": "blocks",
+                                                        "seed": 2})
+    sid = s["id"]
+    after_look = client.post(f"/api/sessions/{sid}/step").json()["state"]
+    png = client.get(f"/api/sessions/{sid}/camera/head.png")
+    assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
+    assert client.get(f"/api/sessions/{sid}/camera/overview.png?width=200&height=150"
+                      ).status_code == 200
+    after_find = client.post(f"/api/sessions/{sid}/step").json()["state"]
+    assert after_find["world"]["sim_time"] > after_look["world"]["sim_time"]
+    trace = client.get(f"/api/sessions/{sid}/trace").json()["records"]
+    rewound = client.post(f"/api/sessions/{sid}/rewind", json={"step": 1}).json()["state"]
+    assert rewound == after_look
+    again = client.post(f"/api/sessions/{sid}/step").json()["state"]
+    assert again == after_find
+    assert [strip(r) for r in client.get(f"/api/sessions/{sid}/trace").json()["records"]] == \
+        [strip(r) for r in trace]
+
+
+def test_a_crashed_simulator_leaves_other_sessions_working(client: TestClient) -> None:
+    world = {"kind": "sim", "scene": "blocks", "seed": 1}
+    doomed = start(client, program="blocks_into_box", world=world)["id"]
+    other = start(client, program="blocks_into_box", world=world)["id"]
+    entry = client.app.state.sessions.get(doomed)  # type: ignore[attr-defined]
+    os.kill(entry.session.pid, signal.SIGKILL)
+    r = client.post(f"/api/sessions/{doomed}/step")
+    assert "ended unexpectedly" in problem(r, 409)["detail"]
+    assert client.post(f"/api/sessions/{other}/step").json()["state"]["steps"] == 1
+    assert client.get("/api/health").status_code == 200
+
+
+# -- security -------------------------------------------------------------------------------
+
+
+def test_token_is_checked_on_http_and_websocket(programs: Path) -> None:
+    with TestClient(create_app(Settings(programs=programs, token="s3cret"))) as c:
+        problem(c.get("/api/programs"), 401)
+        assert c.get("/api/programs", headers={"Authorization": "Bearer s3cret"}).status_code == 200
+        problem(c.get("/api/programs", headers={"Authorization": "Bearer wrong"}), 401)
+        assert c.get("/api/programs?token=s3cret").status_code == 200
+        with pytest.raises(Exception):  # noqa: B017 - the socket is refused before accept
+            with c.websocket_connect("/api/sessions/x/events") as ws:
+                ws.receive_json()
+
+
+def test_cors_is_off_unless_configured(client: TestClient, programs: Path) -> None:
+    r = client.get("/api/health", headers={"Origin": "http://evil.example"})
+    assert "access-control-allow-origin" not in r.headers
+    with TestClient(create_app(Settings(programs=programs, cors_origins=("http://ok.example",)))
+                    ) as c:
+        r = c.get("/api/health", headers={"Origin": "http://ok.example"})
+        assert r.headers["access-control-allow-origin"] == "http://ok.example"
+
+
+def test_every_route_is_in_the_openapi_document(client: TestClient) -> None:
+    paths = client.get("/openapi.json").json()["paths"]
+    for path in ("/api/programs", "/api/programs/{name}", "/api/validate", "/api/registry",
+                 "/api/library/{kind}/{name}", "/api/convert", "/api/sessions",
+                 "/api/sessions/{sid}/step", "/api/sessions/{sid}/rewind",
+                 "/api/sessions/{sid}/trace", "/api/sessions/{sid}/camera/{view}.png"):
+        assert path in paths
