@@ -371,9 +371,12 @@ def test_token_is_checked_on_http_and_websocket(programs: Path) -> None:
         assert c.get("/api/programs", headers={"Authorization": "Bearer s3cret"}).status_code == 200
         problem(c.get("/api/programs", headers={"Authorization": "Bearer wrong"}), 401)
         assert c.get("/api/programs?token=s3cret").status_code == 200
-        with pytest.raises(Exception):  # noqa: B017 - the socket is refused before accept
-            with c.websocket_connect("/api/sessions/x/events") as ws:
-                ws.receive_json()
+        from starlette.websockets import WebSocketDisconnect
+
+        with pytest.raises(WebSocketDisconnect) as refused, \
+                c.websocket_connect("/api/sessions/x/events") as ws:
+            ws.receive_json()
+        assert refused.value.code == 4401
 
 
 def test_cors_is_off_unless_configured(client: TestClient, programs: Path) -> None:
