@@ -19,13 +19,12 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## demo: run the sample program headlessly, in the dry world and on the simulated PR2
+## demo: check the sample programs, run one headlessly on the simulated PR2, then
+## serve them on http://127.0.0.1:8000 (the default scene: blocks)
 demo: setup
 	$(VENV)/bin/roboflow check programs/blocks_into_box.json --library programs/library
-	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world dry \
-	  --outcomes programs/outcomes/three_blocks.json --trace -
-	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world sim --scene blocks \
-	  --seed 1 --trace -
+	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world sim --scene blocks --seed 1
+	$(VENV)/bin/roboflow serve --host 127.0.0.1 --port 8000 --programs programs --scene blocks
 
 ## test: every test
 test: setup
@@ -42,6 +41,7 @@ lint: setup
 bench: setup
 	$(PY) bench/interpreter.py
 	$(PY) bench/sim.py
+	$(PY) bench/server.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -228,7 +228,15 @@ def cmd_serve(args: argparse.Namespace) -> int:
         Path(__file__).resolve().parent.parent / "web" / "dist"
     settings = Settings(programs=programs.resolve(),
                         library=Path(args.library).resolve() if args.library else None,
-                        token=token, cors_origins=tuple(args.cors or ()), editor=editor)
+                        token=token, cors_origins=tuple(args.cors or ()), editor=editor,
+                        max_sessions=args.max_sessions, idle_timeout=args.idle_timeout,
+                        scene=args.scene)
+    from roboflow.worlds.sim.scene import SceneError, load_scene
+
+    try:
+        load_scene(args.scene)
+    except SceneError as exc:
+        raise UsageError(f"--scene {exc}") from None
     print(f"roboflow: serving {programs} on http://{args.host}:{args.port}/", file=sys.stderr)
     uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="warning")
     return EXIT_SUCCESS
@@ -333,6 +341,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="allow cross-origin requests from ORIGIN (repeatable; off by default)")
     p.add_argument("--editor", metavar="DIR",
                    help="the built editor to serve at / (default: web/dist)")
+    p.add_argument("--scene", default="blocks", metavar="SCENE",
+                   help="the scene of sim sessions that name none (default blocks)")
+    p.add_argument("--max-sessions", type=_limit(1, "--max-sessions"), default=32, metavar="N",
+                   help="the most debugging sessions open at once (default 32)")
+    p.add_argument("--idle-timeout", type=float, default=1800.0, metavar="S",
+                   help="close a session after S seconds without a request (default 1800)")
     p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("scenes", help="list the scenes shipped with the simulator",

@@ -28,3 +28,16 @@ def test_sim_benchmark_runs() -> None:
     for row in ("real-time factor", "wall / bare stepSimulation", "perception pass",
                 "IK seeded"):
         assert row in out.stdout
+
+
+def test_server_benchmark_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "server.py"), "--steps", "20", "--clients", "3",
+         "--client-steps", "5", "--frames", "2"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )
+    for row in ("dry step over HTTP p50", "concurrent sessions", "sim session creation",
+                "camera frame"):
+        assert row in out.stdout
+    [errors] = [line for line in out.stdout.splitlines() if line.startswith("errors ")]
+    assert errors.endswith("ok")

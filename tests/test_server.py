@@ -350,6 +350,17 @@ def test_sim_session_steps_rewinds_exactly_and_shows_the_camera(client: TestClie
         [strip(r) for r in trace]
 
 
+def test_sim_sessions_default_to_the_servers_scene(client: TestClient) -> None:
+    scenes = client.get("/api/scenes").json()
+    assert [s["name"] for s in scenes if s["default"]] == ["blocks"]
+    s = start(client, program="blocks_into_box", world={"kind": "sim"})
+    assert s["state"]["world"]["base"] == {"x": 0.0, "y": 0.0, "yaw": 0.0}
+    problem(client.post("/api/sessions", json={"program": "blocks_into_box", "world": {
+        "kind": "sim", "scene": "../../etc/passwd"}}), 422)
+    problem(client.post("/api/sessions", json={"program": "blocks_into_box", "world": {
+        "kind": "sim", "scene": "moon"}}), 422)
+
+
 def test_a_crashed_simulator_leaves_other_sessions_working(client: TestClient) -> None:
     world = {"kind": "sim", "scene": "blocks", "seed": 1}
     doomed = start(client, program="blocks_into_box", world=world)["id"]

@@ -67,6 +67,7 @@ class SceneOut(BaseModel):
     name: str
     description: str
     locations: list[str]
+    default: bool
 
 
 def _document(src: SourceIn) -> Document:
@@ -124,12 +125,14 @@ def convert(src: SourceIn) -> ConvertOut:
 
 
 @router.get("/scenes", response_model=list[SceneOut], summary="The simulator's scenes")
-def scenes() -> list[SceneOut]:
+def scenes(request: Request) -> list[SceneOut]:
     from roboflow.worlds.sim.scene import list_scenes, load_scene
 
+    default = request.app.state.settings.scene
     out = []
     for name in list_scenes():
         s = load_scene(name)
-        out.append(SceneOut(name=name, description=s.description, locations=sorted(s.locations)))
+        out.append(SceneOut(name=name, description=s.description, locations=sorted(s.locations),
+                            default=name == default))
     return out
 

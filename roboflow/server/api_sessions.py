@@ -45,7 +45,8 @@ class DryWorldIn(BaseModel):
 
 class SimWorldIn(BaseModel):
     kind: Literal["sim"]
-    scene: str = Field(max_length=200)
+    scene: str | None = Field(None, max_length=200,
+                              description="A shipped scene; the server's default if left out")
     seed: int = 0
     grasp_slip: float | None = Field(None, ge=0, le=1)
 
@@ -145,12 +146,13 @@ async def create_session(body: SessionIn, request: Request) -> SessionOut:
         from roboflow.procedures.library import Location
         from roboflow.worlds.sim.scene import SceneError, load_scene
 
+        scene_name = world.scene or settings.scene
+        if "/" in scene_name or scene_name.endswith(".json"):
+            raise ApiError(422, "scene: name one of the shipped scenes (see /api/scenes)")
         try:
-            scene = load_scene(world.scene)
+            scene = load_scene(scene_name)
         except SceneError as exc:
             raise ApiError(422, str(exc)) from None
-        if "/" in world.scene or world.scene.endswith(".json"):
-            raise ApiError(422, "scene: name one of the shipped scenes (see /api/scenes)")
         library = load_library(request)
         for n, (x, y, yaw) in scene.locations.items():  # scenes add their own places
             library.locations.setdefault(n, Location(name=n, x=x, y=y, yaw=yaw))
@@ -158,7 +160,7 @@ async def create_session(body: SessionIn, request: Request) -> SessionOut:
         if missing:
             raise ApiError(422, "the program uses procedures the library lacks",
                            problems=[p.to_json() for p in missing])
-        spec = SimSpec(print_program(program), world.scene, world.seed,
+        spec = SimSpec(print_program(program), scene_name, world.seed,
                        str(settings.library_dir), body.max_steps, body.max_depth,
                        world.grasp_slip)
 

@@ -29,6 +29,7 @@ class Settings:
     max_steps: int = 1_000_000  # the most steps a session may ask for
     sim_call_timeout: float = 600.0  # s a simulator process may take to answer
     editor: Path | None = field(default=None)  # the built editor (web/dist)
+    scene: str = "blocks"  # the scene of sim sessions that name none
 
     @property
     def library_dir(self) -> Path:
