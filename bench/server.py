@@ -153,8 +153,8 @@ def main() -> None:
         return float(np.percentile(xs, q))
 
     rows: list[tuple[str, str, str, bool | None]] = [
-        ("GET /api/health p50 / p99 (baseline)", f"{pct(health, 50):.2f} / {pct(health, 99):.2f} ms",
-         "", None),
+        ("GET /api/health p50 / p99 (baseline)",
+         f"{pct(health, 50):.2f} / {pct(health, 99):.2f} ms", "", None),
         ("dry step over HTTP p50", f"{pct(steps, 50):.2f} ms", "< 2 ms", pct(steps, 50) < 2),
         ("dry step over HTTP p99", f"{pct(steps, 99):.2f} ms", "< 10 ms", pct(steps, 99) < 10),
         ("step p50 / health p50", f"{pct(steps, 50) / pct(health, 50):.2f}", "", None),

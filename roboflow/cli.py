@@ -196,7 +196,11 @@ def cmd_fmt(args: argparse.Namespace) -> int:
         suffix = Path(args.output).suffix
         if suffix not in (".rf", ".json"):
             raise UsageError(f"{args.output}: the output must end in .rf or .json")
-    text = format_document(doc, suffix)
+    try:
+        text = format_document(doc, suffix)
+    except ProgramError as exc:
+        _print_problems(exc.problems, sys.stderr)
+        return EXIT_INVALID
     if suffix == ".rf" and (doc.layout or doc.metadata):
         print("roboflow: note: .rf text keeps the graphs only; layout and metadata are "
               "not written", file=sys.stderr)

@@ -133,3 +133,22 @@ def test_deeply_nested_json_is_e000_not_a_crash() -> None:
         parse_document("[" * 100_000 + "]" * 100_000, ".json")
     with pytest.raises(ProgramError, match="nested too deeply"):
         parse("main { a -> Op(LookAt(pan=" + "[" * 100_000 + "]" * 100_000 + "), [a]) }")
+
+
+def test_unconnected_outputs_are_e007_and_have_no_rf_text() -> None:
+    data = {"graphs": [{"id": "main", "nodes": [
+        {"id": "a", "type": "Op", "operation": {"type": "Navigate", "params": {"x": 1, "y": 2}},
+         "next": ["s", None]},
+        {"id": "c", "type": "Call", "graph": "main", "success": None, "failure": "s"},
+        {"id": "s", "type": "Success"}]}]}
+    doc = load_document(data)
+    from roboflow.lang import print_program, validate
+
+    problems = validate(doc.program, REGISTRY)
+    unconnected = [p for p in problems if p.code == "E007"]
+    assert {p.node for p in unconnected} == {"a", "c"}
+    assert "output 'failed' of node 'a' is not connected" in unconnected[0].message
+    with pytest.raises(ProgramError):
+        print_program(doc.program)
+    assert "[s, ?]" in print_program(doc.program, draft=True)
+    assert load_document(dump_document(doc)) == doc

@@ -36,15 +36,16 @@ class OpNodeFile(_Strict):
     id: Ident
     type: Literal["Op"]
     operation: OperationFile
-    next: list[Ident] = Field(description="One successor node id per outcome, in order.")
+    next: list[Ident | None] = Field(
+        description="One successor node id per outcome, in order; null: not connected yet.")
 
 
 class CallNodeFile(_Strict):
     id: Ident
     type: Literal["Call"]
     graph: Ident = Field(description="The called graph, or another program's name.")
-    success: Ident = Field(description="Where to go when the callee reaches Success.")
-    failure: Ident = Field(description="Where to go when the callee reaches Failure.")
+    success: Ident | None = Field(description="Where to go when the callee reaches Success.")
+    failure: Ident | None = Field(description="Where to go when the callee reaches Failure.")
 
 
 class SuccessNodeFile(_Strict):

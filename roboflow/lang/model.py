@@ -5,6 +5,9 @@
     N ::= Op(O, nids) | Call(gid, nid_s, nid_f) | Success | Failure
     O ::= Manipulate(params) | Navigate(params) | LookAt(params)
 
+An output that is not connected yet (a draft in the editor) has ``None`` as
+its successor; it is reported as E007 and cannot be written in ``.rf`` text.
+
 Graphs and programs are *lists*, as in the spec: duplicate ids are
 representable so that the validator can report them (E001, E002) instead of a
 parser silently dropping one. The entry of a graph is its first node and the
@@ -48,11 +51,11 @@ class Op:
     """``Op(O, nids)``: run ``operation``, continue at the successor of its outcome."""
 
     operation: Operation
-    successors: tuple[str, ...]
+    successors: tuple[str | None, ...]
 
     kind: ClassVar[str] = "Op"
 
-    def targets(self) -> tuple[str, ...]:
+    def targets(self) -> tuple[str | None, ...]:
         return self.successors
 
 
@@ -61,12 +64,12 @@ class Call:
     """``Call(gid, nid_s, nid_f)``: run graph ``graph`` as a procedure."""
 
     graph: str
-    on_success: str
-    on_failure: str
+    on_success: str | None
+    on_failure: str | None
 
     kind: ClassVar[str] = "Call"
 
-    def targets(self) -> tuple[str, ...]:
+    def targets(self) -> tuple[str | None, ...]:
         return (self.on_success, self.on_failure)
 
 
@@ -76,7 +79,7 @@ class Success:
 
     kind: ClassVar[str] = "Success"
 
-    def targets(self) -> tuple[str, ...]:
+    def targets(self) -> tuple[str | None, ...]:
         return ()
 
 
@@ -86,7 +89,7 @@ class Failure:
 
     kind: ClassVar[str] = "Failure"
 
-    def targets(self) -> tuple[str, ...]:
+    def targets(self) -> tuple[str | None, ...]:
         return ()
 
 

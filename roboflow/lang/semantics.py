@@ -135,11 +135,13 @@ class Machine:
                     kinds.append(_OP)
                     outcomes = registry[node.operation.type].outcomes
                     site = OpSite(g.id, nid, node.operation, outcomes, f"{g.id}.{nid}")
-                    nxt = {o: local[s] for o, s in zip(outcomes, node.successors, strict=True)}
+                    # a valid program has every output connected (no E007)
+                    nxt = {o: local[str(s)] for o, s in zip(outcomes, node.successors,
+                                                            strict=True)}
                 elif isinstance(node, Call):
                     kinds.append(_CALL)
-                    frame = (graph_index[node.graph], local[node.on_success],
-                             local[node.on_failure])
+                    frame = (graph_index[node.graph], local[str(node.on_success)],
+                             local[str(node.on_failure)])
                 elif isinstance(node, Success):
                     kinds.append(_SUCCESS)
                 else:

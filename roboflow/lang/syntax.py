@@ -248,18 +248,35 @@ def _value(value: JSONValue) -> str:
     return json.dumps(thaw(value), ensure_ascii=False, allow_nan=False)
 
 
+def _unconnected(node: Node) -> bool:
+    return isinstance(node, Op | Call) and None in node.targets()
+
+
 def format_node(node: Node) -> str:
-    """The body of one node in ``.rf`` syntax (what follows ``nid ->``)."""
+    """The body of one node in ``.rf`` syntax (what follows ``nid ->``); an output
+    that is not connected is written ``?``, which :func:`print_program` refuses."""
     if isinstance(node, Op):
         params = ", ".join(f"{k}={_value(v)}" for k, v in node.operation.params.items())
-        return f"Op({node.operation.type}({params}), [{', '.join(node.successors)}])"
+        succ = ", ".join(s or "?" for s in node.successors)
+        return f"Op({node.operation.type}({params}), [{succ}])"
     if isinstance(node, Call):
-        return f"Call({node.graph}, {node.on_success}, {node.on_failure})"
+        return f"Call({node.graph}, {node.on_success or '?'}, {node.on_failure or '?'})"
     return node.kind
 
 
-def print_program(program: Program) -> str:
-    """Print a program in ``.rf`` syntax; arrows are aligned within each graph."""
+def print_program(program: Program, *, draft: bool = False) -> str:
+    """Print a program in ``.rf`` syntax; arrows are aligned within each graph.
+
+    An output that is not connected has no ``.rf`` form: that raises
+    :class:`ProgramError` (E007), unless ``draft`` asks for ``?`` in its place
+    (for showing a draft, not for parsing back)."""
+    if not draft:
+        for g in program.graphs:
+            for nid, node in g.nodes:
+                if _unconnected(node):
+                    raise ProgramError([Problem(
+                        "E007", f"node '{nid}' has an output that is not connected, which "
+                                f".rf text cannot show: connect it first", graph=g.id, node=nid)])
     blocks = []
     for graph in program.graphs:
         width = max((len(nid) for nid, _ in graph.nodes), default=0)

@@ -79,8 +79,15 @@ def _graph_problems(
                 f"and no program beside it: create it or call an existing one",
                 graph=gid, node=nid,
             ))
-        for target in node.targets():
-            if target in ids:
+        for i, target in enumerate(node.targets()):
+            if target is None:
+                out.append(Problem(
+                    "E007",
+                    f"output '{_output_name(node, i, registry)}' of node '{nid}' is not "
+                    f"connected: connect it to a node",
+                    graph=gid, node=nid,
+                ))
+            elif target in ids:
                 edges.add_edge(nid, target)
                 pointed_at.add(target)
             else:
@@ -135,6 +142,16 @@ def _graph_problems(
                 graph=gid,
             ))
     return out
+
+
+def _output_name(node: Op | Call | Success | Failure, i: int, registry: Registry) -> str:
+    if isinstance(node, Call):
+        return ("success", "failure")[i]
+    if isinstance(node, Op) and node.operation.type in registry:
+        outcomes = registry[node.operation.type].outcomes
+        if i < len(outcomes):
+            return outcomes[i]
+    return str(i + 1)
 
 
 def _op_problems(gid: str, nid: str, node: Op, registry: Registry) -> list[Problem]:

@@ -60,7 +60,9 @@ class ValidateOut(BaseModel):
 
 class ConvertOut(BaseModel):
     program: dict[str, Any]
-    rf: str
+    rf: str = Field(description="The .rf text; unconnected outputs show as ? (see complete)")
+    complete: bool = Field(description="False when an output is not connected: the text "
+                                       "then is for reading, not for parsing back")
 
 
 class SceneOut(BaseModel):
@@ -121,7 +123,12 @@ def validate_program(src: SourceIn, request: Request) -> ValidateOut:
 def convert(src: SourceIn) -> ConvertOut:
     """Either way, both forms come back (layout and metadata exist only in the file)."""
     doc = _document(src)
-    return ConvertOut(program=dump_document(doc), rf=print_program(doc.program))
+    try:
+        return ConvertOut(program=dump_document(doc), rf=print_program(doc.program),
+                          complete=True)
+    except ProgramError:
+        return ConvertOut(program=dump_document(doc),
+                          rf=print_program(doc.program, draft=True), complete=False)
 
 
 @router.get("/scenes", response_model=list[SceneOut], summary="The simulator's scenes")

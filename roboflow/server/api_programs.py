@@ -166,4 +166,10 @@ def get_rf(name: str, request: Request) -> Response:
     except ProgramError as exc:
         raise ApiError(422, "the saved file is malformed", code="E000",
                        problems=[p.to_json() for p in exc.problems]) from None
-    return Response(print_program(doc.program), media_type="text/plain; charset=utf-8")
+    try:
+        text = print_program(doc.program)
+    except ProgramError as exc:
+        raise ApiError(422, "this draft has outputs that are not connected, which .rf text "
+                            "cannot show: connect them first", code="E007",
+                       problems=[p.to_json() for p in exc.problems]) from None
+    return Response(text, media_type="text/plain; charset=utf-8")
