@@ -13,6 +13,7 @@ import contextlib
 import multiprocessing as mp
 import queue
 import threading
+import time
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
@@ -20,6 +21,7 @@ from typing import Any
 from .session import Listener, SessionError
 
 _CTX = mp.get_context("spawn")
+FRAME_EVERY = 0.5  # s of wall time between camera frames pushed while a command runs
 
 
 class SessionCrashed(RuntimeError):
@@ -53,8 +55,15 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
     def make_world() -> SimWorld:
         return SimWorld(spec.scene, spec.seed, library, grasp_slip=spec.grasp_slip)
 
+    last_frame = [0.0]
+
     def forward(kind: str, data: dict[str, Any]) -> None:
         conn.send(("event", kind, data))
+        if kind == "progress" and time.monotonic() - last_frame[0] > FRAME_EVERY:
+            # during a long operation, fresh camera frames for viewers (2 a second)
+            last_frame[0] = time.monotonic()
+            for view in ("head", "overview"):
+                conn.send(("frame", view, session.world.camera_png(view)))  # type: ignore[union-attr]
         while conn.poll():  # a pause may arrive while a run is going on
             msg = conn.recv()
             if msg[0] == "pause":
@@ -103,6 +112,7 @@ class RemoteSession:
         self.running = False
         self._replies: queue.Queue[tuple[bool, Any]] = queue.Queue()
         self._trace: list[dict[str, Any]] = []  # mirrored from step events
+        self.frames: dict[str, bytes] = {}  # the latest camera frames pushed while running
         self._state: dict[str, Any] = {}
         self._lock = threading.Lock()  # one command at a time
         self._send_lock = threading.Lock()  # a pause may be sent while a command runs
@@ -124,7 +134,9 @@ class RemoteSession:
         try:
             while True:
                 msg = self._conn.recv()
-                if msg[0] == "event":
+                if msg[0] == "frame":
+                    self.frames[msg[1]] = msg[2]
+                elif msg[0] == "event":
                     kind, data = msg[1], msg[2]
                     if kind == "step":
                         self._trace.append(data)
@@ -235,6 +247,9 @@ class RemoteSession:
         return self._trace
 
     def camera_png(self, view: str = "head", width: int = 320, height: int = 240) -> bytes:
+        """A camera frame; while a command runs, the latest one it pushed."""
+        if self.running and view in self.frames:
+            return self.frames[view]
         return bytes(self._call("camera", view, width, height))
 
     def close(self) -> None:

@@ -335,10 +335,16 @@ async def camera(sid: str, view: Literal["head", "overview"], request: Request,
     entry = _entry(request, sid)
     if entry.world != "sim":
         raise ApiError(409, "a dry session has no camera: start a sim session to see the robot")
-    png = await manager_of(request).run(
-        entry, lambda: entry.session.camera_png(view, width, height))  # type: ignore[union-attr]
-    if png is None:
-        raise ApiError(503, "the simulator is busy: try again", headers={"Retry-After": "1"})
+    session = entry.session
+    assert isinstance(session, RemoteSession)
+    if session.running:  # the run goes on: its latest frame, if it pushed one yet
+        png = session.frames.get(view)
+        if png is None:
+            raise ApiError(503, "the simulator is busy and has no frame yet: try again",
+                           headers={"Retry-After": "1"})
+    else:
+        png = await manager_of(request).query(
+            entry, lambda: session.camera_png(view, width, height))
     return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
 
 

@@ -38,11 +38,13 @@ class Detection:
     position: tuple[float, float, float]  # world frame
     pixels: int
     role: str  # "object" or "container"
+    bbox: tuple[int, int, int, int] = (0, 0, 0, 0)  # pixels u0, v0, u1, v1 in the image
 
     def to_json(self) -> dict[str, object]:
         return {"name": self.name, "shape": self.shape, "size": list(self.size),
                 "color": list(self.color), "position": list(self.position),
-                "pixels": self.pixels, "role": self.role}
+                "pixels": self.pixels, "role": self.role, "bbox": list(self.bbox),
+                "image": [WIDTH, HEIGHT]}
 
 
 @dataclass
@@ -115,5 +117,6 @@ def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> l
             color=tuple(float(v) for v in color),  # type: ignore[arg-type]
             position=tuple(float(v) for v in centre),  # type: ignore[arg-type]
             pixels=int(count), role=body.role,
+            bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
         ))
     return out

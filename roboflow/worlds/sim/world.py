@@ -42,6 +42,7 @@ class SimWorld:
         self.sim = Simulation(self.scene, seed, gui=gui)
         self.noise = perception_noise
         self.last_detections: list[Detection] = []
+        self.last_match: dict[str, str] = {}  # landmark -> the object it was matched to
         self._wall_start = time.perf_counter()
         self.operations = 0
 
@@ -108,6 +109,8 @@ class SimWorld:
         threshold = float(params.get("similarity", 0.8))
         self.last_detections = detect(self.sim, noise=self.noise)
         matched = manipulation.match(action.landmarks, self.last_detections, threshold)
+        self.last_match = {} if matched is None else {
+            lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
         if matched is None:
             return "not_found"
         plan = manipulation.plan(self.sim, action, matched)
@@ -149,6 +152,7 @@ class SimWorld:
             "head": {"pan": round(pan, 4), "tilt": round(tilt, 4)},
             "holding": {s: (b.name if (b := sim.held(s)) else None) for s in "rl"},
             "detections": [d.to_json() for d in self.last_detections],
+            "matched": dict(self.last_match),
             "sim_time": round(sim.time, 4),
         }
 

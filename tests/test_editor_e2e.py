@@ -1,0 +1,250 @@
+"""The editor in a real browser (Debian's Chromium under Playwright) against a real
+`roboflow serve`: build the paper's Fig. 8(a) by dragging and connecting, watch a
+problem come and go, save and reload, debug it in the dry world (step, breakpoint,
+forced outcome, rewind) and run it on the simulated PR2. Screenshots go to docs/."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+from playwright.sync_api import Browser, Page, expect, sync_playwright
+
+from conftest import PROGRAMS, ROOT
+
+DIST = ROOT / "web" / "dist"
+CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
+SHOTS = ROOT / "docs" / "screenshots"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    if not (DIST / "index.html").is_file():
+        pytest.fail("the editor is not built: run 'make test', which builds web/dist")
+    root = tmp_path_factory.mktemp("e2e") / "programs"
+    shutil.copytree(PROGRAMS, root)
+    port = free_port()
+    env = {k: v for k, v in os.environ.items() if k != "ROBOFLOW_TOKEN"}
+    proc = subprocess.Popen([sys.executable, "-m", "roboflow.cli", "serve", "--port", str(port),
+                             "--programs", str(root), "--editor", str(DIST)], env=env,
+                            stderr=subprocess.DEVNULL)
+    url = f"http://127.0.0.1:{port}"
+    for _ in range(300):
+        try:
+            if httpx.get(f"{url}/api/health", timeout=1).status_code == 200:
+                break
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    yield url
+    proc.terminate()
+    proc.wait(timeout=20)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Browser]:
+    if not Path(CHROMIUM).is_file():
+        pytest.fail(f"no Chromium at {CHROMIUM}: run 'make test', which installs Debian's chromium")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser: Browser) -> Iterator[Page]:
+    context = browser.new_context(viewport={"width": 1500, "height": 920})
+    pg = context.new_page()
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    yield pg
+    context.close()
+    assert errors == []
+
+
+def drop(page: Page, testid: str, x: float, y: float) -> None:
+    """Drag a palette item onto the canvas at (x, y) relative to the canvas."""
+    canvas = page.get_by_test_id("canvas")
+    page.get_by_test_id(testid).drag_to(canvas, target_position={"x": x, "y": y})
+
+
+def wire(page: Page, source: str, target: str) -> None:
+    """Drag from an output handle to a box's input handle."""
+    a = page.get_by_test_id(source).bounding_box()
+    b = page.get_by_test_id(target).bounding_box()
+    assert a and b
+    page.mouse.move(a["x"] + a["width"] / 2, a["y"] + a["height"] / 2)
+    page.mouse.down()
+    page.mouse.move((a["x"] + b["x"]) / 2, (a["y"] + b["y"]) / 2, steps=5)
+    page.mouse.move(b["x"] + b["width"] / 2, b["y"] + b["height"] / 2, steps=5)
+    page.mouse.up()
+
+
+def rename(page: Page, box: str, to: str) -> None:
+    page.get_by_test_id(f"box-{box}").click()
+    field = page.get_by_test_id("node-name")
+    field.fill(to)
+    field.press("Enter")
+    expect(page.get_by_test_id(f"box-{to}")).to_be_visible()
+
+
+def build_fig8a(page: Page, url: str) -> None:
+    page.goto(url)
+    page.once("dialog", lambda d: d.accept("fig8a"))
+    page.get_by_test_id("new").click()
+    expect(page.get_by_test_id("breadcrumb")).to_contain_text("fig8a/main")
+    drop(page, "palette-LookAt", 260, 300)
+    drop(page, "palette-action-block_into_box", 560, 300)
+    drop(page, "palette-Success", 780, 170)
+    drop(page, "palette-Failure", 780, 440)
+    rename(page, "look", "look")  # the first LookAt is called look already
+    rename(page, "block_into_box", "find")
+    rename(page, "done", "done")
+    # unconnected outputs are problems, shown on the box and in the list
+    expect(page.get_by_test_id("problem-E007").first).to_be_visible()
+    expect(page.get_by_test_id("box-find").get_by_test_id("box-problems")).to_be_visible()
+    wire(page, "out-look-success", "in-find")
+    wire(page, "out-find-success", "in-look")
+    wire(page, "out-find-not_found", "in-done")
+    wire(page, "out-find-unreachable", "in-fail")
+    wire(page, "out-find-failed", "in-fail")
+    expect(page.get_by_test_id("problems")).to_have_text("No problems.")
+    expect(page.get_by_test_id("box-find").get_by_test_id("box-problems")).to_have_count(0)
+
+
+def test_build_fig8a_save_reload_and_debug(page: Page, server: str) -> None:
+    build_fig8a(page, server)
+    page.get_by_test_id("save").click()
+    expect(page.get_by_test_id("message")).to_contain_text("Saved fig8a")
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / "editor.png"))
+    page.reload()
+    expect(page.get_by_test_id("box-find")).to_be_visible()
+    expect(page.get_by_test_id("problems")).to_have_text("No problems.")
+    saved = httpx.get(f"{server}/api/programs/fig8a").json()
+    assert saved["valid"] is True
+    main = saved["program"]["graphs"][0]
+    assert main["entry"] == "look"
+    assert next(n for n in main["nodes"] if n["id"] == "find")["next"] == \
+        ["look", "done", "fail", "fail"]
+    page.get_by_role("button", name="▶ .rf text").count()  # the text view is a details panel
+    page.locator("summary", has_text=".rf text").click()
+    expect(page.get_by_test_id("rf-text")).to_contain_text(
+        "find -> Op(Manipulate(action=\"block_into_box\"), [look, done, fail, fail])")
+
+    # run in the dry world, step by step: the highlight moves
+    page.get_by_test_id("run").click()
+    expect(page.get_by_test_id("box-look")).to_have_attribute("data-current", "true")
+    page.get_by_test_id("step").click()
+    expect(page.get_by_test_id("box-find")).to_have_attribute("data-current", "true")
+    expect(page.get_by_test_id("box-look")).to_have_attribute("data-current", "false")
+    # a breakpoint on find stops a continue there
+    page.get_by_test_id("bp-find").click()
+    page.get_by_test_id("continue").click()
+    expect(page.get_by_test_id("status")).to_contain_text("main.find")
+    expect(page.get_by_test_id("box-find")).to_have_attribute("data-current", "true")
+    expect(page.get_by_test_id("trace-3")).to_be_visible()
+    # "what if the grasp fails here?": force the outcome from the box's menu
+    page.get_by_test_id("box-find").click(button="right")
+    page.get_by_test_id("force-failed").click()
+    page.get_by_test_id("step").click()
+    expect(page.get_by_test_id("box-fail")).to_have_attribute("data-current", "true")
+    expect(page.get_by_test_id("trace-4")).to_contain_text("failed (forced)")
+    page.screenshot(path=str(SHOTS / "debugger.png"))
+    page.get_by_test_id("step").click()
+    expect(page.get_by_test_id("status")).to_contain_text("failure after 5 steps")
+    # rewind with the slider: back to the start, the run can go on
+    slider = page.get_by_test_id("rewind")
+    slider.focus()
+    page.keyboard.press("Home")
+    expect(page.get_by_test_id("box-look")).to_have_attribute("data-current", "true")
+    expect(page.get_by_test_id("status")).to_contain_text("main.look")
+    page.get_by_test_id("step").click()
+    expect(page.get_by_test_id("box-find")).to_have_attribute("data-current", "true")
+    page.get_by_test_id("stop").click()
+
+
+def test_undo_redo_copy_paste_and_help(page: Page, server: str) -> None:
+    page.goto(f"{server}/?program=blocks_into_box")
+    expect(page.get_by_test_id("box-find")).to_be_visible()
+    page.get_by_test_id("box-find").click()
+    page.keyboard.press("Control+c")
+    page.keyboard.press("Control+v")
+    expect(page.get_by_test_id("box-find2")).to_be_visible()
+    page.keyboard.press("Control+z")
+    expect(page.get_by_test_id("box-find2")).to_have_count(0)
+    page.keyboard.press("Control+Shift+z")
+    expect(page.get_by_test_id("box-find2")).to_be_visible()
+    page.keyboard.press("Delete")
+    expect(page.get_by_test_id("box-find2")).to_have_count(0)
+    page.keyboard.press("?")
+    expect(page.get_by_test_id("help")).to_contain_text("undo / redo")
+    page.keyboard.press("Escape")
+    expect(page.get_by_test_id("help")).to_have_count(0)
+
+
+def test_unsaved_changes_survive_a_reload(page: Page, server: str) -> None:
+    page.goto(f"{server}/?program=blocks_into_box")
+    expect(page.get_by_test_id("box-find")).to_be_visible()
+    drop(page, "palette-Success", 700, 600)
+    expect(page.get_by_test_id("save")).to_have_text("Save*")
+    page.on("dialog", lambda d: d.accept())
+    page.reload()
+    expect(page.get_by_test_id("draft-banner")).to_be_visible()
+    page.get_by_test_id("restore-draft").click()
+    expect(page.get_by_test_id("box-done2")).to_be_visible()
+
+
+def test_a_save_conflict_is_shown_not_overwritten(page: Page, server: str) -> None:
+    page.goto(f"{server}/?program=blocks_into_box")
+    expect(page.get_by_test_id("box-find")).to_be_visible()
+    theirs = httpx.get(f"{server}/api/programs/blocks_into_box").json()["program"]
+    theirs["metadata"] = {"description": "changed elsewhere"}
+    assert httpx.put(f"{server}/api/programs/blocks_into_box", json=theirs).status_code == 200
+    drop(page, "palette-Failure", 700, 600)
+    page.get_by_test_id("save").click()
+    expect(page.get_by_test_id("conflict")).to_be_visible()
+    kept = httpx.get(f"{server}/api/programs/blocks_into_box").json()["program"]
+    assert kept["metadata"] == {"description": "changed elsewhere"}
+    page.get_by_test_id("conflict-reload").click()
+    expect(page.get_by_test_id("conflict")).to_have_count(0)
+
+
+def test_run_on_the_simulated_robot_and_watch_the_camera(page: Page, server: str) -> None:
+    page.goto(f"{server}/?program=blocks_into_box")
+    expect(page.get_by_test_id("box-find")).to_be_visible()
+    page.get_by_test_id("world").select_option("sim")
+    expect(page.get_by_test_id("scene")).to_have_value("blocks")
+    page.get_by_test_id("seed").fill("2")
+    page.get_by_test_id("run").click()
+    expect(page.get_by_test_id("stop")).to_be_visible(timeout=20_000)
+    camera = page.get_by_test_id("camera-head")
+    expect(camera).to_be_visible()
+    page.wait_for_function("() => document.querySelector('[data-testid=camera-head]').naturalWidth > 0")
+    before = camera.screenshot()
+    page.get_by_test_id("step").click()  # LookAt: the head turns to the table
+    expect(page.get_by_test_id("box-find")).to_have_attribute("data-current", "true")
+    page.wait_for_timeout(500)
+    page.wait_for_function("() => document.querySelector('[data-testid=camera-head]').complete")
+    assert camera.screenshot() != before
+    page.get_by_test_id("step").click()  # Manipulate: a block goes into the box
+    expect(page.get_by_test_id("box-look")).to_have_attribute("data-current", "true", timeout=60_000)
+    expect(page.get_by_test_id("trace-2")).to_contain_text("success")
+    page.wait_for_timeout(500)
+    page.screenshot(path=str(SHOTS / "simulator.png"))
+    page.get_by_test_id("stop").click()

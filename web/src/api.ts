@@ -1,0 +1,71 @@
+// The server's HTTP API. Errors are problem documents: ApiError carries them.
+
+import type { Problem, ProgramFile, Registry, SessionState, TraceRecord } from "./types";
+
+export class ApiError extends Error {
+  constructor(public status: number, public detail: string, public problems: Problem[] = []) {
+    super(detail);
+  }
+}
+
+const token = new URLSearchParams(location.search).get("token");
+const authHeaders = (): Record<string, string> => (token ? { Authorization: `Bearer ${token}` } : {});
+
+async function call<T>(method: string, path: string, body?: unknown, headers: Record<string, string> = {}): Promise<{ data: T; response: Response }> {
+  const response = await fetch(path, {
+    method,
+    headers: { ...authHeaders(), ...(body !== undefined ? { "Content-Type": "application/json" } : {}), ...headers },
+    body: body !== undefined ? JSON.stringify(body) : undefined,
+  });
+  if (!response.ok) {
+    let detail = response.statusText;
+    let problems: Problem[] = [];
+    try {
+      const p = await response.json();
+      detail = p.detail ?? detail;
+      problems = p.problems ?? [];
+    } catch {
+      /* not a problem document */
+    }
+    throw new ApiError(response.status, detail, problems);
+  }
+  const type = response.headers.get("content-type") ?? "";
+  const data = (type.includes("json") ? await response.json() : await response.text()) as T;
+  return { data, response };
+}
+
+export type Saved = { name: string; etag: string; version: number; program: ProgramFile; problems: Problem[]; valid: boolean };
+export type SessionOut = { id: string; world: string; program: string; state: SessionState };
+export type WorldSpec = { kind: "dry"; outcomes?: Record<string, string[]> } | { kind: "sim"; scene?: string; seed?: number };
+
+export const api = {
+  registry: async () => (await call<Registry>("GET", "/api/registry")).data,
+  scenes: async () => (await call<{ name: string; description: string; default: boolean }[]>("GET", "/api/scenes")).data,
+  programs: async () => (await call<{ name: string; valid: boolean | null; description: string }[]>("GET", "/api/programs")).data,
+  program: async (name: string) => (await call<Saved>("GET", `/api/programs/${encodeURIComponent(name)}`)).data,
+  save: async (name: string, program: ProgramFile, etag: string | null, create = false) => {
+    const headers: Record<string, string> = {};
+    if (etag) headers["If-Match"] = etag;
+    if (create) headers["If-None-Match"] = "*";
+    return (await call<Saved>("PUT", `/api/programs/${encodeURIComponent(name)}`, program, headers)).data;
+  },
+  remove: async (name: string) => call<string>("DELETE", `/api/programs/${encodeURIComponent(name)}`),
+  validate: async (program: ProgramFile) => (await call<{ valid: boolean; problems: Problem[] }>("POST", "/api/validate", { program })).data,
+  convert: async (program: ProgramFile) => (await call<{ rf: string; complete: boolean }>("POST", "/api/convert", { program })).data,
+  startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string }[]) =>
+    (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,
+  session: async (id: string) => (await call<SessionOut>("GET", `/api/sessions/${id}`)).data,
+  command: async (id: string, cmd: string, body?: unknown) => (await call<SessionOut>("POST", `/api/sessions/${id}/${cmd}`, body)).data,
+  breakpoint: async (id: string, graph: string, node: string, on: boolean) =>
+    (await call<SessionOut>(on ? "PUT" : "DELETE", `/api/sessions/${id}/breakpoints/${graph}/${node}`)).data,
+  force: async (id: string, graph: string, node: string, outcome: string | null) =>
+    (await call<SessionOut>("POST", `/api/sessions/${id}/force`, { graph, node, outcome })).data,
+  trace: async (id: string) => (await call<{ total: number; records: TraceRecord[] }>("GET", `/api/sessions/${id}/trace?limit=10000`)).data,
+  closeSession: async (id: string) => call<string>("DELETE", `/api/sessions/${id}`),
+  cameraUrl: (id: string, view: "head" | "overview", version: number) =>
+    `/api/sessions/${id}/camera/${view}.png?v=${version}${token ? `&token=${encodeURIComponent(token)}` : ""}`,
+  eventsUrl: (id: string) => {
+    const proto = location.protocol === "https:" ? "wss" : "ws";
+    return `${proto}://${location.host}/api/sessions/${id}/events${token ? `?token=${encodeURIComponent(token)}` : ""}`;
+  },
+};

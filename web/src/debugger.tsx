@@ -1,0 +1,167 @@
+// The debugger panel: world and scene, the stepping controls, the rewind slider,
+// the call stack, the trace and a timeline, and the live robot view.
+
+import { useMemo, useState } from "react";
+import { api } from "./api";
+import type { Detection, SessionState, TraceRecord } from "./types";
+
+export type WorldChoice = { kind: "dry" | "sim"; scene: string; seed: number };
+
+export function Controls({ session, state, choice, scenes, onChoice, onStart, onCommand, onStop, onRewind }: {
+  session: string | null;
+  state: SessionState | null;
+  choice: WorldChoice;
+  scenes: { name: string; description: string }[];
+  onChoice: (c: WorldChoice) => void;
+  onStart: () => void;
+  onCommand: (cmd: string) => void;
+  onStop: () => void;
+  onRewind: (step: number) => void;
+}) {
+  const [rewindTo, setRewindTo] = useState<number | null>(null);
+  const running = state?.running ?? false;
+  const ended = !!state?.result;
+  const steps = state?.steps ?? 0;
+  return (
+    <div className="controls" data-testid="debugger">
+      <div className="row">
+        <select value={choice.kind} data-testid="world" disabled={!!session}
+          onChange={(e) => onChoice({ ...choice, kind: e.target.value as "dry" | "sim" })}>
+          <option value="dry">dry world</option>
+          <option value="sim">simulated PR2</option>
+        </select>
+        {choice.kind === "sim" && (
+          <>
+            <select value={choice.scene} data-testid="scene" disabled={!!session}
+              onChange={(e) => onChoice({ ...choice, scene: e.target.value })}>
+              {scenes.map((s) => <option key={s.name} value={s.name} title={s.description}>{s.name}</option>)}
+            </select>
+            <input type="number" className="seed" value={choice.seed} data-testid="seed" disabled={!!session}
+              title="seed" onChange={(e) => onChoice({ ...choice, seed: Number(e.target.value) })} />
+          </>
+        )}
+        {!session ? (
+          <button className="primary" data-testid="run" onClick={onStart}>Run</button>
+        ) : (
+          <button data-testid="stop" onClick={onStop}>Stop</button>
+        )}
+      </div>
+      {session && (
+        <>
+          <div className="row buttons">
+            <button data-testid="step" disabled={running || ended} onClick={() => onCommand("step")} title="F10">Step</button>
+            <button data-testid="step-over" disabled={running || ended} onClick={() => onCommand("step_over")} title="F11">Over</button>
+            <button data-testid="step-out" disabled={running || ended} onClick={() => onCommand("step_out")} title="Shift+F11">Out</button>
+            <button data-testid="continue" disabled={running || ended} onClick={() => onCommand("continue")} title="F8">Continue</button>
+            <button data-testid="pause" disabled={!running} onClick={() => onCommand("pause")}>Pause</button>
+            <button data-testid="restart" disabled={running} onClick={() => onCommand("restart")}>Restart</button>
+          </div>
+          <div className="row">
+            <input type="range" className="rewind" data-testid="rewind" min={0} max={steps} value={rewindTo ?? steps} disabled={running}
+              onChange={(e) => setRewindTo(Number(e.target.value))}
+              onMouseUp={() => { if (rewindTo !== null && rewindTo !== steps) onRewind(rewindTo); setRewindTo(null); }}
+              onKeyUp={() => { if (rewindTo !== null && rewindTo !== steps) onRewind(rewindTo); setRewindTo(null); }} />
+            <span className="muted">{rewindTo !== null ? `rewind to ${rewindTo}` : `step ${steps}`}</span>
+          </div>
+          <div className="status" data-testid="status">
+            {state?.error ? <span className="error">{state.error}</span>
+              : running ? "running…"
+              : state?.result ? <span className={state.result.result}>
+                  {state.result.result} after {state.result.steps} steps
+                  {state.result.goal !== undefined && ` · goal ${state.result.goal ? "reached" : "not reached"}`}
+                  {state.result.error && ` · ${state.result.error}`}
+                </span>
+              : state?.node ? <>at <code>{state.graph}.{state.node}</code></> : null}
+          </div>
+        </>
+      )}
+    </div>
+  );
+}
+
+export function CallStack({ state, onOpen }: { state: SessionState | null; onOpen: (graph: string) => void }) {
+  if (!state?.stack.length) return null;
+  return (
+    <ol className="stack" data-testid="call-stack">
+      {state.stack.map((f, i) => (
+        <li key={i} onClick={() => onOpen(f.graph)} data-testid={`frame-${i}`}>
+          <code>{f.graph}</code>
+          {f.on_success && <span className="muted"> → {f.on_success} / {f.on_failure}</span>}
+        </li>
+      ))}
+    </ol>
+  );
+}
+
+const OUTCOME_COLOR: Record<string, string> = { success: "#3c9a5f", not_found: "#c9a227", unreachable: "#e8892b", failed: "#c0392b", failure: "#c0392b" };
+
+export function Trace({ records }: { records: TraceRecord[] }) {
+  const [filter, setFilter] = useState("");
+  const shown = useMemo(() => {
+    const f = filter.trim();
+    const list = f ? records.filter((r) => `${r.graph}.${r.node} ${r.rule} ${r.outcome ?? ""}`.includes(f)) : records;
+    return list.slice(-300);
+  }, [records, filter]);
+  const ops = records.filter((r) => r.rule === "op");
+  return (
+    <div className="trace">
+      <div className="timeline" data-testid="timeline" title="operations in order, coloured by outcome">
+        {ops.slice(-200).map((r) => (
+          <span key={r.step} style={{ background: OUTCOME_COLOR[r.outcome ?? ""] ?? "#888" }} title={`${r.step}: ${r.node} → ${r.outcome}`} />
+        ))}
+      </div>
+      <input placeholder="filter the trace (node, rule, outcome)" value={filter} data-testid="trace-filter" onChange={(e) => setFilter(e.target.value)} />
+      <table data-testid="trace">
+        <thead><tr><th>step</th><th>node</th><th>rule</th><th>outcome</th><th>sim s</th></tr></thead>
+        <tbody>
+          {shown.map((r) => (
+            <tr key={r.step} data-testid={`trace-${r.step}`}>
+              <td>{r.step}</td><td><code>{r.graph}.{r.node}</code></td><td>{r.rule}</td>
+              <td style={{ color: OUTCOME_COLOR[r.outcome ?? ""] }}>{r.outcome ?? ""}{r.forced ? " (forced)" : ""}</td>
+              <td>{r.sim_time !== undefined ? r.sim_time.toFixed(1) : ""}</td>
+            </tr>
+          ))}
+        </tbody>
+      </table>
+    </div>
+  );
+}
+
+function Boxes({ detections, matched }: { detections: Detection[]; matched: Record<string, string> }) {
+  const byObject = Object.fromEntries(Object.entries(matched).map(([lm, obj]) => [obj, lm]));
+  return (
+    <>
+      {detections.filter((d) => d.bbox).map((d) => {
+        const [u0, v0, u1, v1] = d.bbox!;
+        const lm = byObject[d.name];
+        return (
+          <div key={d.name} className={`detection ${lm ? "matched" : ""}`} data-testid={`detection-${d.name}`}
+            style={{ left: `${(u0 / 320) * 100}%`, top: `${(v0 / 240) * 100}%`, width: `${((u1 - u0) / 320) * 100}%`, height: `${((v1 - v0) / 240) * 100}%` }}>
+            <span>{d.name}{lm ? ` = ${lm}` : ""}</span>
+          </div>
+        );
+      })}
+    </>
+  );
+}
+
+export function RobotView({ session, version, state }: { session: string; version: number; state: SessionState | null }) {
+  return (
+    <div className="robot-view" data-testid="robot-view">
+      <figure>
+        <div className="camera">
+          <img src={api.cameraUrl(session, "head", version)} alt="head camera" data-testid="camera-head" />
+          <Boxes detections={state?.world.detections ?? []} matched={state?.world.matched ?? {}} />
+        </div>
+        <figcaption>head camera</figcaption>
+      </figure>
+      <figure>
+        <img src={api.cameraUrl(session, "overview", version)} alt="third-person view" data-testid="camera-overview" />
+        <figcaption>
+          third-person view
+          {state?.world.holding && ` · holding: ${Object.values(state.world.holding).filter(Boolean).join(", ") || "nothing"}`}
+        </figcaption>
+      </figure>
+    </div>
+  );
+}

@@ -1,0 +1,132 @@
+import { describe, expect, it } from "vitest";
+import {
+  START, addNode, autoLayout, connect, copy, deleteNodes, emptyProgram, extractProgram,
+  graphOf, history, paste, problemsByNode, push, redo, renameNode, undo,
+} from "./doc";
+import type { Problem, ProgramFile } from "./types";
+
+const fig8a = (): ProgramFile => {
+  let doc = emptyProgram("blocks");
+  let look: string, find: string, done: string, fail: string;
+  [doc, look] = addNode(doc, "main", { type: "Op", opType: "LookAt", params: { pan: 0, tilt: 0.6 }, outcomes: 1, base: "look" }, { x: 0, y: 0 });
+  [doc, find] = addNode(doc, "main", { type: "Op", opType: "Manipulate", params: { action: "block_into_box" }, outcomes: 4, base: "find" }, { x: 200, y: 0 });
+  [doc, done] = addNode(doc, "main", { type: "Success" }, { x: 400, y: 0 });
+  [doc, fail] = addNode(doc, "main", { type: "Failure" }, { x: 400, y: 100 });
+  doc = connect(doc, "main", look, 0, find);
+  doc = connect(doc, "main", find, 0, look);
+  doc = connect(doc, "main", find, 1, done);
+  doc = connect(doc, "main", find, 2, fail);
+  doc = connect(doc, "main", find, 3, fail);
+  return doc;
+};
+
+describe("editing a graph", () => {
+  it("builds the paper's Fig. 8(a)", () => {
+    const g = graphOf(fig8a(), "main");
+    expect(g.entry).toBe("look");
+    expect(g.nodes.map((n) => n.id)).toEqual(["look", "find", "done", "fail"]);
+    const find = g.nodes[1];
+    expect(find.type === "Op" && find.next).toEqual(["look", "done", "fail", "fail"]);
+  });
+
+  it("keeps one edge per output: a new one replaces the old", () => {
+    const doc = connect(fig8a(), "main", "find", 1, "fail");
+    const find = graphOf(doc, "main").nodes[1];
+    expect(find.type === "Op" && find.next[1]).toBe("fail");
+  });
+
+  it("makes the start's target the entry, first in the list", () => {
+    const doc = connect(fig8a(), "main", START, 0, "find");
+    const g = graphOf(doc, "main");
+    expect(g.entry).toBe("find");
+    expect(g.nodes[0].id).toBe("find");
+  });
+
+  it("cuts the edges into deleted nodes", () => {
+    const doc = deleteNodes(fig8a(), "main", ["fail"]);
+    const find = graphOf(doc, "main").nodes[1];
+    expect(find.type === "Op" && find.next).toEqual(["look", "done", null, null]);
+    expect(doc.layout.main.fail).toBeUndefined();
+  });
+
+  it("renames a node and every edge to it", () => {
+    const doc = renameNode(fig8a(), "main", "look", "scan");
+    const g = graphOf(doc, "main");
+    expect(g.entry).toBe("scan");
+    expect(g.nodes[1].type === "Op" && g.nodes[1].next[0]).toBe("scan");
+    expect(renameNode(doc, "main", "scan", "find")).toBe(doc); // a clash changes nothing
+  });
+});
+
+describe("copy and paste", () => {
+  it("renames clashing ids and keeps only inner edges", () => {
+    const doc = fig8a();
+    const clip = copy(doc, "main", ["look", "find"]);
+    const [out, ids] = paste(doc, "main", clip);
+    expect(ids).toEqual(["look2", "find2"]);
+    const g = graphOf(out, "main");
+    const find2 = g.nodes.find((n) => n.id === "find2");
+    expect(find2?.type === "Op" && find2.next).toEqual(["look2", null, null, null]);
+    expect(out.layout.main.look2).toEqual({ x: 40, y: 40 });
+  });
+
+  it("pastes into another program", () => {
+    const clip = copy(fig8a(), "main", ["find", "done"]);
+    const [out, ids] = paste(emptyProgram("other"), "main", clip);
+    expect(ids).toEqual(["find", "done"]);
+    expect(graphOf(out, "main").entry).toBe("find");
+  });
+
+  it("makes a new program from a selection", () => {
+    const out = extractProgram(fig8a(), "main", ["look", "find", "done"], "sub");
+    expect(out.name).toBe("sub");
+    expect(graphOf(out, "main").nodes.map((n) => n.id)).toEqual(["look", "find", "done"]);
+  });
+});
+
+describe("undo and redo", () => {
+  it("walk the list of documents", () => {
+    const a = emptyProgram("a");
+    const [b] = addNode(a, "main", { type: "Success" }, { x: 0, y: 0 });
+    let h = push(history(a), b);
+    h = undo(h);
+    expect(h.present).toBe(a);
+    h = redo(h);
+    expect(h.present).toBe(b);
+    expect(undo(undo(h)).present).toBe(a);
+    expect(redo(h)).toBe(h);
+  });
+
+  it("forget the future after a new edit", () => {
+    const a = emptyProgram("a");
+    const [b] = addNode(a, "main", { type: "Success" }, { x: 0, y: 0 });
+    const [c] = addNode(a, "main", { type: "Failure" }, { x: 0, y: 0 });
+    const h = push(undo(push(history(a), b)), c);
+    expect(h.future).toEqual([]);
+    expect(h.past).toEqual([a]);
+  });
+});
+
+describe("problems on boxes", () => {
+  it("maps problems to their nodes, graph problems to the graph", () => {
+    const problems: Problem[] = [
+      { code: "E007", severity: "error", graph: "main", node: "find", message: "x" },
+      { code: "E004", severity: "error", graph: "main", node: null, message: "y" },
+      { code: "E002", severity: "error", graph: "sub", node: "a", message: "z" },
+    ];
+    const m = problemsByNode(problems, "main");
+    expect(m.get("find")?.map((p) => p.code)).toEqual(["E007"]);
+    expect(m.get("")?.map((p) => p.code)).toEqual(["E004"]);
+    expect(m.has("a")).toBe(false);
+  });
+});
+
+describe("auto-layout", () => {
+  it("puts nodes in columns by distance from the entry", () => {
+    const doc = autoLayout(fig8a(), "main");
+    const l = doc.layout.main;
+    expect(l.look.x).toBeLessThan(l.find.x);
+    expect(l.find.x).toBeLessThan(l.done.x);
+    expect(l.done.x).toBe(l.fail.x);
+  });
+});

@@ -1,0 +1,258 @@
+// Editing a program document: pure functions from one document to the next, so
+// undo/redo is a list of documents and every operation is easy to test.
+
+import type { GraphFile, NodeFile, OpNode, Pos, Problem, ProgramFile } from "./types";
+
+export const START = "__start";
+
+export function emptyProgram(name: string): ProgramFile {
+  return { format_version: 1, name, graphs: [{ id: "main", entry: null, nodes: [] }], layout: {}, metadata: {} };
+}
+
+export function graphOf(doc: ProgramFile, gid: string): GraphFile {
+  const g = doc.graphs.find((x) => x.id === gid);
+  if (!g) throw new Error(`no graph ${gid}`);
+  return g;
+}
+
+function withGraph(doc: ProgramFile, gid: string, f: (g: GraphFile) => GraphFile): ProgramFile {
+  return { ...doc, graphs: doc.graphs.map((g) => (g.id === gid ? f(g) : g)) };
+}
+
+/** The outputs of a node: outcome names for an Op, success/failure for a Call. */
+export function outputs(node: NodeFile, outcomesOf: (type: string) => string[]): string[] {
+  if (node.type === "Op") return outcomesOf(node.operation.type);
+  if (node.type === "Call") return ["success", "failure"];
+  return [];
+}
+
+export function targets(node: NodeFile): (string | null)[] {
+  if (node.type === "Op") return node.next;
+  if (node.type === "Call") return [node.success, node.failure];
+  return [];
+}
+
+function setTarget(node: NodeFile, index: number, target: string | null): NodeFile {
+  if (node.type === "Op") {
+    const next = [...node.next];
+    while (next.length <= index) next.push(null);
+    next[index] = target;
+    return { ...node, next };
+  }
+  if (node.type === "Call") return index === 0 ? { ...node, success: target } : { ...node, failure: target };
+  return node;
+}
+
+/** A node id not yet used in the graph, from a base such as "look". */
+export function uniqueId(g: GraphFile, base: string): string {
+  const clean = base.replace(/[^A-Za-z0-9_]/g, "_").replace(/^([0-9])/, "_$1") || "node";
+  const used = new Set(g.nodes.map((n) => n.id));
+  if (!used.has(clean)) return clean;
+  for (let i = 2; ; i++) if (!used.has(`${clean}${i}`)) return `${clean}${i}`;
+}
+
+export type NewNode =
+  | { type: "Op"; opType: string; params: Record<string, unknown>; outcomes: number; base?: string }
+  | { type: "Call"; graph: string }
+  | { type: "Success" | "Failure" };
+
+export function addNode(doc: ProgramFile, gid: string, spec: NewNode, pos: Pos): [ProgramFile, string] {
+  const g = graphOf(doc, gid);
+  let node: NodeFile;
+  if (spec.type === "Op") {
+    const id = uniqueId(g, spec.base ?? spec.opType.toLowerCase());
+    node = { id, type: "Op", operation: { type: spec.opType, params: spec.params }, next: Array(spec.outcomes).fill(null) };
+  } else if (spec.type === "Call") {
+    node = { id: uniqueId(g, spec.graph), type: "Call", graph: spec.graph, success: null, failure: null };
+  } else {
+    node = { id: uniqueId(g, spec.type === "Success" ? "done" : "fail"), type: spec.type };
+  }
+  let out = withGraph(doc, gid, (x) => ({ ...x, nodes: [...x.nodes, node], entry: x.entry ?? (node.type === "Op" || node.type === "Call" ? node.id : null) }));
+  out = setPositions(out, gid, { [node.id]: pos });
+  return [out, node.id];
+}
+
+/** Connect output ``index`` of ``source`` to ``target`` (replacing its old edge);
+ *  ``source`` START makes ``target`` the graph's entry. */
+export function connect(doc: ProgramFile, gid: string, source: string, index: number, target: string | null): ProgramFile {
+  if (source === START) return target ? setEntry(doc, gid, target) : doc;
+  return withGraph(doc, gid, (g) => ({ ...g, nodes: g.nodes.map((n) => (n.id === source ? setTarget(n, index, target) : n)) }));
+}
+
+/** The entry is the first node (spec: entry(G) is the first node of G). */
+export function setEntry(doc: ProgramFile, gid: string, nid: string): ProgramFile {
+  return withGraph(doc, gid, (g) => {
+    const node = g.nodes.find((n) => n.id === nid);
+    if (!node) return g;
+    return { ...g, entry: nid, nodes: [node, ...g.nodes.filter((n) => n.id !== nid)] };
+  });
+}
+
+export function deleteNodes(doc: ProgramFile, gid: string, ids: string[]): ProgramFile {
+  const gone = new Set(ids);
+  let out = withGraph(doc, gid, (g) => {
+    const nodes = g.nodes
+      .filter((n) => !gone.has(n.id))
+      .map((n) => targets(n).reduce<NodeFile>((m, t, i) => (t && gone.has(t) ? setTarget(m, i, null) : m), n));
+    const entry = g.entry && !gone.has(g.entry) ? g.entry : (nodes[0]?.id ?? null);
+    return { ...g, nodes, entry };
+  });
+  const boxes = { ...(out.layout[gid] ?? {}) };
+  for (const id of ids) delete boxes[id];
+  out = { ...out, layout: { ...out.layout, [gid]: boxes } };
+  return out;
+}
+
+export function setParams(doc: ProgramFile, gid: string, nid: string, params: Record<string, unknown>): ProgramFile {
+  return withGraph(doc, gid, (g) => ({
+    ...g,
+    nodes: g.nodes.map((n) => (n.id === nid && n.type === "Op" ? { ...n, operation: { ...n.operation, params } } : n)),
+  }));
+}
+
+export function renameNode(doc: ProgramFile, gid: string, from: string, to: string): ProgramFile {
+  const g = graphOf(doc, gid);
+  if (!/^[A-Za-z_][A-Za-z0-9_]*$/.test(to) || g.nodes.some((n) => n.id === to)) return doc;
+  const swap = (t: string | null) => (t === from ? to : t);
+  let out = withGraph(doc, gid, (x) => ({
+    ...x,
+    entry: swap(x.entry),
+    nodes: x.nodes.map((n) => {
+      const m = n.id === from ? { ...n, id: to } : n;
+      if (m.type === "Op") return { ...m, next: m.next.map(swap) };
+      if (m.type === "Call") return { ...m, success: swap(m.success), failure: swap(m.failure) };
+      return m;
+    }),
+  }));
+  const boxes = { ...(out.layout[gid] ?? {}) };
+  if (boxes[from]) {
+    boxes[to] = boxes[from];
+    delete boxes[from];
+  }
+  out = { ...out, layout: { ...out.layout, [gid]: boxes } };
+  return out;
+}
+
+export function setPositions(doc: ProgramFile, gid: string, positions: Record<string, Pos>): ProgramFile {
+  return { ...doc, layout: { ...doc.layout, [gid]: { ...(doc.layout[gid] ?? {}), ...positions } } };
+}
+
+// -- copy and paste ------------------------------------------------------------------
+
+export type Clip = { nodes: NodeFile[]; positions: Record<string, Pos> };
+
+export function copy(doc: ProgramFile, gid: string, ids: string[]): Clip {
+  const keep = new Set(ids.filter((i) => i !== START));
+  const g = graphOf(doc, gid);
+  const nodes = g.nodes.filter((n) => keep.has(n.id));
+  const positions: Record<string, Pos> = {};
+  for (const n of nodes) positions[n.id] = doc.layout[gid]?.[n.id] ?? { x: 0, y: 0 };
+  return { nodes, positions };
+}
+
+/** Paste a clip (from this program or another): ids are renamed where they clash,
+ *  edges inside the clip follow, edges that left it are cut. Returns the new ids. */
+export function paste(doc: ProgramFile, gid: string, clip: Clip, offset: Pos = { x: 40, y: 40 }): [ProgramFile, string[]] {
+  let g = graphOf(doc, gid);
+  const rename: Record<string, string> = {};
+  for (const n of clip.nodes) {
+    const id = uniqueId(g, n.id);
+    rename[n.id] = id;
+    g = { ...g, nodes: [...g.nodes, { ...n, id }] }; // reserve the id
+  }
+  const map = (t: string | null) => (t !== null && t in rename ? rename[t] : null);
+  const pasted = clip.nodes.map((n): NodeFile => {
+    const id = rename[n.id];
+    if (n.type === "Op") return { ...n, id, next: n.next.map(map) };
+    if (n.type === "Call") return { ...n, id, success: map(n.success), failure: map(n.failure) };
+    return { ...n, id };
+  });
+  let out = withGraph(doc, gid, (x) => ({ ...x, nodes: [...x.nodes, ...pasted], entry: x.entry ?? pasted[0]?.id ?? null }));
+  const positions: Record<string, Pos> = {};
+  for (const n of clip.nodes) {
+    const p = clip.positions[n.id] ?? { x: 0, y: 0 };
+    positions[rename[n.id]] = { x: p.x + offset.x, y: p.y + offset.y };
+  }
+  out = setPositions(out, gid, positions);
+  return [out, pasted.map((n) => n.id)];
+}
+
+/** A new program made of the selected nodes: edges leaving the selection are cut. */
+export function extractProgram(doc: ProgramFile, gid: string, ids: string[], name: string): ProgramFile {
+  const clip = copy(doc, gid, ids);
+  const [out] = paste(emptyProgram(name), "main", clip, { x: 0, y: 0 });
+  return out;
+}
+
+// -- layout --------------------------------------------------------------------------
+
+/** Layered layout: columns by distance from the entry, rows in order of discovery. */
+export function autoLayout(doc: ProgramFile, gid: string): ProgramFile {
+  const g = graphOf(doc, gid);
+  const depth = new Map<string, number>();
+  const order: string[] = [];
+  const queue: string[] = g.entry ? [g.entry] : [];
+  if (g.entry) depth.set(g.entry, 1);
+  while (queue.length) {
+    const id = queue.shift()!;
+    order.push(id);
+    const node = g.nodes.find((n) => n.id === id);
+    if (!node) continue;
+    for (const t of targets(node)) {
+      if (t && !depth.has(t) && g.nodes.some((n) => n.id === t)) {
+        depth.set(t, depth.get(id)! + 1);
+        queue.push(t);
+      }
+    }
+  }
+  for (const n of g.nodes) if (!depth.has(n.id)) { depth.set(n.id, 1); order.push(n.id); }
+  const rows = new Map<number, number>();
+  const positions: Record<string, Pos> = { [START]: { x: -160, y: 0 } };
+  for (const id of order) {
+    const d = depth.get(id)!;
+    const r = rows.get(d) ?? 0;
+    rows.set(d, r + 1);
+    positions[id] = { x: (d - 1) * 280, y: r * 170 };
+  }
+  return setPositions(doc, gid, positions);
+}
+
+// -- problems ------------------------------------------------------------------------
+
+export type NodeProblems = Map<string, Problem[]>;
+
+/** Problems of one graph by node; those that name no node are kept under "". */
+export function problemsByNode(problems: Problem[], gid: string): NodeProblems {
+  const out: NodeProblems = new Map();
+  for (const p of problems) {
+    if (p.graph !== gid && p.graph !== null) continue;
+    const key = p.graph === gid && p.node ? p.node : "";
+    out.set(key, [...(out.get(key) ?? []), p]);
+  }
+  return out;
+}
+
+export function isOp(n: NodeFile): n is OpNode {
+  return n.type === "Op";
+}
+
+// -- undo and redo -------------------------------------------------------------------
+
+export type History = { past: ProgramFile[]; present: ProgramFile; future: ProgramFile[] };
+
+export const history = (present: ProgramFile): History => ({ past: [], present, future: [] });
+
+export function push(h: History, next: ProgramFile, limit = 200): History {
+  if (next === h.present) return h;
+  return { past: [...h.past, h.present].slice(-limit), present: next, future: [] };
+}
+
+export function undo(h: History): History {
+  if (!h.past.length) return h;
+  return { past: h.past.slice(0, -1), present: h.past[h.past.length - 1], future: [h.present, ...h.future] };
+}
+
+export function redo(h: History): History {
+  if (!h.future.length) return h;
+  return { past: [...h.past, h.present], present: h.future[0], future: h.future.slice(1) };
+}

@@ -1,0 +1,241 @@
+// Side panels of the editor: the palette, the parameter inspector, the problem
+// list, the .rf text view and the keyboard help.
+
+import { useState } from "react";
+import type { NewNode } from "./doc";
+import type { JsonSchema, NodeFile, Problem, Registry } from "./types";
+
+export type PaletteItem = { label: string; hint: string; spec: NewNode; testid: string };
+
+export function paletteItems(reg: Registry, programName: string, graphIds: string[]): { title: string; items: PaletteItem[] }[] {
+  const outcomes = (t: string) => reg.operations.find((o) => o.name === t)?.outcomes.length ?? 1;
+  const op = (opType: string, params: Record<string, unknown>, base: string, label: string, hint: string, testid: string): PaletteItem => ({
+    label, hint, testid, spec: { type: "Op", opType, params, outcomes: outcomes(opType), base },
+  });
+  return [
+    {
+      title: "Procedures",
+      items: [
+        op("Manipulate", { action: reg.library.actions[0] ?? "action" }, "manipulate", "Manipulate", "a demonstrated action", "palette-Manipulate"),
+        op("Navigate", { location: reg.library.locations[0] ?? "place" }, "navigate", "Navigate", "drive the base", "palette-Navigate"),
+        op("LookAt", { pan: 0.0, tilt: 0.6 }, "look", "LookAt", "point the head", "palette-LookAt"),
+      ],
+    },
+    {
+      title: "Library",
+      items: [
+        ...reg.library.actions.map((a) => op("Manipulate", { action: a }, a, a.replace(/_/g, " "), "action", `palette-action-${a}`)),
+        ...reg.library.locations.map((l) => op("Navigate", { location: l }, `go_${l}`, `go to ${l.replace(/_/g, " ")}`, "location", `palette-location-${l}`)),
+        ...reg.library.head_poses.map((h) => op("LookAt", { pose: h }, `look_${h}`, `look at the ${h.replace(/_/g, " ")}`, "head pose", `palette-pose-${h}`)),
+      ],
+    },
+    {
+      title: "Programs and graphs",
+      items: [
+        ...graphIds.filter((g) => g !== "main").map((g) => ({ label: g, hint: "graph", testid: `palette-graph-${g}`, spec: { type: "Call", graph: g } as NewNode })),
+        ...reg.programs.filter((p) => p !== programName).map((p) => ({ label: p, hint: "program", testid: `palette-program-${p}`, spec: { type: "Call", graph: p } as NewNode })),
+      ],
+    },
+    {
+      title: "Terminals",
+      items: [
+        { label: "Success", hint: "the goal is reached", testid: "palette-Success", spec: { type: "Success" } },
+        { label: "Failure", hint: "give up", testid: "palette-Failure", spec: { type: "Failure" } },
+      ],
+    },
+  ];
+}
+
+export function Palette({ groups, onAdd }: { groups: { title: string; items: PaletteItem[] }[]; onAdd: (spec: NewNode) => void }) {
+  return (
+    <div className="palette" data-testid="palette">
+      {groups.map((g) => (
+        <section key={g.title}>
+          <h3>{g.title}</h3>
+          {g.items.length === 0 && <div className="muted">none yet</div>}
+          {g.items.map((item) => (
+            <div
+              key={item.testid}
+              className={`palette-item ${item.spec.type === "Op" ? item.spec.opType : item.spec.type}`}
+              draggable
+              data-testid={item.testid}
+              title={`${item.hint}: drag onto the canvas, or click to add`}
+              onDragStart={(e) => {
+                e.dataTransfer.setData("application/roboflow", JSON.stringify(item.spec));
+                e.dataTransfer.effectAllowed = "copy";
+              }}
+              onClick={() => onAdd(item.spec)}
+            >
+              <span>{item.label}</span>
+              <small>{item.hint}</small>
+            </div>
+          ))}
+        </section>
+      ))}
+    </div>
+  );
+}
+
+function variants(schema: JsonSchema): JsonSchema[] {
+  return schema.anyOf ? schema.anyOf.filter((s) => s.type !== "null") : [schema];
+}
+
+function ParamField({ name, schema, value, options, onChange }: {
+  name: string; schema: JsonSchema; value: unknown; options: string[]; onChange: (v: unknown) => void;
+}) {
+  const kind = variants(schema)[0] ?? {};
+  const testid = `param-${name}`;
+  if (kind.type === "number" || kind.type === "integer") {
+    const min = kind.minimum;
+    const max = kind.maximum;
+    if (name === "similarity") {
+      const v = typeof value === "number" ? value : (schema.default as number) ?? 0.8;
+      return (
+        <label className="field">
+          <span>{name} <b>{v.toFixed(2)}</b></span>
+          <input type="range" min={min ?? 0} max={max ?? 1} step={0.05} value={v} data-testid={testid} onChange={(e) => onChange(Number(e.target.value))} />
+        </label>
+      );
+    }
+    return (
+      <label className="field">
+        <span>{name}{min !== undefined && max !== undefined ? ` (${min} to ${max})` : ""}</span>
+        <input type="number" step="any" min={min} max={max} value={typeof value === "number" ? value : ""} data-testid={testid}
+          onChange={(e) => onChange(e.target.value === "" ? undefined : Number(e.target.value))} />
+      </label>
+    );
+  }
+  if (kind.type === "array") {
+    const arr = Array.isArray(value) ? (value as number[]) : [];
+    return (
+      <label className="field">
+        <span>{name} [x, y, z]</span>
+        <div className="triple">
+          {[0, 1, 2].map((i) => (
+            <input key={i} type="number" step="any" value={arr[i] ?? ""} data-testid={`${testid}-${i}`}
+              onChange={(e) => {
+                const next = [arr[0] ?? 0, arr[1] ?? 0, arr[2] ?? 0];
+                next[i] = Number(e.target.value);
+                onChange(next);
+              }} />
+          ))}
+        </div>
+      </label>
+    );
+  }
+  return (
+    <label className="field">
+      <span>{name}</span>
+      <input list={`options-${name}`} value={typeof value === "string" ? value : ""} data-testid={testid}
+        onChange={(e) => onChange(e.target.value === "" ? undefined : e.target.value)} />
+      <datalist id={`options-${name}`}>
+        {options.map((o) => <option key={o} value={o} />)}
+      </datalist>
+    </label>
+  );
+}
+
+export function Inspector({ node, registry, graphs, onParams, onRename, onCallee }: {
+  node: NodeFile | null;
+  registry: Registry;
+  graphs: string[];
+  onParams: (params: Record<string, unknown>) => void;
+  onRename: (to: string) => void;
+  onCallee: (graph: string) => void;
+}) {
+  const [name, setName] = useState<string | null>(null);
+  if (!node) return <div className="inspector muted">Select a box to edit it.</div>;
+  const shownName = name ?? node.id;
+  const header = (
+    <label className="field">
+      <span>name</span>
+      <input value={shownName} data-testid="node-name" onChange={(e) => setName(e.target.value)}
+        onBlur={() => { if (name && name !== node.id) onRename(name); setName(null); }}
+        onKeyDown={(e) => { if (e.key === "Enter") (e.target as HTMLInputElement).blur(); }} />
+    </label>
+  );
+  if (node.type === "Op") {
+    const op = registry.operations.find((o) => o.name === node.operation.type);
+    const props = op?.params_schema.properties ?? {};
+    const params = node.operation.params;
+    const options: Record<string, string[]> = {
+      action: registry.library.actions, location: registry.library.locations, pose: registry.library.head_poses,
+    };
+    return (
+      <div className="inspector" data-testid="inspector">
+        <h3>{node.operation.type}</h3>
+        {header}
+        {op && <p className="muted">{op.description}</p>}
+        {Object.entries(props).map(([k, schema]) => (
+          <ParamField key={k} name={k} schema={schema} value={params[k]} options={options[k] ?? []}
+            onChange={(v) => {
+              const next = { ...params };
+              if (v === undefined) delete next[k];
+              else next[k] = v;
+              onParams(next);
+            }} />
+        ))}
+        <p className="muted">Outcomes: {op?.outcomes.join(", ")}</p>
+      </div>
+    );
+  }
+  if (node.type === "Call") {
+    return (
+      <div className="inspector" data-testid="inspector">
+        <h3>Call</h3>
+        {header}
+        <label className="field">
+          <span>graph or program</span>
+          <select value={node.graph} data-testid="callee" onChange={(e) => onCallee(e.target.value)}>
+            {[...new Set([node.graph, ...graphs, ...registry.programs])].map((g) => <option key={g} value={g}>{g}</option>)}
+          </select>
+        </label>
+        <p className="muted">Double-click the box to open what it calls.</p>
+      </div>
+    );
+  }
+  return <div className="inspector" data-testid="inspector"><h3>{node.type}</h3>{header}</div>;
+}
+
+export function ProblemList({ problems, onShow }: { problems: Problem[]; onShow: (p: Problem) => void }) {
+  if (!problems.length) return <div className="problems ok" data-testid="problems">No problems.</div>;
+  return (
+    <ul className="problems" data-testid="problems">
+      {problems.map((p, i) => (
+        <li key={i} className={p.severity} data-testid={`problem-${p.code}`} onClick={() => onShow(p)}>
+          <b>{p.code}</b> {p.graph && <code>{p.node ? `${p.graph}.${p.node}` : p.graph}</code>} {p.message}
+        </li>
+      ))}
+    </ul>
+  );
+}
+
+export const SHORTCUTS: [string, string][] = [
+  ["Ctrl+Z / Ctrl+Shift+Z", "undo / redo"],
+  ["Ctrl+C / Ctrl+V", "copy / paste boxes (also between programs)"],
+  ["Delete", "delete the selected boxes and edges"],
+  ["Ctrl+A", "select every box"],
+  ["Shift+drag", "select with a rectangle"],
+  ["Ctrl+S", "save"],
+  ["L", "auto-layout"],
+  ["F", "zoom to fit"],
+  ["F10 / F11 / Shift+F11", "step / step over / step out"],
+  ["F8", "continue"],
+  ["?", "this help"],
+];
+
+export function Help({ onClose }: { onClose: () => void }) {
+  return (
+    <div className="overlay" data-testid="help" onClick={onClose}>
+      <div className="dialog" onClick={(e) => e.stopPropagation()}>
+        <h2>Keyboard shortcuts</h2>
+        <table>
+          <tbody>
+            {SHORTCUTS.map(([k, v]) => <tr key={k}><td><kbd>{k}</kbd></td><td>{v}</td></tr>)}
+          </tbody>
+        </table>
+        <button onClick={onClose}>Close</button>
+      </div>
+    </div>
+  );
+}
