@@ -9,7 +9,12 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.roboflow-installed
 PYTEST_ARGS ?=
 
-.PHONY: demo test test-all lint bench setup clean
+WEB_STAMP := web/node_modules/.roboflow-installed
+EDITOR := web/dist/index.html
+CHROMIUM ?= /usr/bin/chromium
+WEB_SOURCES := $(wildcard web/src/*) web/index.html web/vite.config.ts web/tsconfig.json
+
+.PHONY: demo test test-all lint bench setup editor browser clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -17,18 +22,34 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	@touch $(STAMP)
 
-setup: $(STAMP)
+$(WEB_STAMP): web/package.json web/package-lock.json
+	cd web && npm ci --no-audit --no-fund
+	@touch $(WEB_STAMP)
 
-## demo: check the sample programs, run one headlessly on the simulated PR2, then
-## serve them on http://127.0.0.1:8000 (the default scene: blocks)
+$(EDITOR): $(WEB_STAMP) $(WEB_SOURCES)
+	cd web && npx tsc --noEmit && npx vite build --logLevel warn
+
+## editor: build the browser editor into web/dist (served by roboflow serve)
+editor: $(EDITOR)
+
+## browser: Debian's Chromium for the browser tests (installed when missing)
+browser:
+	@test -x $(CHROMIUM) || { echo "installing Debian's chromium for the browser tests"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+
+setup: $(STAMP) $(EDITOR)
+
+## demo: check the sample program, run it headlessly on the simulated PR2, then serve
+## the editor and the programs on http://127.0.0.1:8000 (the default scene: blocks)
 demo: setup
 	$(VENV)/bin/roboflow check programs/blocks_into_box.json --library programs/library
 	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world sim --scene blocks --seed 1
 	$(VENV)/bin/roboflow serve --host 127.0.0.1 --port 8000 --programs programs --scene blocks
 
-## test: every test
-test: setup
-	$(PY) -m pytest $(PYTEST_ARGS)
+## test: every test: the editor's unit tests, then the Python, server and browser tests
+test: setup browser
+	cd web && npx vitest run
+	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest $(PYTEST_ARGS)
 
 test-all: test
 
@@ -44,4 +65,4 @@ bench: setup
 	$(PY) bench/server.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis web/node_modules web/dist
