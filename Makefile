@@ -59,10 +59,11 @@ lint: setup
 	$(VENV)/bin/mypy roboflow/lang
 
 ## bench: the benchmarks under bench/
-bench: setup
+bench: setup browser
 	$(PY) bench/interpreter.py
 	$(PY) bench/sim.py
 	$(PY) bench/server.py
+	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) bench/editor.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis web/node_modules web/dist

@@ -235,7 +235,8 @@ def test_run_on_the_simulated_robot_and_watch_the_camera(page: Page, server: str
     expect(page.get_by_test_id("stop")).to_be_visible(timeout=20_000)
     camera = page.get_by_test_id("camera-head")
     expect(camera).to_be_visible()
-    page.wait_for_function("() => document.querySelector('[data-testid=camera-head]').naturalWidth > 0")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=camera-head]').naturalWidth > 0")
     before = camera.screenshot()
     page.get_by_test_id("step").click()  # LookAt: the head turns to the table
     expect(page.get_by_test_id("box-find")).to_have_attribute("data-current", "true")
@@ -243,8 +244,33 @@ def test_run_on_the_simulated_robot_and_watch_the_camera(page: Page, server: str
     page.wait_for_function("() => document.querySelector('[data-testid=camera-head]').complete")
     assert camera.screenshot() != before
     page.get_by_test_id("step").click()  # Manipulate: a block goes into the box
-    expect(page.get_by_test_id("box-look")).to_have_attribute("data-current", "true", timeout=60_000)
+    expect(page.get_by_test_id("box-look")).to_have_attribute("data-current", "true",
+                                                              timeout=60_000)
     expect(page.get_by_test_id("trace-2")).to_contain_text("success")
     page.wait_for_timeout(500)
     page.screenshot(path=str(SHOTS / "simulator.png"))
     page.get_by_test_id("stop").click()
+
+
+def test_a_500_box_program_opens_and_a_box_can_be_dragged(page: Page, server: str) -> None:
+    sys.path.insert(0, str(ROOT / "bench"))
+    from editor import big_program  # the benchmark's generator (bench/editor.py)
+
+    assert httpx.put(f"{server}/api/programs/big", json=big_program(500)).status_code == 201
+    page.goto(f"{server}/?program=big")
+    page.wait_for_function("() => document.querySelectorAll('.react-flow__node').length >= 501",
+                           timeout=60_000)
+    expect(page.get_by_test_id("problems")).to_have_text("No problems.", timeout=30_000)
+    page.get_by_test_id("canvas").click(position={"x": 30, "y": 30})
+    page.keyboard.press("f")
+    box = page.get_by_test_id("box-n0").bounding_box()
+    assert box
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + 6)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] / 2 + 60, box["y"] + 66, steps=8)
+    page.mouse.up()
+    expect(page.get_by_test_id("save")).to_have_text("Save*")
+    page.get_by_test_id("save").click()
+    expect(page.get_by_test_id("message")).to_contain_text("Saved big")
+    moved = httpx.get(f"{server}/api/programs/big").json()["program"]["layout"]["main"]["n0"]
+    assert moved != {"x": 0.0, "y": 0.0}

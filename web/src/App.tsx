@@ -196,6 +196,10 @@ export default function App() {
     return out;
   }, [graph, problems, outcomesOf, sstate, breakpoints, last, toggleBreakpoint]);
 
+  // Node objects are reused while nothing of theirs changes: React Flow then does
+  // no work for them, which keeps dragging and panning smooth with hundreds of boxes.
+  const nodeCache = useRef(new Map<string, BoxNode>());
+  const edgeCache = useRef(new Map<string, Edge>());
   const nodes: BoxNode[] = useMemo(() => {
     if (!graph) return [];
     const layout = doc.layout[graph.id] ?? {};
@@ -204,15 +208,21 @@ export default function App() {
       const at = graph.entry ? place(graph.entry, graph.nodes.findIndex((n) => n.id === graph.entry)) : { x: 0, y: 0 };
       return { x: at.x - 170, y: at.y + 30 };
     };
-    return [START, ...graph.nodes.map((n) => n.id)].map((id, i) => ({
-      id,
-      type: id === START ? "start" : boxData.get(id)?.kind === "Success" || boxData.get(id)?.kind === "Failure" ? "terminal" : "procedure",
-      position: id === START ? drag[id] ?? layout[id] ?? startSpot() : place(id, i - 1),
-      data: boxData.get(id)!,
-      measured: sizes[id],
-      selected: selection.has(id),
-      deletable: id !== START,
-    }));
+    const cache = nodeCache.current;
+    const out = [START, ...graph.nodes.map((n) => n.id)].map((id, i): BoxNode => {
+      const kind = boxData.get(id)?.kind;
+      const position = id === START ? drag[id] ?? layout[id] ?? startSpot() : place(id, i - 1);
+      const old = cache.get(id);
+      if (old && old.data === boxData.get(id) && old.position.x === position.x && old.position.y === position.y
+        && old.selected === selection.has(id) && old.measured === sizes[id]) return old;
+      const node: BoxNode = {
+        id, position, data: boxData.get(id)!, measured: sizes[id], selected: selection.has(id), deletable: id !== START,
+        type: id === START ? "start" : kind === "Success" || kind === "Failure" ? "terminal" : "procedure",
+      };
+      cache.set(id, node);
+      return node;
+    });
+    return out;
   }, [graph, doc.layout, drag, boxData, selection, sizes]);
 
   const edges: Edge[] = useMemo(() => {
@@ -224,8 +234,17 @@ export default function App() {
       const outs = outputs(n, outcomesOf);
       targets(n).forEach((t, i) => {
         if (!t || !ids.has(t) || i >= outs.length) return;
-        const taken = last && last.node === n.id && last.outcome === outs[i];
-        out.push({ id: `${n.id}:${i}`, source: n.id, sourceHandle: outs[i], target: t, targetHandle: "in", className: `${outs[i]}${taken ? " taken" : ""}`, animated: !!taken, selected: selection.has(`${n.id}:${i}`) });
+        const taken = !!last && last.node === n.id && last.outcome === outs[i];
+        const id = `${n.id}:${i}`;
+        const className = `${outs[i]}${taken ? " taken" : ""}`;
+        const old = edgeCache.current.get(id);
+        if (old && old.target === t && old.className === className && old.selected === selection.has(id) && old.sourceHandle === outs[i]) {
+          out.push(old);
+          return;
+        }
+        const edge: Edge = { id, source: n.id, sourceHandle: outs[i], target: t, targetHandle: "in", className, animated: taken, selected: selection.has(id) };
+        edgeCache.current.set(id, edge);
+        out.push(edge);
       });
     }
     return out;
@@ -550,7 +569,7 @@ export default function App() {
             onNodeContextMenu={(e, n) => { e.preventDefault(); if (n.id !== START) setMenu({ x: e.clientX, y: e.clientY, nid: n.id }); }}
             onPaneClick={() => setMenu(null)}
             deleteKeyCode={["Delete", "Backspace"]} multiSelectionKeyCode={["Shift", "Meta", "Control"]}
-            selectionKeyCode="Shift" onlyRenderVisibleElements minZoom={0.05} fitView fitViewOptions={FIT}
+            selectionKeyCode="Shift" minZoom={0.05} fitView fitViewOptions={FIT}
           >
             <Background />
             <MiniMap pannable zoomable />
