@@ -14,15 +14,13 @@ import argparse
 import json
 import os
 import shutil
-import socket
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-import httpx
 from playwright.sync_api import Page, sync_playwright
+
+from roboflow.server.local import LocalServer
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
@@ -125,29 +123,13 @@ def main() -> None:
         programs = Path(tmp) / "programs"
         shutil.copytree(ROOT / "programs", programs)
         (programs / "big.json").write_text(json.dumps(big_program(args.boxes)))
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            port = s.getsockname()[1]
-        proc = subprocess.Popen([sys.executable, "-m", "roboflow.cli", "serve", "--port", str(port),
-                                 "--programs", str(programs)], stderr=subprocess.DEVNULL)
-        url = f"http://127.0.0.1:{port}"
-        for _ in range(300):
-            try:
-                httpx.get(f"{url}/api/health", timeout=1)
-                break
-            except httpx.HTTPError:
-                time.sleep(0.1)
-        try:
-            with sync_playwright() as p:
-                browser = p.chromium.launch(executable_path=CHROMIUM, args=[
-                    "--no-sandbox", "--disable-gpu", "--disable-background-networking"])
-                page = browser.new_page(viewport={"width": 1500, "height": 920})
-                base = measure(page, url, "blocks_into_box", 4)
-                big = measure(page, url, "big", args.boxes)
-                browser.close()
-        finally:
-            proc.terminate()
-            proc.wait(timeout=20)
+        with LocalServer(programs) as url, sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=[
+                "--no-sandbox", "--disable-gpu", "--disable-background-networking"])
+            page = browser.new_page(viewport={"width": 1500, "height": 920})
+            base = measure(page, url, "blocks_into_box", 4)
+            big = measure(page, url, "big", args.boxes)
+            browser.close()
     print(f"{'measure':32} {'4 boxes':>10} {f'{args.boxes} boxes':>10}  ratio")
     for key, label in (("open_s", "open (s)"), ("pan_p50", "pan frame p50 (ms)"),
                        ("pan_p95", "pan frame p95 (ms)"), ("drag_p50", "drag frame p50 (ms)"),

@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 
 import py_trees
+from report import Row, print_table  # bench/report.py
 
 from roboflow.lang import JsonLinesTrace, Machine, Program, parse, print_program, validate
 from roboflow.procedures import REGISTRY
@@ -105,7 +106,7 @@ def main() -> None:
 
     untraced_rate = args.steps / untraced
     traced_rate = args.steps / traced
-    rows: list[tuple[str, str, str, bool | None]] = [
+    rows: list[Row] = [
         ("untraced interpreter", f"{untraced_rate:,.0f} steps/s", ">= 1,000,000",
          untraced_rate >= 1e6),
         ("traced (JSON Lines to /dev/null)", f"{traced_rate:,.0f} steps/s", ">= 200,000",
@@ -119,11 +120,7 @@ def main() -> None:
          validate_t < 0.02),
         (f"print {n_nodes}-node program", f"{print_t * 1e3:.2f} ms", "", None),
     ]
-    width = max(len(r[0]) for r in rows)
-    print(f"{'measure'.ljust(width)}  {'figure':>20}  goal")
-    for name, figure, goal, ok in rows:
-        mark = "" if ok is None else ("  ok" if ok else "  MISSED")
-        print(f"{name.ljust(width)}  {figure:>20}  {goal}{mark}")
+    print_table(rows)
 
 
 if __name__ == "__main__":

@@ -13,43 +13,19 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
 import shutil
-import socket
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import httpx
 import numpy as np
+from report import Row, print_table  # bench/report.py
+
+from roboflow.server.local import LocalServer
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def start_server(programs: Path) -> tuple[subprocess.Popen[str], str]:
-    port = free_port()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "roboflow.cli", "serve", "--port", str(port), "--programs",
-         str(programs), "--max-sessions", "80"],
-        stderr=subprocess.DEVNULL, text=True, env={**os.environ, "ROBOFLOW_TOKEN": ""})
-    url = f"http://127.0.0.1:{port}"
-    for _ in range(300):
-        try:
-            if httpx.get(f"{url}/api/health", timeout=1).status_code == 200:
-                return proc, url
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    proc.kill()
-    raise SystemExit("the server did not start")
 
 
 def latencies(client: httpx.Client, method: str, path: str, n: int) -> list[float]:
@@ -127,32 +103,28 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         programs = Path(tmp) / "programs"
         shutil.copytree(ROOT / "programs", programs)
-        proc, url = start_server(programs)
-        try:
-            with httpx.Client(base_url=url, timeout=60) as c:
-                health = latencies(c, "GET", "/api/health", args.steps)
-                sid = c.post("/api/sessions", json=DRY).json()["id"]
-                steps = latencies(c, "POST", f"/api/sessions/{sid}/step", args.steps)
-                throughput, errors = asyncio.run(
-                    concurrent(url, args.clients, args.client_steps))
-                creations = []
-                for seed in range(3):
-                    t0 = time.perf_counter()
-                    r = c.post("/api/sessions", json={
-                        "program": "blocks_into_box",
-                        "world": {"kind": "sim", "scene": "blocks", "seed": seed}})
-                    creations.append(time.perf_counter() - t0)
-                    r.raise_for_status()
-                    sim = r.json()["id"]
-                frames = latencies(c, "GET", f"/api/sessions/{sim}/camera/head.png", args.frames)
-        finally:
-            proc.terminate()
-            proc.wait(timeout=20)
+        with LocalServer(programs, "--max-sessions", "80") as url, \
+                httpx.Client(base_url=url, timeout=60) as c:
+            health = latencies(c, "GET", "/api/health", args.steps)
+            sid = c.post("/api/sessions", json=DRY).json()["id"]
+            steps = latencies(c, "POST", f"/api/sessions/{sid}/step", args.steps)
+            throughput, errors = asyncio.run(
+                concurrent(url, args.clients, args.client_steps))
+            creations = []
+            for seed in range(3):
+                t0 = time.perf_counter()
+                r = c.post("/api/sessions", json={
+                    "program": "blocks_into_box",
+                    "world": {"kind": "sim", "scene": "blocks", "seed": seed}})
+                creations.append(time.perf_counter() - t0)
+                r.raise_for_status()
+                sim = r.json()["id"]
+            frames = latencies(c, "GET", f"/api/sessions/{sim}/camera/head.png", args.frames)
 
     def pct(xs: list[float], q: float) -> float:
         return float(np.percentile(xs, q))
 
-    rows: list[tuple[str, str, str, bool | None]] = [
+    rows: list[Row] = [
         ("GET /api/health p50 / p99 (baseline)",
          f"{pct(health, 50):.2f} / {pct(health, 99):.2f} ms", "", None),
         ("dry step over HTTP p50", f"{pct(steps, 50):.2f} ms", "< 2 ms", pct(steps, 50) < 2),
@@ -165,11 +137,7 @@ def main() -> None:
          statistics.median(creations) < 2),
         ("camera frame 320x240 (median)", f"{statistics.median(frames):.1f} ms", "", None),
     ]
-    width = max(len(r[0]) for r in rows)
-    print(f"{'measure'.ljust(width)}  {'figure':>20}  goal")
-    for name, figure, goal, ok in rows:
-        mark = "" if ok is None else ("  ok" if ok else "  MISSED")
-        print(f"{name.ljust(width)}  {figure:>20}  {goal}{mark}")
+    print_table(rows)
 
 
 if __name__ == "__main__":

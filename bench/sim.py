@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as p  # noqa: I001
+from report import Row, print_table  # bench/report.py
 
 from roboflow.lang import Machine, read_document
 from roboflow.procedures import REGISTRY
@@ -99,7 +100,7 @@ def main() -> None:
     def pct(xs: list[float], q: float) -> float:
         return float(np.percentile(xs, q))
 
-    rows: list[tuple[str, str, str, bool | None]] = [
+    rows: list[Row] = [
         ("real-time factor (median)", f"{statistics.median(rtfs):.1f}x", ">= 20x",
          statistics.median(rtfs) >= 20),
         ("wall / bare stepSimulation (median)", f"{statistics.median(ratios):.2f}", "<= 1.2",
@@ -111,11 +112,7 @@ def main() -> None:
         ("IK unseeded: median / p95", f"{pct(unseeded, 50):.3f} / {pct(unseeded, 95):.3f} ms",
          "", None),
     ]
-    width = max(len(r[0]) for r in rows)
-    print(f"{'measure'.ljust(width)}  {'figure':>22}  goal")
-    for name, figure, goal, ok in rows:
-        mark = "" if ok is None else ("  ok" if ok else "  MISSED")
-        print(f"{name.ljust(width)}  {figure:>22}  {goal}{mark}")
+    print_table(rows)
 
 
 if __name__ == "__main__":

@@ -7,10 +7,7 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
-import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -19,16 +16,11 @@ import pytest
 from playwright.sync_api import Browser, Page, expect, sync_playwright
 
 from conftest import PROGRAMS, ROOT
+from roboflow.server.local import LocalServer
 
 DIST = ROOT / "web" / "dist"
 CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
 SHOTS = ROOT / "docs" / "screenshots"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @pytest.fixture(scope="module")
@@ -37,21 +29,8 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         pytest.fail("the editor is not built: run 'make test', which builds web/dist")
     root = tmp_path_factory.mktemp("e2e") / "programs"
     shutil.copytree(PROGRAMS, root)
-    port = free_port()
-    env = {k: v for k, v in os.environ.items() if k != "ROBOFLOW_TOKEN"}
-    proc = subprocess.Popen([sys.executable, "-m", "roboflow.cli", "serve", "--port", str(port),
-                             "--programs", str(root), "--editor", str(DIST)], env=env,
-                            stderr=subprocess.DEVNULL)
-    url = f"http://127.0.0.1:{port}"
-    for _ in range(300):
-        try:
-            if httpx.get(f"{url}/api/health", timeout=1).status_code == 200:
-                break
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    yield url
-    proc.terminate()
-    proc.wait(timeout=20)
+    with LocalServer(root, "--editor", str(DIST)) as url:
+        yield url
 
 
 @pytest.fixture(scope="module")

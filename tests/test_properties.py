@@ -201,6 +201,8 @@ def test_the_fast_path_parses_exactly_like_the_general_parser(
 
     assume(program.graphs)
     text = print_program(program)
-    if squeeze:  # the same program with blanks removed where the grammar allows it
+    if squeeze:  # blanks removed (also inside strings: then it is another program)
         text = text.replace(", ", ",").replace(" -> ", "->").replace("\n", " ")
-    assert _Parser(text, fast=True).program() == _Parser(text, fast=False).program() == program
+    fast = _Parser(text, fast=True).program()
+    assert fast == _Parser(text, fast=False).program()
+    assert squeeze or fast == program

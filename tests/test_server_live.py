@@ -7,10 +7,8 @@ import asyncio
 import json
 import os
 import shutil
-import socket
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -19,37 +17,15 @@ import pytest
 import websockets
 
 from conftest import PROGRAMS
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+from roboflow.server.local import LocalServer
 
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     root = tmp_path_factory.mktemp("live") / "programs"
     shutil.copytree(PROGRAMS, root)
-    port = free_port()
-    env = {**os.environ, "ROBOFLOW_TOKEN": "live-token"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "roboflow.cli", "serve", "--port", str(port), "--programs",
-         str(root)], env=env, stderr=subprocess.PIPE, text=True)
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/api/health", headers=AUTH, timeout=1).status_code == 200:
-                break
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    else:
-        proc.kill()
-        raise AssertionError(proc.stderr.read() if proc.stderr else "no server")
-    yield url
-    proc.terminate()
-    proc.wait(timeout=10)
+    with LocalServer(root, token="live-token") as url:
+        yield url
 
 
 AUTH = {"Authorization": "Bearer live-token"}
