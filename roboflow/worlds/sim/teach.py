@@ -1,0 +1,225 @@
+"""Instantiating procedures on the simulated robot (paper Sec. III-D): the teacher.
+
+The same operations back the editor's teaching controls and scripts:
+
+- look-at: a point clicked in the camera image turns the head to centre it, and
+  the pan and tilt are saved as a head pose;
+- navigate: the base is jogged (forward, sideways, turning: under physics, so
+  collisions are real) or sent to a spot, and its pose is saved as a location;
+- manipulate: the gripper is jogged in 6 DoF (IK keeps the arm following; an
+  unreachable target is refused and says so), opened and closed, and key poses
+  are saved with the demonstration recorder, then saved as an action and
+  replayed at once.
+
+While recording is on, every procedure saved is also appended to a demonstrated
+run, whose default program :func:`~roboflow.procedures.bottom_up.default_program`
+builds (bottom-up programming).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from roboflow.lang import Operation, Program
+from roboflow.procedures import REGISTRY
+from roboflow.procedures.bottom_up import default_program
+from roboflow.procedures.library import Action, HeadPose, Library, Location
+
+from . import manipulation, navigation
+from .demonstration import Recorder
+from .perception import FOV, render
+from .robot import GRIPPER_CLOSED, GRIPPER_OPEN
+from .world import SimWorld
+
+JOG_SPEED = 0.3  # m/s of the base while jogging
+JOG_TURN = 0.6  # rad/s
+
+
+class TeachError(ValueError):
+    """A teaching request that cannot be done: says why."""
+
+
+@dataclass
+class Teacher:
+    """Teaching on one simulated world; saves into ``library_dir`` (if given)."""
+
+    world: SimWorld
+    library_dir: Path | None = None
+    recorder: Recorder | None = None
+    recording: bool = False
+    run: list[Operation] = field(default_factory=list)
+
+    @property
+    def sim(self) -> Any:
+        return self.world.sim
+
+    def _save(self, entry: Action | HeadPose | Location) -> None:
+        if self.library_dir is not None:
+            self.world.library.save(self.library_dir, entry)
+        else:
+            getattr(self.world.library, {Action: "actions", HeadPose: "head_poses",
+                                         Location: "locations"}[type(entry)])[entry.name] = entry
+
+    def _record(self, op: Operation) -> None:
+        if self.recording:
+            self.run.append(op)
+
+    # -- look-at ------------------------------------------------------------------------
+
+    def look_at_pixel(self, u: float, v: float, width: int = 320, height: int = 240
+                      ) -> tuple[float, float]:
+        """Turn the head to centre what is at pixel (u, v) of the head camera image."""
+        if not (0 <= u < width and 0 <= v < height):
+            raise TeachError(f"pixel ({u}, {v}) is outside the {width}x{height} image")
+        frame = render(self.sim, width, height)
+        f = (height / 2) / math.tan(math.radians(FOV) / 2)
+        depth = float(frame.depth[int(v), int(u)])
+        depth = min(depth, 6.0)  # nothing there: a point far along the ray
+        local = np.array([(u + 0.5 - width / 2) / f * depth, (v + 0.5 - height / 2) / f * depth,
+                          depth])
+        point = self.sim.camera_pose().act(local)
+        self.world.look_at({"target": point.tolist()})
+        return self.sim.robot.head_angles()
+
+    def save_head_pose(self, name: str) -> HeadPose:
+        pan, tilt = self.sim.robot.head_angles()
+        pose = HeadPose(name=name, pan=round(pan, 4), tilt=round(tilt, 4))
+        self._save(pose)
+        self._record(Operation("LookAt", {"pose": name}))
+        return pose
+
+    # -- navigate -----------------------------------------------------------------------
+
+    def drive(self, forward: float = 0.0, left: float = 0.0, turn: float = 0.0,
+              seconds: float = 0.5) -> dict[str, float]:
+        """Jog the base for ``seconds`` (speeds as fractions of the jog speed, -1..1),
+        under physics: an obstacle stops it."""
+        self.world.tuck()
+        x, y, yaw = self.sim.robot.base_pose()
+        dx, dy = forward * JOG_SPEED * seconds, left * JOG_SPEED * seconds
+        gx = x + dx * math.cos(yaw) - dy * math.sin(yaw)
+        gy = y + dx * math.sin(yaw) + dy * math.cos(yaw)
+        self.sim.robot.command_base(gx, gy, self.sim.robot.base_yaw_unwrapped()
+                                    + turn * JOG_TURN * seconds)
+        self.sim.settle(seconds + 0.3)
+        bx, by, byaw = self.sim.robot.base_pose()
+        return {"x": round(bx, 4), "y": round(by, 4), "yaw": round(byaw, 4)}
+
+    def go_to(self, x: float, y: float, yaw: float = 0.0) -> bool:
+        """Send the base to a spot (as Navigate does); False if it cannot get there."""
+        self.world.tuck()
+        return navigation.navigate(self.sim, x, y, yaw)
+
+    def save_location(self, name: str) -> Location:
+        x, y, yaw = self.sim.robot.base_pose()
+        loc = Location(name=name, x=round(x, 4), y=round(y, 4), yaw=round(yaw, 4))
+        self._save(loc)
+        self._record(Operation("Navigate", {"location": name}))
+        return loc
+
+    # -- manipulate ---------------------------------------------------------------------
+
+    def start_action(self, side: str = "r") -> list[dict[str, Any]]:
+        """Begin demonstrating an action: perceive the landmarks, untuck the arm."""
+        if side not in ("r", "l"):
+            raise TeachError("side is r (right arm) or l (left arm)")
+        if manipulation.is_tucked(self.sim, side):
+            manipulation.untuck(self.sim, side)
+        self.recorder = Recorder(self.sim, side)
+        return [d.to_json() for d in self.recorder.perceive()]
+
+    def _need_recorder(self) -> Recorder:
+        if self.recorder is None:
+            raise TeachError("start an action first (start_action)")
+        return self.recorder
+
+    def jog_arm(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0, droll: float = 0.0,
+                dpitch: float = 0.0, dyaw: float = 0.0) -> bool:
+        """Move the gripper by a small step in the base frame (metres, radians); False
+        (and no motion) if the target is out of reach."""
+        rec = self._need_recorder()
+        arm = self.sim.arms[rec.side]
+        now = arm.fk(self.sim.robot.arm_angles(rec.side))
+        turn = pin.utils.rpyToMatrix(droll, dpitch, dyaw)
+        target = pin.SE3(turn @ now.rotation, now.translation + np.array([dx, dy, dz]))
+        solution = arm.ik(target, self.sim.robot.arm_angles(rec.side), restarts=2)
+        if solution is None:
+            return False
+        return manipulation.move_arm(self.sim, rec.side, solution.q)
+
+    def move_gripper_to(self, position: list[float], orientation: list[float]) -> bool:
+        """Move the gripper to a pose in the world (x, y, z; quaternion x, y, z, w), as
+        dragging a target in the view does; False (no motion) if out of reach."""
+        from .kinematics import quat_to_rot
+
+        rec = self._need_recorder()
+        target = self.sim.base_transform().actInv(
+            pin.SE3(quat_to_rot(np.array(orientation)), np.array(position, dtype=float)))
+        solution = self.sim.arms[rec.side].ik(target, self.sim.robot.arm_angles(rec.side))
+        return solution is not None and manipulation.move_arm(self.sim, rec.side, solution.q)
+
+    def gripper(self, open_: bool) -> str | None:
+        """Open or close the gripper; closing on an object grasps it. Returns what the
+        hand holds."""
+        rec = self._need_recorder()
+        if open_:
+            self.sim.release(rec.side)
+            self.sim.robot.command_gripper(rec.side, GRIPPER_OPEN)
+        else:
+            self.sim.grasp(rec.side)
+            self.sim.robot.command_gripper(rec.side, GRIPPER_CLOSED if
+                                           self.sim.held(rec.side) is None else 0.15)
+        self.sim.settle(manipulation.GRIP_TIME)
+        held = self.sim.held(rec.side)
+        return held.name if held else None
+
+    def save_pose(self) -> dict[str, Any]:
+        """Save the gripper's pose now (relative to the nearest landmark, or the base)."""
+        rec = self._need_recorder()
+        gripper = "closed" if self.sim.held(rec.side) is not None else "open"
+        return dict(rec.save_pose(gripper).model_dump(mode="json"))
+
+    def save_action(self, name: str, description: str = "") -> Action:
+        rec = self._need_recorder()
+        if not rec.poses:
+            raise TeachError("save at least one pose before saving the action")
+        action = rec.action(name, description)
+        self._save(action)
+        self._record(Operation("Manipulate", {"action": name}))
+        self.recorder = None
+        if self.sim.held(rec.side) is not None:
+            self.sim.release(rec.side)
+        manipulation.tuck(self.sim, rec.side)
+        return action
+
+    def replay(self, name: str, similarity: float = 0.8) -> str:
+        """Perform a saved action at once, as Manipulate would: its outcome."""
+        if name not in self.world.library.actions:
+            raise TeachError(f"the library has no action '{name}'")
+        return self.world.manipulate({"action": name, "similarity": similarity})
+
+    # -- bottom-up ----------------------------------------------------------------------
+
+    def default_program(self) -> Program:
+        """The default program of the run recorded so far."""
+        if not self.run:
+            raise TeachError("nothing was recorded: turn recording on and save procedures")
+        return default_program(self.run, REGISTRY)
+
+    def state(self) -> dict[str, Any]:
+        return {**self.world.summary(), "recording": self.recording,
+                "run": [{"type": op.type, "params": dict(op.params)} for op in self.run],
+                "demonstrating": None if self.recorder is None else {
+                    "side": self.recorder.side, "poses": len(self.recorder.poses)}}
+
+
+def library_teacher(scene: str, seed: int, library_dir: Path) -> Teacher:
+    """A teacher on a fresh world of ``scene``, saving into ``library_dir``."""
+    library = Library.load(library_dir) if library_dir.is_dir() else Library()
+    return Teacher(SimWorld(scene, seed, library), library_dir)
