@@ -406,3 +406,25 @@ def test_every_route_is_in_the_openapi_document(client: TestClient) -> None:
                  "/api/sessions/{sid}/step", "/api/sessions/{sid}/rewind",
                  "/api/sessions/{sid}/trace", "/api/sessions/{sid}/camera/{view}.png"):
         assert path in paths
+
+
+def test_teaching_over_the_api(client: TestClient, programs: Path) -> None:
+    sid = start(client, world={"kind": "sim", "scene": "blocks", "seed": 1})["id"]
+    problem(client.post(f"/api/sessions/{sid}/step"), 409)  # no program to run
+    client.post(f"/api/sessions/{sid}/teach/set_recording", json={"on": True})
+    looked = client.post(f"/api/sessions/{sid}/teach/look_at_pixel", json={"u": 160, "v": 200})
+    assert looked.status_code == 200, looked.text
+    assert client.post(f"/api/sessions/{sid}/teach/save_head_pose",
+                       json={"name": "low"}).json()["result"]["name"] == "low"
+    driven = client.post(f"/api/sessions/{sid}/teach/drive", json={"forward": -1.0}).json()
+    assert driven["result"]["x"] < -0.05
+    client.post(f"/api/sessions/{sid}/teach/save_location", json={"name": "back"})
+    assert (programs / "library" / "head_poses" / "low.json").is_file()
+    assert "back" in client.get("/api/registry").json()["library"]["locations"]
+    problem(client.post(f"/api/sessions/{sid}/teach/jog_arm", json={"dx": 0.01}), 409)
+    problem(client.post(f"/api/sessions/{sid}/teach/explode", json={}), 404)
+    problem(client.post(f"/api/sessions/{sid}/teach/drive", json={"speed": 3}), 409)
+    made = client.post(f"/api/sessions/{sid}/teach_program", json={"name": "taught"}).json()
+    assert [n["id"] for n in made["program"]["graphs"][0]["nodes"]] == ["s1", "s2", "done",
+                                                                          "fail"]
+    assert client.get("/api/programs/taught").json()["valid"] is True

@@ -100,7 +100,8 @@ def test_look_at_a_clicked_pixel_centres_it(tmp_path: Path) -> None:
         pu, pv = 160 + f * local[0] / local[2], 120 + f * local[1] / local[2]
         assert abs(pu - 160) < 4 and abs(pv - 120) < 4, (pu, pv)  # the point is centred
         pose = t.save_head_pose("box_view")
-        assert json.loads((tmp_path / "head_poses" / "box_view.json").read_text())["pan"] == pose.pan
+        saved = json.loads((tmp_path / "head_poses" / "box_view.json").read_text())
+        assert saved["pan"] == pose.pan
         with pytest.raises(TeachError):
             t.look_at_pixel(400, 10)
     finally:

@@ -32,7 +32,7 @@ class SessionCrashed(RuntimeError):
 class SimSpec:
     """What a worker needs to build its session: plain data, sent to the child."""
 
-    program_rf: str
+    program_rf: str | None  # None: a session for teaching only, with no program
     scene: str
     seed: int
     library_dir: str | None
@@ -72,33 +72,93 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
                 pending.append(msg)
 
     pending: list[Any] = []
+    from roboflow.worlds.sim.teach import Teacher, TeachError
+
+    library_dir = __import__("pathlib").Path(spec.library_dir) if spec.library_dir else None
     try:
-        session = Session(parse(spec.program_rf), REGISTRY, make_world,
-                          max_steps=spec.max_steps, max_depth=spec.max_depth)
+        if spec.program_rf is None:
+            session = None
+            own_world = make_world()
+        else:
+            session = Session(parse(spec.program_rf), REGISTRY, make_world,
+                              max_steps=spec.max_steps, max_depth=spec.max_depth)
     except Exception as exc:  # noqa: BLE001 - reported to the parent as the session's error
         conn.send(("reply", False, f"{type(exc).__name__}: {exc}"))
         return
-    session.listeners.append(forward)
-    conn.send(("reply", True, session.state()))
+    teachers: dict[int, Teacher] = {}
+
+    def teacher() -> Teacher:
+        """The teacher of the world the session has now (a restart makes a new one)."""
+        world = own_world if session is None else session.world
+        t = teachers.get(id(world))
+        if t is None:
+            teachers.clear()
+            t = teachers[id(world)] = Teacher(world, library_dir)  # type: ignore[arg-type]
+        return t
+
+    def state() -> dict[str, Any]:
+        return teacher().state() if session is None else {
+            **session.state(), "teach": {k: v for k, v in teacher().state().items()
+                                         if k in ("recording", "run", "demonstrating")}}
+
+    if session is not None:
+        session.listeners.append(forward)
+    conn.send(("reply", True, state()))
     while True:
         msg = pending.pop(0) if pending else conn.recv()
         cmd, args = msg[0], msg[1:]
         if cmd == "close":
-            session.close()
+            (own_world if session is None else session).close()
             conn.send(("reply", True, None))
             return
         if cmd == "pause":
             continue
         try:
             if cmd == "camera":
-                value: Any = session.world.camera_png(*args)  # type: ignore[union-attr]
+                value: Any = teacher().world.camera_png(*args)
+            elif cmd == "state":
+                value = state()
+            elif cmd == "teach":
+                value = _teach(teacher(), args[0], args[1])
+            elif session is None:
+                raise SessionError("this session is for teaching and has no program to run: "
+                                   "start one with a program to debug it")
             elif cmd == "trace":
                 value = session.trace
             else:
                 value = getattr(session, cmd)(*args)
             conn.send(("reply", True, value))
-        except SessionError as exc:
+        except (SessionError, TeachError, ValueError) as exc:
             conn.send(("reply", False, str(exc)))
+
+
+TEACHING = frozenset({
+    "look_at_pixel", "save_head_pose", "drive", "go_to", "save_location", "start_action",
+    "jog_arm", "move_gripper_to", "gripper", "save_pose", "save_action", "replay",
+    "set_recording", "default_program", "state",
+})
+"""The teacher's methods a client may call (roboflow.worlds.sim.teach.Teacher)."""
+
+
+def _teach(teacher: Any, method: str, kwargs: dict[str, Any]) -> Any:  # pragma: no cover
+    from roboflow.lang import print_program
+
+    if method not in TEACHING:
+        raise SessionError(f"no teaching command '{method}'")
+    if method == "set_recording":
+        teacher.recording = bool(kwargs.get("on", True))
+        if kwargs.get("clear"):
+            teacher.run.clear()
+        return teacher.state()
+    if method == "default_program":
+        return print_program(teacher.default_program())
+    try:
+        value = getattr(teacher, method)(**kwargs)
+    except TypeError as exc:
+        raise SessionError(f"{method}: {exc}") from None
+    if hasattr(value, "model_dump"):
+        value = value.model_dump(mode="json")
+    return {"result": value, "state": teacher.state()}
 
 
 class RemoteSession:
@@ -245,6 +305,14 @@ class RemoteSession:
     @property
     def trace(self) -> list[dict[str, Any]]:
         return self._trace
+
+    def teach(self, method: str, **kwargs: Any) -> Any:
+        """Call a teaching method of the robot (see :data:`TEACHING`)."""
+        self.running = True
+        try:
+            return self._call("teach", method, kwargs)
+        finally:
+            self.running = False
 
     def camera_png(self, view: str = "head", width: int = 320, height: int = 240) -> bytes:
         """A camera frame; while a command runs, the latest one it pushed."""

@@ -58,7 +58,9 @@ class NodeRef(BaseModel):
 
 class SessionIn(BaseModel):
     program: str | None = Field(None, description="A saved program's name")
-    inline: dict[str, Any] | None = Field(None, description="Or a program file document")
+    inline: dict[str, Any] | None = Field(
+        None, description="Or a program file document; neither (sim world only): a session "
+                          "for teaching the robot, with no program")
     world: DryWorldIn | SimWorldIn = Field(discriminator="kind")
     max_steps: int = Field(DEFAULT_MAX_STEPS, ge=0)
     max_depth: int = Field(DEFAULT_MAX_DEPTH, ge=1, le=100_000)
@@ -130,10 +132,12 @@ async def create_session(body: SessionIn, request: Request) -> SessionOut:
     settings = request.app.state.settings
     if body.max_steps > settings.max_steps:
         raise ApiError(422, f"max_steps may be at most {settings.max_steps} on this server")
-    program, name = _program(request, body)
+    teaching = body.program is None and body.inline is None and body.world.kind == "sim"
+    program, name = (None, "teaching") if teaching else _program(request, body)
     manager = manager_of(request)
     world = body.world
     if isinstance(world, DryWorldIn):
+        assert program is not None
         try:
             script = check_outcome_script(world.outcomes, program, REGISTRY)
         except OutcomeScriptError as exc:
@@ -156,11 +160,13 @@ async def create_session(body: SessionIn, request: Request) -> SessionOut:
         library = load_library(request)
         for n, (x, y, yaw) in scene.locations.items():  # scenes add their own places
             library.locations.setdefault(n, Location(name=n, x=x, y=y, yaw=yaw))
-        missing = check_library(program, library, "of this server (or the scene)")
+        missing = [] if program is None else \
+            check_library(program, library, "of this server (or the scene)")
         if missing:
             raise ApiError(422, "the program uses procedures the library lacks",
                            problems=[p.to_json() for p in missing])
-        spec = SimSpec(print_program(program), scene_name, world.seed,
+        spec = SimSpec(None if program is None else print_program(program), scene_name,
+                       world.seed,
                        str(settings.library_dir), body.max_steps, body.max_depth,
                        world.grasp_slip)
 
@@ -346,6 +352,54 @@ async def camera(sid: str, view: Literal["head", "overview"], request: Request,
         png = await manager_of(request).query(
             entry, lambda: session.camera_png(view, width, height))
     return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
+
+
+class TeachIn(BaseModel):
+    """The arguments of a teaching command (see the Teacher's methods)."""
+
+    model_config = {"extra": "allow"}
+
+
+class ProgramNameIn(BaseModel):
+    name: str = Field(description="The name to save the default program under")
+
+
+@router.post("/{sid}/teach/{command}", summary="Teach the robot (sim sessions)")
+async def teach(sid: str, command: str, body: TeachIn, request: Request) -> dict[str, Any]:
+    """Look at a pixel, drive, jog the gripper, save head poses, locations, poses and
+    actions, replay an action, record a run (``set_recording``): see docs/teaching.md."""
+    from roboflow.debug.remote import TEACHING
+
+    entry = _entry(request, sid)
+    if not isinstance(entry.session, RemoteSession):
+        raise ApiError(409, "only a sim session has a robot to teach")
+    if command not in TEACHING or command == "default_program":
+        raise ApiError(404, f"no teaching command '{command[:40]}': use one of "
+                            f"{', '.join(sorted(TEACHING - {'default_program'}))}")
+    kwargs = body.model_dump()
+    session = entry.session
+    out = await manager_of(request).run(entry, lambda: session.teach(command, **kwargs))
+    if out is None:
+        raise ApiError(503, "the robot is still busy with that: try again")
+    return dict(out)
+
+
+@router.post("/{sid}/teach_program", summary="Save the default program of the recorded run")
+async def teach_program(sid: str, body: ProgramNameIn, request: Request) -> dict[str, Any]:
+    from roboflow.lang import Document, dump_document, parse
+
+    entry = _entry(request, sid)
+    if not isinstance(entry.session, RemoteSession):
+        raise ApiError(409, "only a sim session has a robot to teach")
+    session = entry.session
+    rf = await manager_of(request).run(entry, lambda: session.teach("default_program"))
+    doc = dump_document(Document(parse(rf), name=body.name,
+                                 metadata={"description": "made from a demonstrated run"}))
+    try:
+        saved = store_of(request).put(body.name, doc, create_only=True)
+    except StoreError as exc:
+        raise ApiError(exc.status, str(exc)) from None
+    return {"name": saved.name, "etag": saved.etag, "program": saved.data}
 
 
 async def events(websocket: WebSocket, sid: str) -> None:
