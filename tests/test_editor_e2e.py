@@ -253,3 +253,37 @@ def test_a_500_box_program_opens_and_a_box_can_be_dragged(page: Page, server: st
     expect(page.get_by_test_id("message")).to_contain_text("Saved big")
     moved = httpx.get(f"{server}/api/programs/big").json()["program"]["layout"]["main"]["n0"]
     assert moved != {"x": 0.0, "y": 0.0}
+
+
+def test_teach_a_look_at_by_clicking_and_a_location_by_driving(page: Page, server: str) -> None:
+    page.goto(f"{server}/?program=blocks_into_box")
+    expect(page.get_by_test_id("box-find")).to_be_visible()
+    page.get_by_test_id("world").select_option("sim")
+    expect(page.get_by_test_id("scene")).to_have_value("blocks")
+    page.get_by_test_id("teach").click()
+    camera = page.get_by_test_id("camera-head")
+    expect(camera).to_be_visible(timeout=20_000)
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=camera-head]').naturalWidth > 0")
+    before = camera.screenshot()
+    camera.click(position={"x": 40, "y": 150})  # look at the lower left of the view
+    page.wait_for_timeout(800)
+    assert camera.screenshot() != before
+    page.once("dialog", lambda d: d.accept("low_left"))
+    page.get_by_test_id("save-head-pose").click()
+    expect(page.get_by_test_id("palette-pose-low_left")).to_be_visible()
+    pose = httpx.get(f"{server}/api/library/head_poses/low_left").json()
+    assert pose["pan"] > 0.1  # it turned to the left
+
+    expect(page.get_by_test_id("base-pose")).to_contain_text("x 0.00")
+    page.get_by_test_id("drive-back").click()
+    page.get_by_test_id("drive-back").click()
+    page.get_by_test_id("drive-left").click()
+    expect(page.get_by_test_id("base-pose")).not_to_contain_text("x 0.00")
+    page.once("dialog", lambda d: d.accept("backed_off"))
+    page.get_by_test_id("save-location").click()
+    expect(page.get_by_test_id("palette-location-backed_off")).to_be_visible()
+    loc = httpx.get(f"{server}/api/library/locations/backed_off").json()
+    assert loc["x"] < -0.1 and loc["y"] > 0.05
+    page.screenshot(path=str(SHOTS / "teaching.png"))
+    page.get_by_test_id("stop").click()

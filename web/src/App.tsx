@@ -16,6 +16,7 @@ import {
 } from "./doc";
 import { CallStack, Controls, RobotView, Trace, type WorldChoice } from "./debugger";
 import { Help, Inspector, Palette, ProblemList, paletteItems } from "./panels";
+import { TeachPanel, type TeachState } from "./teach";
 import type { Pos, Problem, ProgramFile, Registry, SessionState, TraceRecord } from "./types";
 
 const DRAFT = (name: string) => `roboflow:draft:${name}`;
@@ -49,6 +50,8 @@ export default function App() {
   // debugging
   const [choice, setChoice] = useState<WorldChoice>({ kind: "dry", scene: "blocks", seed: 0 });
   const [session, setSession] = useState<string | null>(null);
+  const [teaching, setTeaching] = useState(false);
+  const [teachState, setTeachState] = useState<TeachState | null>(null);
   const [sstate, setSstate] = useState<SessionState | null>(null);
   const [trace, setTrace] = useState<TraceRecord[]>([]);
   const [frame, setFrame] = useState(0);
@@ -423,7 +426,39 @@ export default function App() {
     setSession(null);
     setSstate(null);
     setTrace([]);
+    setTeaching(false);
+    setTeachState(null);
   }, [session]);
+
+  const startTeaching = useCallback(async () => {
+    try {
+      const s = await api.startTeaching(choice.scene, choice.seed);
+      setSession(s.id);
+      setTeaching(true);
+      setTeachState(s.state as unknown as TeachState);
+      setSstate(null);
+      setFrame((f) => f + 1);
+    } catch (e) { fail(e); }
+  }, [choice]);
+
+  const teach = useCallback(async (command: string, body: Record<string, unknown> = {}) => {
+    if (!session) return null;
+    const out = await api.teach(session, command, body);
+    if (out.state) setTeachState(out.state);
+    if (out.state && sstate) setSstate({ ...sstate, world: { ...sstate.world, ...(out.state as object) } });
+    setFrame((f) => f + 1);
+    return out;
+  }, [session, sstate]);
+
+  const makeProgram = useCallback(async (n: string) => {
+    if (!session) return;
+    try {
+      await api.teachProgram(session, n);
+      await refreshLists();
+      await open(n);
+      flash(`Made ${n} from the demonstrated run: add loops and branches to it.`);
+    } catch (e) { fail(e); }
+  }, [session, refreshLists, open]);
 
   // while a run goes on, ask for the state too (an event may have come before the answer)
   useEffect(() => {
@@ -603,11 +638,20 @@ export default function App() {
           </details>
           <details open>
             <summary>Debugger</summary>
-            <Controls session={session} state={sstate} choice={choice} scenes={scenes} onChoice={setChoice}
-              onStart={start} onCommand={(c) => void command(c)} onStop={stop} onRewind={(k) => void command("rewind", { step: k })} />
+            <Controls session={session} teaching={teaching} state={sstate} choice={choice} scenes={scenes} onChoice={setChoice}
+              onStart={start} onTeach={startTeaching} onCommand={(c) => void command(c)} onStop={stop}
+              onRewind={(k) => void command("rewind", { step: k })} />
             <CallStack state={sstate} onOpen={(g) => doc.graphs.some((x) => x.id === g) && setGid(g)} />
-            {session && choice.kind === "sim" && <RobotView session={session} version={frame} state={sstate} />}
-            {session && <Trace records={trace} />}
+            {session && choice.kind === "sim" && (
+              <RobotView session={session} version={frame} state={sstate ?? ({ world: teachState ?? {} } as unknown as SessionState)}
+                onLook={(u, v) => void teach("look_at_pixel", { u, v }).catch(fail)} />
+            )}
+            {session && choice.kind === "sim" && (
+              <TeachPanel state={teachState} actions={registry.library.actions} call={teach}
+                onMakeProgram={(n) => void makeProgram(n)}
+                onSaved={(what) => { flash(`Saved ${what}.`); void refreshLists(); }} />
+            )}
+            {session && !teaching && <Trace records={trace} />}
           </details>
           <details>
             <summary>.rf text</summary>

@@ -54,6 +54,12 @@ export const api = {
   convert: async (program: ProgramFile) => (await call<{ rf: string; complete: boolean }>("POST", "/api/convert", { program })).data,
   startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string }[]) =>
     (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,
+  startTeaching: async (scene: string, seed: number) =>
+    (await call<SessionOut>("POST", "/api/sessions", { world: { kind: "sim", scene, seed } })).data,
+  teach: async (id: string, command: string, body: Record<string, unknown> = {}) =>
+    (await call<{ result?: unknown; state?: import("./teach").TeachState }>("POST", `/api/sessions/${id}/teach/${command}`, body)).data,
+  teachProgram: async (id: string, name: string) =>
+    (await call<{ name: string }>("POST", `/api/sessions/${id}/teach_program`, { name })).data,
   session: async (id: string) => (await call<SessionOut>("GET", `/api/sessions/${id}`)).data,
   command: async (id: string, cmd: string, body?: unknown) => (await call<SessionOut>("POST", `/api/sessions/${id}/${cmd}`, body)).data,
   breakpoint: async (id: string, graph: string, node: string, on: boolean) =>

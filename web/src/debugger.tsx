@@ -7,8 +7,10 @@ import type { Detection, SessionState, TraceRecord } from "./types";
 
 export type WorldChoice = { kind: "dry" | "sim"; scene: string; seed: number };
 
-export function Controls({ session, state, choice, scenes, onChoice, onStart, onCommand, onStop, onRewind }: {
+export function Controls({ session, teaching, state, choice, scenes, onChoice, onStart, onTeach, onCommand, onStop, onRewind }: {
   session: string | null;
+  teaching: boolean;
+  onTeach: () => void;
   state: SessionState | null;
   choice: WorldChoice;
   scenes: { name: string; description: string }[];
@@ -41,12 +43,15 @@ export function Controls({ session, state, choice, scenes, onChoice, onStart, on
           </>
         )}
         {!session ? (
-          <button className="primary" data-testid="run" onClick={onStart}>Run</button>
+          <>
+            <button className="primary" data-testid="run" onClick={onStart}>Run</button>
+            {choice.kind === "sim" && <button data-testid="teach" onClick={onTeach} title="drive, look and demonstrate actions on the robot">Teach</button>}
+          </>
         ) : (
-          <button data-testid="stop" onClick={onStop}>Stop</button>
+          <button data-testid="stop" onClick={onStop}>{teaching ? "Stop teaching" : "Stop"}</button>
         )}
       </div>
-      {session && (
+      {session && !teaching && (
         <>
           <div className="row buttons">
             <button data-testid="step" disabled={running || ended} onClick={() => onCommand("step")} title="F10">Step</button>
@@ -145,12 +150,18 @@ function Boxes({ detections, matched }: { detections: Detection[]; matched: Reco
   );
 }
 
-export function RobotView({ session, version, state }: { session: string; version: number; state: SessionState | null }) {
+export function RobotView({ session, version, state, onLook }: {
+  session: string; version: number; state: SessionState | null; onLook?: (u: number, v: number) => void;
+}) {
   return (
     <div className="robot-view" data-testid="robot-view">
       <figure>
         <div className="camera">
-          <img src={api.cameraUrl(session, "head", version)} alt="head camera" data-testid="camera-head" />
+          <img src={api.cameraUrl(session, "head", version)} alt="head camera" data-testid="camera-head"
+            onClick={(e) => {
+              const r = e.currentTarget.getBoundingClientRect();
+              onLook?.(((e.clientX - r.left) / r.width) * 320, ((e.clientY - r.top) / r.height) * 240);
+            }} />
           <Boxes detections={state?.world.detections ?? []} matched={state?.world.matched ?? {}} />
         </div>
         <figcaption>head camera</figcaption>
