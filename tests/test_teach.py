@@ -25,17 +25,21 @@ DOWN = rot_to_quat(pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])
 
 
+DEFAULT = """
+main {
+  s1 -> Op(LookAt(pose="table"), [s2])
+  s2 -> Op(Navigate(location="%s"), [s3, fail])
+  s3 -> Op(Manipulate(action="%s"), [done, fail, fail, fail])
+  done -> Success
+  fail -> Failure
+}"""
+"""The default program of a run of look, drive, manipulate (paper Sec. III-D.2)."""
+
+
 def test_default_program_of_a_demonstrated_run() -> None:
     run = [Operation("LookAt", {"pose": "table"}), Operation("Navigate", {"location": "t1"}),
            Operation("Manipulate", {"action": "pick"})]
-    assert default_program(run, REGISTRY) == parse("""
-        main {
-          s1 -> Op(LookAt(pose="table"), [s2])
-          s2 -> Op(Navigate(location="t1"), [s3, fail])
-          s3 -> Op(Manipulate(action="pick"), [done, fail, fail, fail])
-          done -> Success
-          fail -> Failure
-        }""")
+    assert default_program(run, REGISTRY) == parse(DEFAULT % ("t1", "pick"))
     only_looks = default_program([Operation("LookAt", {"pan": 0.0, "tilt": 0.5})], REGISTRY)
     assert print_program(only_looks).splitlines()[1:3] == [
         "  s1   -> Op(LookAt(pan=0.0, tilt=0.5), [done])", "  done -> Success"]
@@ -136,14 +140,7 @@ def test_recording_a_run_makes_its_default_program(tmp_path: Path) -> None:
         program = t.default_program()
     finally:
         t.world.close()
-    assert program == parse("""
-        main {
-          s1 -> Op(LookAt(pose="table"), [s2])
-          s2 -> Op(Navigate(location="here"), [s3, fail])
-          s3 -> Op(Manipulate(action="taught"), [done, fail, fail, fail])
-          done -> Success
-          fail -> Failure
-        }""")
+    assert program == parse(DEFAULT % ("here", "taught"))
 
 
 def test_the_shipped_library_was_taught_by_the_script() -> None:
