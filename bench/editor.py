@@ -82,6 +82,8 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
         timeout=60_000)
     opened = time.perf_counter() - t0
     page.wait_for_timeout(1500)  # let the first layout settle before timing frames
+    if os.environ.get("BENCH_CSS"):
+        page.add_style_tag(content=os.environ["BENCH_CSS"])
     canvas = page.get_by_test_id("canvas").bounding_box()
     assert canvas
     cx, cy = canvas["x"] + canvas["width"] / 2, canvas["y"] + canvas["height"] / 2
@@ -106,12 +108,22 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
         page.mouse.up()
 
     pan_t = frame_times(page, pan)
+    # the same pan at zoom 1, where editing happens (a few dozen boxes on screen)
+    page.mouse.click(cx, cy)
+    zoom_in = page.get_by_role("button", name="zoom in")
+    for _ in range(12):  # to about zoom 1 (each click zooms by 1.2)
+        if zoom_in.is_enabled():
+            zoom_in.click()
+            page.wait_for_timeout(30)
+    page.wait_for_timeout(500)
+    pan1_t = frame_times(page, pan)
     page.mouse.click(cx, cy)
     page.keyboard.press("f")  # zoom to fit again, so boxes are under the mouse
     page.wait_for_timeout(300)
     drag_t = frame_times(page, drag)
     pct = lambda xs, q: xs[min(len(xs) - 1, int(q * len(xs)))]  # noqa: E731
     return {"open_s": opened, "pan_p50": pct(pan_t, 0.5), "pan_p95": pct(pan_t, 0.95),
+            "pan1_p50": pct(pan1_t, 0.5), "pan1_p95": pct(pan1_t, 0.95),
             "drag_p50": pct(drag_t, 0.5), "drag_p95": pct(drag_t, 0.95)}
 
 
@@ -131,13 +143,16 @@ def main() -> None:
             big = measure(page, url, "big", args.boxes)
             browser.close()
     print(f"{'measure':32} {'4 boxes':>10} {f'{args.boxes} boxes':>10}  ratio")
-    for key, label in (("open_s", "open (s)"), ("pan_p50", "pan frame p50 (ms)"),
-                       ("pan_p95", "pan frame p95 (ms)"), ("drag_p50", "drag frame p50 (ms)"),
+    for key, label in (("open_s", "open (s)"), ("pan_p50", "pan, all in view, p50 (ms)"),
+                       ("pan_p95", "pan, all in view, p95 (ms)"),
+                       ("pan1_p50", "pan at zoom 1, p50 (ms)"), ("pan1_p95", "pan at zoom 1, p95 (ms)"),
+                       ("drag_p50", "drag frame p50 (ms)"),
                        ("drag_p95", "drag frame p95 (ms)")):
         ratio = big[key] / base[key] if base[key] else float("nan")
         print(f"{label:32} {base[key]:10.2f} {big[key]:10.2f}  {ratio:5.1f}")
-    smooth = big["pan_p95"] < 50 and big["drag_p95"] < 50
-    print(f"smooth at {args.boxes} boxes (p95 frame < 50 ms): {'yes' if smooth else 'NO'}")
+    smooth = big["pan1_p95"] < 50 and big["drag_p95"] < 50
+    print(f"smooth at {args.boxes} boxes, zoom 1 (p95 frame < 50 ms): {'yes' if smooth else 'NO'}")
+    print(f"smooth at {args.boxes} boxes, all in view: {'yes' if big['pan_p95'] < 50 else 'NO'}")
 
 
 if __name__ == "__main__":

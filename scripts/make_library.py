@@ -35,7 +35,7 @@ def demonstrate_block_into_box(t: Teacher) -> None:
     assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
     t.save_pose()  # far from every object: relative to the base
     for target, grip in ((b + [0, 0, 0.15], None), (b, "close"), (b + [0, 0, 0.2], None),
-                         (c + [0, 0, 0.24], "open")):
+                         (c + [0, 0, 0.12], "open")):
         assert t.move_gripper_to(list(target), DOWN), f"cannot reach {target}"
         if grip:
             t.gripper(open_=grip == "open")

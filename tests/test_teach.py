@@ -56,7 +56,7 @@ def teach_block_into_box(t: Teacher) -> None:
     first = t.save_pose()
     assert first["frame"] == "base"  # far from every object: relative to the base
     for target, grip in ((b + [0, 0, 0.15], None), (b, "close"), (b + [0, 0, 0.2], None),
-                         (c + [0, 0, 0.24], "open")):
+                         (c + [0, 0, 0.12], "open")):
         assert t.move_gripper_to(list(target), DOWN)
         if grip:
             held = t.gripper(open_=grip == "open")
