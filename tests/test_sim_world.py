@@ -240,7 +240,10 @@ def test_blocks_into_box_on_any_number_of_blocks(count: int) -> None:
     result, trace, _ = run_blocks(count, seed=2)
     assert result["result"] == "success" and result["goal"] is True
     finds = [r["outcome"] for r in trace if r["node"] == "find"]
-    assert finds == ["success"] * count + ["not_found"]
+    # one success per block, and more when a dropped block missed the box and the loop
+    # picked it up again; the run ends when no block is left outside the box
+    assert finds[-1] == "not_found" and set(finds[:-1]) <= {"success"}
+    assert len(finds) - 1 >= count
     assert result["sim_time"] > 0 and result["wall_time"] > 0
 
 
