@@ -82,8 +82,6 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
         timeout=60_000)
     opened = time.perf_counter() - t0
     page.wait_for_timeout(1500)  # let the first layout settle before timing frames
-    if os.environ.get("BENCH_CSS"):
-        page.add_style_tag(content=os.environ["BENCH_CSS"])
     canvas = page.get_by_test_id("canvas").bounding_box()
     assert canvas
     cx, cy = canvas["x"] + canvas["width"] / 2, canvas["y"] + canvas["height"] / 2
@@ -145,7 +143,8 @@ def main() -> None:
     print(f"{'measure':32} {'4 boxes':>10} {f'{args.boxes} boxes':>10}  ratio")
     for key, label in (("open_s", "open (s)"), ("pan_p50", "pan, all in view, p50 (ms)"),
                        ("pan_p95", "pan, all in view, p95 (ms)"),
-                       ("pan1_p50", "pan at zoom 1, p50 (ms)"), ("pan1_p95", "pan at zoom 1, p95 (ms)"),
+                       ("pan1_p50", "pan at zoom 1, p50 (ms)"),
+                       ("pan1_p95", "pan at zoom 1, p95 (ms)"),
                        ("drag_p50", "drag frame p50 (ms)"),
                        ("drag_p95", "drag frame p95 (ms)")):
         ratio = big[key] / base[key] if base[key] else float("nan")

@@ -33,15 +33,29 @@ from roboflow.worlds.sim.world import SimWorld
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def program_run(seed: int, library: Library) -> tuple[float, float, int, bool]:
-    """(wall seconds, sim seconds, physics steps, goal) of blocks_into_box."""
+def program_run(seed: int, library: Library) -> tuple[float, float, int, bool, float]:
+    """(wall seconds, sim seconds, physics steps, goal, seconds inside stepSimulation)
+    of blocks_into_box."""
     program = read_document(ROOT / "programs" / "blocks_into_box.json").program
+    inside = 0.0
+    step = p.stepSimulation
+
+    def timed(**kwargs: int) -> None:
+        nonlocal inside
+        t = time.perf_counter()
+        step(**kwargs)
+        inside += time.perf_counter() - t
+
     t0 = time.perf_counter()
-    with SimWorld("blocks", seed=seed, library=library) as world:
-        result = Machine(program, REGISTRY, world, final_fields=world.final_fields).run()
-        steps = world.sim.steps
+    p.stepSimulation = timed
+    try:
+        with SimWorld("blocks", seed=seed, library=library) as world:
+            result = Machine(program, REGISTRY, world, final_fields=world.final_fields).run()
+            steps = world.sim.steps
+    finally:
+        p.stepSimulation = step
     wall = time.perf_counter() - t0
-    return wall, float(result.extra["sim_time"]), steps, bool(result.extra.get("goal"))
+    return wall, float(result.extra["sim_time"]), steps, bool(result.extra.get("goal")), inside
 
 
 def bare_stepping(seed: int, steps: int) -> float:
@@ -86,14 +100,16 @@ def main() -> None:
     args = parser.parse_args()
     library = Library.load(ROOT / "programs" / "library")
 
-    rtfs, ratios = [], []
+    rtfs, ratios, overheads = [], [], []
     for seed in args.seeds:
-        wall, sim_time, steps, goal = program_run(seed, library)
-        bare = bare_stepping(seed, steps)
+        wall, sim_time, steps, goal, inside = program_run(seed, library)
+        bare = min(bare_stepping(seed, steps) for _ in range(2))
         rtfs.append(sim_time / wall)
         ratios.append(wall / bare)
-        print(f"seed {seed}: {sim_time:.1f} s simulated in {wall:.2f} s wall "
-              f"({steps} physics steps; bare stepping {bare:.2f} s), goal {goal}")
+        overheads.append(wall / inside)
+        print(f"seed {seed}: {sim_time:.1f} s simulated in {wall:.2f} s wall ({steps} physics "
+              f"steps, {inside:.2f} s of them inside stepSimulation; bare stepping of the "
+              f"resting scene {bare:.2f} s), goal {goal}")
     percep = perception_ms(20)
     seeded, unseeded = ik_ms(args.ik, True), ik_ms(args.ik // 5, False)
 
@@ -105,6 +121,8 @@ def main() -> None:
          statistics.median(rtfs) >= 20),
         ("wall / bare stepSimulation (median)", f"{statistics.median(ratios):.2f}", "<= 1.2",
          statistics.median(ratios) <= 1.2),
+        ("wall / the run's own stepSimulation time", f"{statistics.median(overheads):.2f}", "",
+         None),
         ("perception pass 320x240 (median)", f"{statistics.median(percep):.1f} ms", "< 30 ms",
          statistics.median(percep) < 30),
         ("IK seeded: median / p95", f"{pct(seeded, 50):.3f} / {pct(seeded, 95):.3f} ms",
