@@ -75,6 +75,12 @@ def _cache_dir() -> Path:
 
 
 _VISUAL = re.compile(r"<visual>.*?</visual>", re.S)
+# Joints that only follow others on the real robot (finger tips and parallel links
+# move with the fingers; the tilting laser is not used): fixed, so the physics has
+# 8 fewer joints to solve at every step.
+_PASSIVE = re.compile(
+    r'(<joint name="(?:[lr]_gripper_[lr]_(?:finger_tip|parallel_root)_joint|'
+    r'laser_tilt_mount_joint)" type=)"(?:revolute|continuous)"')
 _MESH = re.compile(r'<mesh filename="([^"]+)\.stl"')
 
 
@@ -100,6 +106,7 @@ def pr2_planar_urdf() -> Path:
     text = source.read_text(encoding="utf-8")
     text = text.replace(f"package://{_PACKAGE}/robots/", f"{robots}/")
     text = _VISUAL.sub(lambda m: _light_visual(m.group(0)), text)
+    text = _PASSIVE.sub(r'\1"fixed"', text)
     start = text.index(">", text.index("<robot")) + 1
     text = text[:start] + _PLANAR + text[start:]
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]

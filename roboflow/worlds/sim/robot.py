@@ -43,8 +43,7 @@ ARM_SPEED = 0.9  # rad/s, the fastest joint of a synchronized arm motion
 BASE_SPEED = 0.5  # m/s
 BASE_TURN_SPEED = 0.8  # rad/s
 
-_FINGERS = ("l_finger", "r_finger", "l_finger_tip", "r_finger_tip",
-            "l_parallel_root", "r_parallel_root")
+_FINGERS = ("l_finger", "r_finger")  # the tips and parallel links are fixed (assets.py)
 
 
 class PR2:
