@@ -147,8 +147,8 @@ async def create_session(body: SessionIn, request: Request) -> SessionOut:
             return Session(program, REGISTRY, lambda: DryWorld(script),
                            max_steps=body.max_steps, max_depth=body.max_depth)
     else:
-        from roboflow.procedures.library import Location
         from roboflow.worlds.sim.scene import SceneError, load_scene
+        from roboflow.worlds.sim.world import add_scene_locations
 
         scene_name = world.scene or settings.scene
         if "/" in scene_name or scene_name.endswith(".json"):
@@ -157,9 +157,7 @@ async def create_session(body: SessionIn, request: Request) -> SessionOut:
             scene = load_scene(scene_name)
         except SceneError as exc:
             raise ApiError(422, str(exc)) from None
-        library = load_library(request)
-        for n, (x, y, yaw) in scene.locations.items():  # scenes add their own places
-            library.locations.setdefault(n, Location(name=n, x=x, y=y, yaw=yaw))
+        library = add_scene_locations(load_library(request), scene)
         missing = [] if program is None else \
             check_library(program, library, "of this server (or the scene)")
         if missing:

@@ -8,9 +8,7 @@ passes ``config`` through untouched.
 
 from __future__ import annotations
 
-import math
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -36,9 +34,7 @@ class SimWorld:
         if grasp_slip is not None:
             self.scene = self.scene.model_copy(update={"faults": Faults(grasp_slip=grasp_slip)})
         self.seed = seed
-        self.library = library or Library()
-        for name, (x, y, yaw) in self.scene.locations.items():  # the library's win
-            self.library.locations.setdefault(name, Location(name=name, x=x, y=y, yaw=yaw))
+        self.library = add_scene_locations(library or Library(), self.scene)
         self.sim = Simulation(self.scene, seed, gui=gui)
         self.noise = perception_noise
         self.last_detections: list[Detection] = []
@@ -157,10 +153,8 @@ class SimWorld:
         }
 
 
-def default_library_dir(program: Path) -> Path:
-    """Where a program's library lives: ``library/`` beside the program file."""
-    return program.resolve().parent / "library"
-
-
-def _angle(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
+def add_scene_locations(library: Library, scene: Scene) -> Library:
+    """The library with the scene's named places added (the library's own win)."""
+    for name, (x, y, yaw) in scene.locations.items():
+        library.locations.setdefault(name, Location(name=name, x=x, y=y, yaw=yaw))
+    return library
