@@ -287,3 +287,30 @@ def test_teach_a_look_at_by_clicking_and_a_location_by_driving(page: Page, serve
     assert loc["x"] < -0.1 and loc["y"] > 0.05
     page.screenshot(path=str(SHOTS / "teaching.png"))
     page.get_by_test_id("stop").click()
+
+
+def test_open_a_call_box_and_come_back_by_the_breadcrumb(page: Page, server: str) -> None:
+    from roboflow.lang import Document, dump_document, parse
+
+    text = """
+    main { go -> Call(sub, ok, ko) ok -> Success ko -> Failure }
+    sub { look -> Op(LookAt(pose="table"), [yes]) yes -> Success }
+    """
+    doc = dump_document(Document(parse(text), name="calls"))
+    assert httpx.put(f"{server}/api/programs/calls", json=doc).status_code == 201
+    page.goto(f"{server}/?program=calls")
+    expect(page.get_by_test_id("box-go")).to_be_visible()
+    page.get_by_test_id("box-go").dblclick()
+    expect(page.get_by_test_id("box-look")).to_be_visible()
+    expect(page.get_by_test_id("breadcrumb")).to_contain_text("calls/sub")
+    page.get_by_test_id("breadcrumb").get_by_text("calls/main").click()
+    expect(page.get_by_test_id("box-go")).to_be_visible()
+    expect(page.get_by_test_id("box-look")).to_have_count(0)
+    # stepping into the callee follows the run into its graph
+    page.get_by_test_id("run").click()
+    page.get_by_test_id("step").click()
+    expect(page.get_by_test_id("call-stack")).to_contain_text("sub")
+    expect(page.get_by_test_id("box-look")).to_have_attribute("data-current", "true")
+    page.get_by_test_id("frame-1").click()
+    expect(page.get_by_test_id("box-go")).to_be_visible()
+    page.get_by_test_id("stop").click()
