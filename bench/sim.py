@@ -5,7 +5,7 @@
 - That run's wall time divided by the wall time of bare stepSimulation for the
   same number of physics steps in the same scene, measured in the same run (how
   close we are to the physics limit). Goal <= 1.2.
-- One perception pass (render 320x240 + detection). Goal < 30 ms.
+- One perception pass (render 320x240 without the floor + detection). Goal < 30 ms.
 - IK median and 95th percentile, seeded as demonstrations seed it and unseeded.
 
 Run with `make bench` or `.venv/bin/python bench/sim.py [--seeds 1 2 3]`.
@@ -27,7 +27,7 @@ from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim import quiet_stdout  # noqa: F401  (before pybullet)
 from roboflow.worlds.sim.kinematics import ArmKinematics
-from roboflow.worlds.sim.perception import detect, render
+from roboflow.worlds.sim.perception import detect
 from roboflow.worlds.sim.world import SimWorld
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -74,7 +74,7 @@ def perception_ms(repeats: int) -> list[float]:
         out = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            detect(world.sim, render(world.sim))
+            detect(world.sim)
             out.append((time.perf_counter() - t0) * 1e3)
     return out
 
@@ -97,13 +97,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--ik", type=int, default=500, help="IK problems")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="runs of each side per seed (the fastest counts)")
     args = parser.parse_args()
     library = Library.load(ROOT / "programs" / "library")
 
     rtfs, ratios, overheads = [], [], []
     for seed in args.seeds:
-        wall, sim_time, steps, goal, inside = program_run(seed, library)
-        bare = min(bare_stepping(seed, steps) for _ in range(2))
+        # The run is deterministic, so both sides are measured the same number of
+        # times, interleaved, and the fastest of each is kept (this machine is noisy).
+        runs, bares = [], []
+        for _ in range(args.repeats):
+            runs.append(program_run(seed, library))
+            bares.append(bare_stepping(seed, runs[-1][2]))
+        wall, sim_time, steps, goal, inside = min(runs)
+        bare = min(bares)
         rtfs.append(sim_time / wall)
         ratios.append(wall / bare)
         overheads.append(wall / inside)

@@ -75,13 +75,19 @@ def overview_matrices(sim: Simulation, width: int, height: int) -> tuple[list[fl
 
 
 def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
-           overview: bool = False) -> Frame:
+           overview: bool = False, floor: bool = True) -> Frame:
     """The head camera's image, depth (metres) and segmentation mask (or, with
-    ``overview``, the third-person view's)."""
+    ``overview``, the third-person view's); ``floor=False`` leaves the floor out."""
     view, proj = overview_matrices(sim, width, height) if overview else _matrices(sim)
-    _, _, rgba, depth_buf, seg = p.getCameraImage(
-        width, height, view, proj, renderer=p.ER_TINY_RENDERER,
-        physicsClientId=sim.client)
+    if not floor:
+        sim.show_floor(False)
+    try:
+        _, _, rgba, depth_buf, seg = p.getCameraImage(
+            width, height, view, proj, renderer=p.ER_TINY_RENDERER,
+            physicsClientId=sim.client)
+    finally:
+        if not floor:
+            sim.show_floor(True)
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
     zb = np.asarray(depth_buf, dtype=np.float64).reshape(height, width)
     depth = FAR * NEAR / (FAR - (FAR - NEAR) * zb)
@@ -90,8 +96,11 @@ def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
 
 
 def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> list[Detection]:
-    """What the camera sees now: objects and containers with enough visible pixels."""
-    frame = frame or render(sim)
+    """What the camera sees now: objects and containers with enough visible pixels.
+
+    The floor is left out of the render: it can hide nothing, and it covers much
+    of the image (a pass takes about 12 ms instead of 20)."""
+    frame = frame or render(sim, floor=False)
     h, w = frame.mask.shape
     f = (h / 2) / math.tan(math.radians(FOV) / 2)
     cam = sim.camera_pose()

@@ -38,6 +38,7 @@ from .scene import (
 TIME_STEP = 1.0 / 120.0
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
 PROGRESS_EVERY = 60  # physics steps between progress reports (0.5 s simulated)
+FLOOR_RGBA = (0.92, 0.92, 0.9, 1.0)
 
 
 @dataclass
@@ -88,9 +89,14 @@ class Simulation:
         # The floor comes last: the renderer draws bodies in order, and what is drawn
         # first hides the floor behind it from being shaded at all.
         fx, fy = scene.floor
+        first = p.getNumBodies(physicsClientId=c)
         floor = bodies._compound(c, [((fx / 2, fy / 2, 0.01), (0, 0, -0.01))],
-                                 (0.92, 0.92, 0.9, 1), 0.0, (0, 0, 0), 0.0)
+                                 FLOOR_RGBA, 0.0, (0, 0, 0), 0.0)
         self.floor = Body(floor, "floor", "floor")
+        self._floor_shapes = [
+            (b, k) for b in (p.getBodyUniqueId(i, physicsClientId=c)
+                             for i in range(first, p.getNumBodies(physicsClientId=c)))
+            for k in range(len(p.getVisualShapeData(b, physicsClientId=c)))]
         self.robot = PR2(c, scene.robot.pose, scene.robot.torso)
         self.arms = {s: ArmKinematics(s, scene.robot.torso) for s in "rl"}
         self.head = HeadKinematics()
@@ -99,6 +105,14 @@ class Simulation:
         for link in range(-1, p.getNumJoints(self.robot.id, physicsClientId=c)):
             p.setCollisionFilterPair(self.robot.id, floor, link, -1, 0, physicsClientId=c)
         self.settle()
+
+    def show_floor(self, visible: bool) -> None:
+        """Draw the floor or not. Perception leaves it out: nothing can hide under
+        it, and shading it is a third of a camera render."""
+        rgba = [*FLOOR_RGBA[:3], 1.0 if visible else 0.0]
+        for body, k in self._floor_shapes:
+            p.changeVisualShape(body, -1, shapeIndex=k, rgbaColor=rgba,
+                                physicsClientId=self.client)
 
     def _add(self, body: Body) -> None:
         self.bodies[body.name] = body
