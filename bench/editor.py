@@ -16,6 +16,7 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from playwright.sync_api import Page, sync_playwright
@@ -65,7 +66,7 @@ START = """() => {
 STOP = "() => { window.__running = false; return window.__frames; }"
 
 
-def frame_times(page: Page, move: callable) -> list[float]:  # type: ignore[valid-type]
+def frame_times(page: Page, move: Callable[[], None]) -> list[float]:
     """Frame intervals (ms) while ``move`` drives the mouse."""
     page.evaluate(START)
     move()
@@ -74,7 +75,35 @@ def frame_times(page: Page, move: callable) -> list[float]:  # type: ignore[vali
     return sorted(times[2:]) or [0.0]
 
 
+EMPTY_SPOT = """([x0, y0, w, h]) => {
+  // a point of the canvas with no box, edge or control under it, near the middle
+  for (let r = 0; r < Math.max(w, h) / 2; r += 7)
+    for (let a = 0; a < 6.283; a += 0.4) {
+      const x = x0 + w / 2 + r * Math.cos(a), y = y0 + h / 2 + r * Math.sin(a);
+      const e = document.elementFromPoint(x, y);
+      if (e && e.classList.contains("react-flow__pane")) return [x, y];
+    }
+  return null;
+}"""
+BOX_SPOT = """([x0, y0, w, h]) => {
+  // the title of the box nearest the middle of the canvas
+  let best = null, dist = Infinity;
+  for (const n of document.querySelectorAll(".react-flow__node")) {
+    const r = n.getBoundingClientRect();
+    const x = r.x + Math.min(20, r.width / 2), y = r.y + Math.min(8, r.height / 2);
+    const d = Math.hypot(x - x0 - w / 2, y - y0 - h / 2);
+    const e = document.elementFromPoint(x, y);
+    if (d < dist && e && n.contains(e) && !e.classList.contains("react-flow__handle")) {
+      best = [x, y]; dist = d;
+    }
+  }
+  return best;
+}"""
+
+
 def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
+    """Open time, and frame times of a pan and a box drag with every box in view
+    (zoom to fit) and at zoom 1."""
     t0 = time.perf_counter()
     page.goto(f"{url}/?program={name}")
     page.wait_for_function(
@@ -84,45 +113,43 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
     page.wait_for_timeout(1500)  # let the first layout settle before timing frames
     canvas = page.get_by_test_id("canvas").bounding_box()
     assert canvas
-    cx, cy = canvas["x"] + canvas["width"] / 2, canvas["y"] + canvas["height"] / 2
+    rect = [canvas["x"], canvas["y"], canvas["width"], canvas["height"]]
 
-    def pan() -> None:
-        page.mouse.move(cx, cy)
-        page.mouse.down()
-        for i in range(60):
-            page.mouse.move(cx - i * 8, cy - i * 4)
-            page.wait_for_timeout(16)
-        page.mouse.up()
+    def stroke(spot: str, dx: float, dy: float) -> Callable[[], None]:
+        def move() -> None:
+            at = page.evaluate(spot, rect)
+            assert at, f"no place to start a {spot[:40]!r} gesture"
+            x, y = at
+            page.mouse.move(x, y)
+            page.mouse.down()
+            for i in range(61):  # out and back, so the view ends where it began
+                k = min(i, 60 - i)
+                page.mouse.move(x + k * dx, y + k * dy)
+                page.wait_for_timeout(16)
+            page.mouse.up()
+        return move
 
-    def drag() -> None:
-        box = page.locator(".react-flow__node").nth(1).bounding_box()
-        assert box
-        x, y = box["x"] + 40, box["y"] + 12
-        page.mouse.move(x, y)
-        page.mouse.down()
-        for i in range(60):
-            page.mouse.move(x + i * 5, y + i * 3)
-            page.wait_for_timeout(16)
-        page.mouse.up()
+    def fit() -> None:
+        page.get_by_role("button", name="fit view").click()
+        page.wait_for_timeout(400)
 
-    pan_t = frame_times(page, pan)
-    # the same pan at zoom 1, where editing happens (a few dozen boxes on screen)
-    page.mouse.click(cx, cy)
+    out: dict[str, float] = {"open_s": opened}
     zoom_in = page.get_by_role("button", name="zoom in")
-    for _ in range(12):  # to about zoom 1 (each click zooms by 1.2)
-        if zoom_in.is_enabled():
-            zoom_in.click()
-            page.wait_for_timeout(30)
-    page.wait_for_timeout(500)
-    pan1_t = frame_times(page, pan)
-    page.mouse.click(cx, cy)
-    page.keyboard.press("f")  # zoom to fit again, so boxes are under the mouse
-    page.wait_for_timeout(300)
-    drag_t = frame_times(page, drag)
-    pct = lambda xs, q: xs[min(len(xs) - 1, int(q * len(xs)))]  # noqa: E731
-    return {"open_s": opened, "pan_p50": pct(pan_t, 0.5), "pan_p95": pct(pan_t, 0.95),
-            "pan1_p50": pct(pan1_t, 0.5), "pan1_p95": pct(pan1_t, 0.95),
-            "drag_p50": pct(drag_t, 0.5), "drag_p95": pct(drag_t, 0.95)}
+    for zoom in ("fit", "1"):
+        fit()
+        if zoom == "1":
+            for _ in range(12):  # to about zoom 1 (each click zooms by 1.2)
+                if zoom_in.is_enabled():
+                    zoom_in.click()
+                    page.wait_for_timeout(30)
+            page.wait_for_timeout(500)
+        for gesture, spot, (dx, dy) in (("pan", EMPTY_SPOT, (-12, -6)),
+                                        ("drag", BOX_SPOT, (8, 5))):
+            times = frame_times(page, stroke(spot, dx, dy))
+            for q in (50, 95):
+                out[f"{gesture}_{zoom}_p{q}"] = times[min(len(times) - 1,
+                                                          q * len(times) // 100)]
+    return out
 
 
 def main() -> None:
@@ -140,18 +167,19 @@ def main() -> None:
             base = measure(page, url, "blocks_into_box", 4)
             big = measure(page, url, "big", args.boxes)
             browser.close()
-    print(f"{'measure':32} {'4 boxes':>10} {f'{args.boxes} boxes':>10}  ratio")
-    for key, label in (("open_s", "open (s)"), ("pan_p50", "pan, all in view, p50 (ms)"),
-                       ("pan_p95", "pan, all in view, p95 (ms)"),
-                       ("pan1_p50", "pan at zoom 1, p50 (ms)"),
-                       ("pan1_p95", "pan at zoom 1, p95 (ms)"),
-                       ("drag_p50", "drag frame p50 (ms)"),
-                       ("drag_p95", "drag frame p95 (ms)")):
+    print(f"{'measure':34} {'4 boxes':>10} {f'{args.boxes} boxes':>10}  ratio")
+    labels = {"open_s": "open (s)"}
+    for zoom, where in (("fit", "all in view"), ("1", "zoom 1")):
+        for gesture in ("pan", "drag"):
+            for q in (50, 95):
+                labels[f"{gesture}_{zoom}_p{q}"] = f"{gesture}, {where}, p{q} (ms)"
+    for key, label in labels.items():
         ratio = big[key] / base[key] if base[key] else float("nan")
-        print(f"{label:32} {base[key]:10.2f} {big[key]:10.2f}  {ratio:5.1f}")
-    smooth = big["pan1_p95"] < 50 and big["drag_p95"] < 50
-    print(f"smooth at {args.boxes} boxes, zoom 1 (p95 frame < 50 ms): {'yes' if smooth else 'NO'}")
-    print(f"smooth at {args.boxes} boxes, all in view: {'yes' if big['pan_p95'] < 50 else 'NO'}")
+        print(f"{label:34} {base[key]:10.2f} {big[key]:10.2f}  {ratio:5.1f}")
+    for zoom, where in (("fit", "all in view"), ("1", "zoom 1")):
+        smooth = big[f"pan_{zoom}_p95"] < 50 and big[f"drag_{zoom}_p95"] < 50
+        print(f"smooth at {args.boxes} boxes, {where} (pan and drag p95 frame < 50 ms): "
+              f"{'yes' if smooth else 'NO'}")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import {
 import { CallStack, Controls, RobotView, Trace, type WorldChoice } from "./debugger";
 import { Help, Inspector, Palette, ProblemList, paletteItems } from "./panels";
 import { TeachPanel, type TeachState } from "./teach";
+import { useMovingLayer } from "./viewport";
 import type { Pos, Problem, ProgramFile, Registry, SessionState, TraceRecord } from "./types";
 
 const DRAFT = (name: string) => `roboflow:draft:${name}`;
@@ -201,6 +202,8 @@ export default function App() {
 
   // Node objects are reused while nothing of theirs changes: React Flow then does
   // no work for them, which keeps dragging and panning smooth with hundreds of boxes.
+  const canvasRef = useRef<HTMLElement | null>(null);
+  const moving = useMovingLayer(canvasRef);
   const nodeCache = useRef(new Map<string, BoxNode>());
   const edgeCache = useRef(new Map<string, Edge>());
   const nodes: BoxNode[] = useMemo(() => {
@@ -595,14 +598,14 @@ export default function App() {
         <aside className="left">
           <Palette groups={palette} onAdd={(s) => addAt(s)} />
         </aside>
-        <section className="canvas" onDrop={onDrop} onDragOver={(e) => { e.preventDefault(); e.dataTransfer.dropEffect = "copy"; }} data-testid="canvas">
+        <section className="canvas" ref={canvasRef} onPointerDownCapture={moving.onPointerDownCapture} onDrop={onDrop} onDragOver={(e) => { e.preventDefault(); e.dataTransfer.dropEffect = "copy"; }} data-testid="canvas">
           <ReactFlow
             nodes={nodes} edges={edges} nodeTypes={boxTypes}
             onNodesChange={onNodesChange} onEdgesChange={onEdgesChange} onConnect={onConnect}
             isValidConnection={isValidConnection}
             onNodeDoubleClick={(_, n) => void openCallee(n.id)}
             onNodeContextMenu={(e, n) => { e.preventDefault(); if (n.id !== START) setMenu({ x: e.clientX, y: e.clientY, nid: n.id }); }}
-            onPaneClick={() => setMenu(null)}
+            onPaneClick={() => setMenu(null)} onMoveStart={moving.onMoveStart} onMoveEnd={moving.onMoveEnd}
             deleteKeyCode={["Delete", "Backspace"]} multiSelectionKeyCode={["Shift", "Meta", "Control"]}
             selectionKeyCode="Shift" minZoom={0.05} fitView fitViewOptions={FIT}
           >
