@@ -183,6 +183,69 @@ def cmd_run(args: argparse.Namespace) -> int:
     return {"success": EXIT_SUCCESS, "failure": EXIT_FAILURE}.get(result.result, EXIT_ERROR)
 
 
+def cmd_eval(args: argparse.Namespace) -> int:
+    from roboflow.evaluation import (
+        BackendError, ScenarioError, evaluate, load_scenarios, print_table, seed_scenarios,
+        write_html, write_json,
+    )
+
+    program = Path(args.program)
+    if not program.is_file():
+        raise UsageError(f"{args.program}: no such file")
+    if (args.scenarios is None) == (args.scene is None):
+        raise UsageError("give --scenarios FILE, or --scene SCENE with --seeds A..B")
+    if args.scenarios is not None and args.seeds is not None:
+        raise UsageError("--seeds goes with --scene, not with --scenarios")
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address is for --backend ray")
+    try:
+        if args.scenarios is not None:
+            scenarios = load_scenarios(Path(args.scenarios))
+        else:
+            scenarios = seed_scenarios(args.scene, args.seeds or "0")
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
+    outputs = {}
+    for flag, name in (("--json", args.json), ("--html", args.html)):
+        if name is not None and name != "-":
+            try:
+                outputs[flag] = open(name, "w", encoding="utf-8")  # noqa: SIM115
+            except OSError as exc:
+                raise UsageError(f"{flag} {name}: cannot be written ({exc.strerror})") from None
+    try:
+        library = Path(args.library) if args.library else program.resolve().parent / "library"
+        live = sys.stderr.isatty()
+
+        def progress(done: int, total: int, record: dict[str, Any]) -> None:
+            goal = {True: "goal", False: "no goal", None: ""}[record["goal"]]
+            if live:
+                filled = round(30 * done / total)
+                print(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done}/{total} "
+                      f"{record['name'][:40]:40}", end="" if done < total else "\n",
+                      file=sys.stderr, flush=True)
+            else:
+                print(f"[{done}/{total}] {record['name']}: {record['result']} {goal}".rstrip(),
+                      file=sys.stderr, flush=True)
+
+        report = evaluate(program, scenarios, library, workers=args.workers,
+                          backend=args.backend, address=args.address, progress=progress)
+        to_stdout = args.json == "-" or args.html == "-"
+        if not to_stdout:
+            print_table(report, sys.stdout)
+        for flag, write in (("--json", write_json), ("--html", write_html)):
+            name = args.json if flag == "--json" else args.html
+            if name == "-":
+                write(report, sys.stdout)
+            elif flag in outputs:
+                write(report, outputs[flag])
+    except (ScenarioError, BackendError) as exc:
+        raise UsageError(str(exc)) from None
+    finally:
+        for stream in outputs.values():
+            stream.close()
+    return EXIT_SUCCESS if report["met"] == len(report["runs"]) else EXIT_FAILURE
+
+
 def cmd_fmt(args: argparse.Namespace) -> int:
     source = Path(args.input)
     try:
@@ -316,6 +379,32 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sim world: fault injection, the probability that a grasp slips "
                         "(overrides the scene's)")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "eval", help="run a program over many scenarios and report how it does",
+        description="Run a program on the simulated PR2 over scenarios (a scenarios file, "
+                    "or one scene over a range of seeds), in parallel processes, and report "
+                    "the goal rate, the results, which outcome of each node was ever taken "
+                    "(branch coverage), simulated and wall time. Exit 0 when every run met "
+                    "its scenario's expectation, 1 when one did not, 2 on bad input.",
+    )
+    p.add_argument("program", metavar="PROGRAM", help="a .rf or .json program file")
+    p.add_argument("--scenarios", metavar="FILE",
+                   help='a JSON file {"scenarios": [{"name", "scene", "seed", "expect", '
+                        '"set", "grasp_slip", "max_steps"}, ...]} (see docs/evaluation.md)')
+    p.add_argument("--scene", metavar="SCENE", help="instead of --scenarios: one scene ...")
+    p.add_argument("--seeds", metavar="A..B", help="... over the seeds A to B (default 0)")
+    p.add_argument("--workers", type=_limit(1, "--workers"), default=1, metavar="K",
+                   help="runs at once (default 1)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: processes of this machine; ray: Ray tasks (default local)")
+    p.add_argument("--address", metavar="ADDR",
+                   help="ray backend: the cluster to join (default: start a local Ray)")
+    p.add_argument("--library", metavar="DIR",
+                   help="the procedure library (default: library/ beside PROGRAM)")
+    p.add_argument("--json", metavar="FILE", help="write the JSON report to FILE (- stdout)")
+    p.add_argument("--html", metavar="FILE", help="write the HTML report to FILE (- stdout)")
+    p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser(
         "fmt", help="convert between .rf and .json",

@@ -23,6 +23,7 @@ from roboflow.worlds.sim.teach import Teacher, library_teacher
 
 ROOT = Path(__file__).resolve().parent.parent
 DOWN = rot_to_quat(pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()  # tool x pointing down
+LAB_SEED = 11  # the seed of the lab scene that puts the mug on bench1
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
@@ -45,6 +46,52 @@ def demonstrate_block_into_box(t: Teacher) -> None:
     t.save_action("block_into_box", "Pick up a block and drop it into the box.")
 
 
+def demonstrate_pick(t: Teacher, name: str, description: str) -> None:
+    """Pick up the object nearest in front of the robot, lift it and keep it."""
+    seen = t.start_action("r")
+    obj = min((d for d in seen if d["role"] == "object"),
+              key=lambda d: float(np.hypot(*np.subtract(d["position"][:2],
+                                                        t.sim.robot.base_pose()[:2]))))
+    o = np.array(obj["position"])
+    assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
+    t.save_pose()
+    for target, grip in ((o + [0, 0, 0.15], None), (o, "close"), (o + [0, 0, 0.2], None)):
+        assert t.move_gripper_to(list(target), DOWN), f"cannot reach {target}"
+        if grip:
+            assert t.gripper(open_=False) == obj["name"], f"{obj['name']} was not grasped"
+        t.save_pose()
+    assert move_arm(t.sim, "r", RAISED)
+    t.save_pose()
+    t.save_action(name, description, keep_holding=True)
+
+
+def demonstrate_drop_into(t: Teacher, name: str, description: str, lift: float) -> None:
+    """Holding something, drop it into the container in front of the robot."""
+    seen = t.start_action("r")
+    box = next(d for d in seen if d["role"] == "container")
+    c = np.array(box["position"])
+    assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
+    t.save_pose()
+    assert t.move_gripper_to(list(c + [0, 0, lift]), DOWN), "cannot reach over the container"
+    t.save_pose()
+    t.gripper(open_=True)
+    t.save_pose()
+    assert move_arm(t.sim, "r", RAISED)
+    t.save_pose()
+    t.save_action(name, description)
+
+
+def record_lab(out: Path) -> None:
+    """In the lab, with the mug on the first bench: pick up a mug."""
+    t = library_teacher("lab", LAB_SEED, out)
+    try:
+        assert t.go_to(0.6, 2.0, 0.0), "cannot drive to bench1"
+        t.world.look_at({"pose": "table"})
+        demonstrate_pick(t, "pick_mug", "Pick up a mug and hold it.")
+    finally:
+        t.world.close()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--out", type=Path, default=ROOT / "programs" / "library")
@@ -57,6 +104,7 @@ def main() -> None:
         demonstrate_block_into_box(t)
     finally:
         t.world.close()
+    record_lab(args.out)
     for kind, entries in (("actions", t.world.library.actions), ("locations",
                           t.world.library.locations), ("head_poses", t.world.library.head_poses)):
         for name in entries:

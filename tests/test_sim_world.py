@@ -21,7 +21,7 @@ from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim.kinematics import ArmKinematics
 from roboflow.worlds.sim.perception import detect
-from roboflow.worlds.sim.scene import Scene, list_scenes, load_scene, resolve
+from roboflow.worlds.sim.scene import Scene, list_scenes, load_scene, resolve, vary_scene
 from roboflow.worlds.sim.world import SimWorld
 
 LIBRARY = Library.load(PROGRAMS / "library")
@@ -29,14 +29,8 @@ BLOCKS = json.loads((Path(load_scene.__globals__["SCENES_DIR"]) / "blocks.json")
 
 
 def scene(base: dict[str, Any], **changes: Any) -> Scene:
-    data = json.loads(json.dumps(base))
-    for path, value in changes.items():
-        target = data
-        keys = path.split("__")
-        for k in keys[:-1]:
-            target = target[int(k)] if k.isdigit() else target[k]
-        target[keys[-1]] = value
-    return Scene.model_validate(data)
+    return vary_scene(Scene.model_validate(base), {k.replace("__", "."): v
+                                                   for k, v in changes.items()})
 
 
 def perform(world: SimWorld, text: str) -> str:

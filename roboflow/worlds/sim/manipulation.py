@@ -190,6 +190,7 @@ def execute(sim: Simulation, p: Plan) -> bool:
             holding = False
     if not ok and sim.held(side) is not None:
         sim.release(side)
-    sim.robot.command_gripper(side, GRIPPER_OPEN)
+    if sim.held(side) is None:  # an action may end holding what it picked up
+        sim.robot.command_gripper(side, GRIPPER_OPEN)
     returned = tuck(sim, side) if was_tucked else move_arm(sim, side, start)
     return ok and returned

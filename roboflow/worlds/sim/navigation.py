@@ -5,7 +5,9 @@ tables, cabinets, known obstacles), inflated by the base's half width. A* finds
 a path, line-of-sight shortcuts smooth it, and the omnidirectional base drives
 it segment by segment under physics. If the base stops making progress (an
 obstacle the map did not know), the blockage is marked on the map and the path
-is planned once more; a second blockage, or no path, is ``failed``.
+is planned once more; a second blockage, or no path, is ``failed``. The map
+remembers the blockages found (``Simulation.blockages``), so a later Navigate
+plans around them: trying again after a failure can find another way.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from .simulation import Simulation
 
 RESOLUTION = 0.05  # m per cell
 INFLATION = 0.36  # m: the base's half width and a margin
+BLOCKAGE_RADIUS = 0.2  # m: what a blockage the base ran into marks on the map
 ARRIVED = 0.03  # m
 ARRIVED_YAW = 0.05  # rad
 
@@ -45,20 +48,23 @@ class Grid:
                     dlo, dhi = p.getAABB(body.id, 0, physicsClientId=sim.client)
                     lo, hi = np.minimum(lo, dlo), np.maximum(hi, dhi)
                 self.mark_box(lo[:2], hi[:2])
+        for centre in sim.blockages:
+            self.mark_disc(centre, BLOCKAGE_RADIUS, update=False)
         self.free = ~self.inflate(self.occupied)
 
     def mark_box(self, lo: Sequence[float], hi: Sequence[float]) -> None:
         (i0, j0), (i1, j1) = self.cell(lo), self.cell(hi)
         self.occupied[max(i0, 0):max(i1 + 1, 0), max(j0, 0):max(j1 + 1, 0)] = True
 
-    def mark_disc(self, centre: Sequence[float], radius: float) -> None:
+    def mark_disc(self, centre: Sequence[float], radius: float, update: bool = True) -> None:
         ci, cj = self.cell(centre)
         r = int(math.ceil(radius / RESOLUTION))
         for i in range(ci - r, ci + r + 1):
             for j in range(cj - r, cj + r + 1):
                 if (i - ci) ** 2 + (j - cj) ** 2 <= r * r and self.inside((i, j)):
                     self.occupied[i, j] = True
-        self.free = ~self.inflate(self.occupied)
+        if update:
+            self.free = ~self.inflate(self.occupied)
 
     @staticmethod
     def inflate(occ: np.ndarray) -> np.ndarray:
@@ -188,22 +194,46 @@ def _drive(sim: Simulation, waypoints: Sequence[tuple[float, float]], yaw: float
     return True
 
 
+def along(polyline: Sequence[Sequence[float]], at: Sequence[float], distance: float
+          ) -> tuple[float, float]:
+    """The point ``distance`` further along ``polyline`` than its point nearest ``at``."""
+    best = (math.inf, 0, 0.0)
+    for i, (a, b) in enumerate(zip(polyline, polyline[1:], strict=False)):
+        seg = np.subtract(b, a)
+        length2 = float(seg @ seg) or 1e-12
+        t = min(1.0, max(0.0, float(np.subtract(at, a) @ seg) / length2))
+        d = math.dist(at, np.add(a, t * seg))
+        if d < best[0]:
+            best = (d, i, t)
+    _, i, t = best
+    point = np.add(polyline[i], t * np.subtract(polyline[i + 1], polyline[i])) \
+        if len(polyline) > 1 else np.asarray(polyline[0], dtype=float)
+    left = distance
+    for a, b in zip([point, *polyline[i + 1:]], polyline[i + 1:], strict=False):
+        step = math.dist(a, b)
+        if step >= left:
+            p_ = np.add(a, np.subtract(b, a) * (left / step))
+            return float(p_[0]), float(p_[1])
+        left -= step
+    end = polyline[-1]
+    return float(end[0]), float(end[1])
+
+
 def navigate(sim: Simulation, x: float, y: float, yaw: float) -> bool:
     """Plan and drive to (x, y, yaw); one replan after a blockage."""
     grid = Grid(sim)
-    for attempt in range(2):
+    for _attempt in range(2):
         bx, by, _ = sim.robot.base_pose()
         path = plan_path(grid, (bx, by), (x, y))
         if path is None:
             return False
         if _drive(sim, path, yaw):
             return True
-        if attempt == 0:
-            # Mark what stopped us: just ahead of the base, towards the next waypoint.
-            cx, cy, _ = sim.robot.base_pose()
-            ahead = next((w for w in path if math.dist(w, (cx, cy)) > 0.1), (x, y))
-            d = math.dist(ahead, (cx, cy)) or 1.0
-            blocked = (cx + (ahead[0] - cx) / d * 0.55, cy + (ahead[1] - cy) / d * 0.55)
-            grid.mark_disc(blocked, 0.2)
-            sim.robot.command_base(cx, cy, sim.robot.base_yaw_unwrapped())
+        # Mark what stopped us, 0.55 m further along the path, on this map and on
+        # the map's memory for later plans.
+        cx, cy, _ = sim.robot.base_pose()
+        blocked = along([(bx, by), *path], (cx, cy), 0.55)
+        grid.mark_disc(blocked, BLOCKAGE_RADIUS)
+        sim.blockages.append(blocked)
+        sim.robot.command_base(cx, cy, sim.robot.base_yaw_unwrapped())
     return False

@@ -14,7 +14,7 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -241,6 +241,32 @@ def load_scene(name_or_path: str) -> Scene:
         err = exc.errors()[0]
         loc = ".".join(str(x) for x in err["loc"])
         raise SceneError(f"{path}: {loc}: {err['msg']}") from None
+
+
+def vary_scene(scene: Scene, changes: dict[str, Any]) -> Scene:
+    """``scene`` with values changed by dotted path (``objects.0.count``,
+    ``containers.0.at``): how an evaluation scenario makes a variant of a scene."""
+    data = scene.model_dump(mode="json")
+    for path, value in changes.items():
+        target: Any = data
+        keys = path.split(".")
+        try:
+            for k in keys[:-1]:
+                target = target[int(k)] if isinstance(target, list) else target[k]
+            if isinstance(target, list):
+                target[int(keys[-1])] = value
+            elif keys[-1] in target:  # every field is in the dump, defaults too
+                target[keys[-1]] = value
+            else:
+                raise KeyError(keys[-1])
+        except (KeyError, IndexError, ValueError, TypeError):
+            raise SceneError(f"vary: {path}: the scene '{scene.name}' has no such value") from None
+    try:
+        return Scene.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(x) for x in err["loc"])
+        raise SceneError(f"vary: {loc}: {err['msg']}") from None
 
 
 # -- resolving randomization ---------------------------------------------------

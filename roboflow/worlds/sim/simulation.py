@@ -101,6 +101,8 @@ class Simulation:
         self.arms = {s: ArmKinematics(s, scene.robot.torso) for s in "rl"}
         self.head = HeadKinematics()
         self.grasps: dict[str, Grasp] = {}
+        self.blockages: list[tuple[float, float]] = []
+        """Where the base ran into something the map did not know (navigation's memory)."""
         # the base rolls on the floor without touching it
         for link in range(-1, p.getNumJoints(self.robot.id, physicsClientId=c)):
             p.setCollisionFilterPair(self.robot.id, floor, link, -1, 0, physicsClientId=c)

@@ -185,7 +185,10 @@ class Teacher:
         gripper = "closed" if self.sim.held(rec.side) is not None else "open"
         return dict(rec.save_pose(gripper).model_dump(mode="json"))
 
-    def save_action(self, name: str, description: str = "") -> Action:
+    def save_action(self, name: str, description: str = "", keep_holding: bool = False
+                    ) -> Action:
+        """Save the demonstrated action and fold the arm; what the hand holds is let
+        go unless ``keep_holding`` (an action that ends holding what it picked up)."""
         rec = self._need_recorder()
         if not rec.poses:
             raise TeachError("save at least one pose before saving the action")
@@ -193,7 +196,7 @@ class Teacher:
         self._save(action)
         self._record(Operation("Manipulate", {"action": name}))
         self.recorder = None
-        if self.sim.held(rec.side) is not None:
+        if self.sim.held(rec.side) is not None and not keep_holding:
             self.sim.release(rec.side)
         manipulation.tuck(self.sim, rec.side)
         return action

@@ -1,0 +1,160 @@
+"""The evaluation report: figures from the run records, as JSON, a terminal
+table and an HTML page with a chart."""
+
+from __future__ import annotations
+
+import html
+import json
+from collections.abc import Sequence
+from typing import IO, Any
+
+from roboflow.lang import CALL_OUTCOMES, Call, Op, Program, Registry
+
+from .runner import RunRecord
+
+
+def branches(program: Program, registry: Registry) -> dict[str, list[str]]:
+    """Every branch of the program: ``graph.node`` -> the outcomes it may take."""
+    out: dict[str, list[str]] = {}
+    for g in program.graphs:
+        for nid, node in g.nodes:
+            if isinstance(node, Op) and node.operation.type in registry:
+                out[f"{g.id}.{nid}"] = list(registry[node.operation.type].outcomes)
+            elif isinstance(node, Call):
+                out[f"{g.id}.{nid}"] = list(CALL_OUTCOMES)
+    return out
+
+
+def build_report(program_name: str, program: Program, registry: Registry,
+                 records: Sequence[RunRecord], *, backend: str, workers: int,
+                 wall_time: float) -> dict[str, Any]:
+    """The JSON report: ``runs``, ``goal_rate``, ``results``, ``coverage`` keyed by
+    ``graph.node`` then outcome (zero for outcomes never taken), and times."""
+    runs = sorted(records, key=lambda r: r["index"])
+    coverage = {key: dict.fromkeys(outs, 0) for key, outs in branches(program, registry).items()}
+    for r in runs:
+        for key, by in r["coverage"].items():
+            slot = coverage.setdefault(key, {})
+            for outcome, n in by.items():
+                slot[outcome] = slot.get(outcome, 0) + n
+    with_goal = [r for r in runs if r["goal"] is not None]
+    results = {"success": 0, "failure": 0, "error": 0}
+    for r in runs:
+        results[r["result"]] = results.get(r["result"], 0) + 1
+    taken = sum(1 for by in coverage.values() for n in by.values() if n)
+    total = sum(len(by) for by in coverage.values())
+    return {
+        "program": program_name, "backend": backend, "workers": workers,
+        "runs": runs,
+        "goal_rate": (sum(1 for r in with_goal if r["goal"]) / len(with_goal)
+                      if with_goal else None),
+        "results": results,
+        "met": sum(1 for r in runs if r["met"]),
+        "coverage": coverage,
+        "branches_taken": [taken, total],
+        "sim_time": round(sum(r["sim_time"] for r in runs), 3),
+        "run_wall_time": round(sum(r["wall_time"] for r in runs), 3),
+        "wall_time": round(wall_time, 3),
+    }
+
+
+def _goal(g: bool | None) -> str:
+    return "-" if g is None else ("yes" if g else "no")
+
+
+def print_table(report: dict[str, Any], out: IO[str]) -> None:
+    """The terminal table of runs, then the summary and the branches never taken."""
+    runs = report["runs"]
+    width = max([8, *(len(r["name"]) for r in runs)])
+    head = (f"{'scenario':{width}}  {'seed':>4}  {'result':8} {'goal':4} {'steps':>5} "
+            f"{'sim s':>7} {'wall s':>7}  expected")
+    print(head, file=out)
+    print("-" * len(head), file=out)
+    for r in runs:
+        expected = "ok" if r["met"] else ("ERROR" if r["result"] == "error" else "NOT MET")
+        if r["met"] and not r["expect"]:
+            expected = "-"
+        print(f"{r['name']:{width}}  {r['seed']:>4}  {r['result']:8} {_goal(r['goal']):4} "
+              f"{r['steps']:>5} {r['sim_time']:>7.1f} {r['wall_time']:>7.1f}  {expected}",
+              file=out)
+        if r["error"]:
+            print(f"{'':{width}}  error: {r['error']}", file=out)
+    res = report["results"]
+    rate = report["goal_rate"]
+    taken, total = report["branches_taken"]
+    print(file=out)
+    print(f"{len(runs)} runs ({report['backend']}, {report['workers']} workers) in "
+          f"{report['wall_time']:.1f} s: {res['success']} success, {res['failure']} failure, "
+          f"{res['error']} error; goal reached in "
+          f"{'-' if rate is None else f'{rate:.0%}'}; expectations met "
+          f"{report['met']}/{len(runs)}; {report['sim_time']:.1f} s simulated", file=out)
+    never = [f"{k}.{o}" for k, by in report["coverage"].items() for o, n in by.items() if not n]
+    print(f"branches taken: {taken} of {total}"
+          + (f"; never: {', '.join(never)}" if never else ""), file=out)
+
+
+def write_json(report: dict[str, Any], out: IO[str]) -> None:
+    json.dump(report, out, indent=2)
+    out.write("\n")
+
+
+_CSS = """body{font:14px system-ui,sans-serif;margin:24px;color:#1f2633}
+table{border-collapse:collapse;margin:12px 0}td,th{padding:3px 10px;border-bottom:1px solid #e3e6ec;
+text-align:left}th{background:#f4f6fa}.num{text-align:right}.ok{color:#1e7a43}.bad{color:#c0392b}
+.zero{background:#fdecea}h1{font-size:20px}.summary{font-size:15px}"""
+
+
+def _chart(runs: Sequence[RunRecord]) -> str:
+    """Sim time per run as bars, green when the goal was reached."""
+    if not runs:
+        return ""
+    bar, gap, left, width = 18, 6, 220, 420
+    top = max(max(r["sim_time"] for r in runs), 1e-9)
+    rows = []
+    for i, r in enumerate(runs):
+        y = i * (bar + gap)
+        w = max(1.0, width * r["sim_time"] / top)
+        color = {True: "#2e9d5a", False: "#c0392b", None: "#8a94a6"}[r["goal"]]
+        rows.append(
+            f'<text x="{left - 8}" y="{y + 13}" text-anchor="end">{html.escape(r["name"])}</text>'
+            f'<rect x="{left}" y="{y}" width="{w:.1f}" height="{bar}" fill="{color}">'
+            f'<title>{html.escape(r["name"])}: {r["sim_time"]:.1f} s, {r["result"]}</title></rect>'
+            f'<text x="{left + w + 6:.1f}" y="{y + 13}">{r["sim_time"]:.1f} s</text>')
+    height = len(runs) * (bar + gap)
+    return (f'<svg width="{left + width + 80}" height="{height}" font-size="12" '
+            f'role="img" aria-label="simulated time per run">{"".join(rows)}</svg>')
+
+
+def write_html(report: dict[str, Any], out: IO[str]) -> None:
+    """A page with the summary, a chart of simulated time per run (coloured by
+    goal), the runs, and the branch coverage."""
+    e = html.escape
+    runs = report["runs"]
+    res = report["results"]
+    rate = report["goal_rate"]
+    taken, total = report["branches_taken"]
+    run_rows = "".join(
+        f"<tr><td>{e(r['name'])}</td><td>{e(r['scene'])}</td><td class=num>{r['seed']}</td>"
+        f"<td>{r['result']}</td><td>{_goal(r['goal'])}</td><td class=num>{r['steps']}</td>"
+        f"<td class=num>{r['sim_time']:.1f}</td><td class=num>{r['wall_time']:.1f}</td>"
+        f"<td class={'ok' if r['met'] else 'bad'}>{'met' if r['met'] else 'not met'}</td>"
+        f"<td>{e(r['error'] or '')}</td></tr>" for r in runs)
+    cov_rows = "".join(
+        f"<tr><td>{e(key)}</td>" + "".join(
+            f"<td class='num{' zero' if not n else ''}'>{e(o)}: {n}</td>" for o, n in by.items())
+        + "</tr>" for key, by in report["coverage"].items())
+    out.write(
+        f"<!doctype html><html lang=en><meta charset=utf-8>"
+        f"<title>{e(report['program'])}: evaluation</title><style>{_CSS}</style>"
+        f"<h1>{e(report['program'])}: {len(runs)} runs</h1>"
+        f"<p class=summary>goal reached in <b>{'-' if rate is None else f'{rate:.0%}'}</b> of "
+        f"runs; {res['success']} success, {res['failure']} failure, {res['error']} error; "
+        f"expectations met {report['met']}/{len(runs)}; branches taken {taken} of {total}; "
+        f"{report['sim_time']:.1f} s simulated in {report['wall_time']:.1f} s "
+        f"({e(report['backend'])}, {report['workers']} workers)</p>"
+        f"<h2>Simulated time per run</h2>{_chart(runs)}"
+        f"<h2>Runs</h2><table><tr><th>scenario</th><th>scene</th><th>seed</th><th>result</th>"
+        f"<th>goal</th><th>steps</th><th>sim s</th><th>wall s</th><th>expected</th>"
+        f"<th>error</th></tr>{run_rows}</table>"
+        f"<h2>Branch coverage</h2><p>Outcomes never taken are marked.</p>"
+        f"<table>{cov_rows}</table></html>\n")
