@@ -185,8 +185,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from roboflow.evaluation import (
-        BackendError, ScenarioError, evaluate, load_scenarios, print_table, seed_scenarios,
-        write_html, write_json,
+        BackendError,
+        ScenarioError,
+        evaluate,
+        load_scenarios,
+        print_table,
+        seed_scenarios,
+        write_html,
+        write_json,
     )
 
     program = Path(args.program)

@@ -24,6 +24,7 @@ from roboflow.worlds.sim.teach import Teacher, library_teacher
 ROOT = Path(__file__).resolve().parent.parent
 DOWN = rot_to_quat(pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()  # tool x pointing down
 LAB_SEED = 11  # the seed of the lab scene that puts the mug on bench1
+TRASH_SEED = 0  # a seed of the trash scene with a cup on table1
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
@@ -92,6 +93,25 @@ def record_lab(out: Path) -> None:
         t.world.close()
 
 
+def record_trash(out: Path) -> None:
+    """At a table of the trash scene: pick up a paper cup; at the trash can: throw
+    what the hand holds away; the head pose that looks down at the trash can."""
+    t = library_teacher("trash_cleanup", TRASH_SEED, out)
+    try:
+        assert t.go_to(0.6, 2.0, 0.0), "cannot drive to table1"
+        t.world.look_at({"pose": "table"})
+        demonstrate_pick(t, "pick_paper_cup", "Pick up a paper cup and hold it.")
+        x, y, yaw = t.world.library.locations["trash"].x, t.world.library.locations["trash"].y, \
+            t.world.library.locations["trash"].yaw
+        assert t.go_to(x, y, yaw), "cannot drive to the trash can"
+        t.world.look_at({"pan": 0.0, "tilt": 0.75})
+        t.save_head_pose("trash")
+        demonstrate_drop_into(t, "throw_into_trash", "Drop what the hand holds into the "
+                              "trash can.", lift=0.35)
+    finally:
+        t.world.close()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--out", type=Path, default=ROOT / "programs" / "library")
@@ -105,6 +125,7 @@ def main() -> None:
     finally:
         t.world.close()
     record_lab(args.out)
+    record_trash(args.out)
     for kind, entries in (("actions", t.world.library.actions), ("locations",
                           t.world.library.locations), ("head_poses", t.world.library.head_poses)):
         for name in entries:
