@@ -202,6 +202,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
         raise UsageError("give --scenarios FILE, or --scene SCENE with --seeds A..B")
     if args.scenarios is not None and args.seeds is not None:
         raise UsageError("--seeds goes with --scene, not with --scenarios")
+    if args.json == "-" and args.html == "-":
+        raise UsageError("only one of --json and --html can go to standard output (-)")
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address is for --backend ray")
     try:
@@ -235,15 +237,15 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
         report = evaluate(program, scenarios, library, workers=args.workers,
                           backend=args.backend, address=args.address, progress=progress)
-        to_stdout = args.json == "-" or args.html == "-"
-        if not to_stdout:
-            print_table(report, sys.stdout)
         for flag, write in (("--json", write_json), ("--html", write_html)):
-            name = args.json if flag == "--json" else args.html
-            if name == "-":
-                write(report, sys.stdout)
-            elif flag in outputs:
+            if flag in outputs:  # the files first: the terminal may be gone
                 write(report, outputs[flag])
+        if args.json == "-":
+            write_json(report, sys.stdout)
+        elif args.html == "-":
+            write_html(report, sys.stdout)
+        else:
+            print_table(report, sys.stdout)
     except (ScenarioError, BackendError) as exc:
         raise UsageError(str(exc)) from None
     finally:

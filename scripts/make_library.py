@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DOWN = rot_to_quat(pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()  # tool x pointing down
 LAB_SEED = 11  # the seed of the lab scene that puts the mug on bench1
 TRASH_SEED = 0  # a seed of the trash scene with a cup on table1
+LEVEL = [0.0, 0.0, 0.0, 1.0]  # tool x pointing forward, the hand level
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
@@ -64,6 +65,38 @@ def demonstrate_pick(t: Teacher, name: str, description: str) -> None:
     assert move_arm(t.sim, "r", RAISED)
     t.save_pose()
     t.save_action(name, description, keep_holding=True)
+
+
+def demonstrate_side_grasp(t: Teacher, side: str, name: str, description: str) -> None:
+    """Grasp the object in front from the side, the hand level and coming from the
+    robot, lift it and keep it."""
+    seen = t.start_action(side)
+    obj = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][0])
+    o = np.array(obj["position"])
+    raised = RAISED if side == "r" else RAISED * [-1, 1, -1, 1, -1, 1, -1]  # mirrored
+    assert move_arm(t.sim, side, raised), "the arm could not be raised"
+    t.save_pose()
+    for target, grip in ((o + [-0.14, 0, 0.02], None), (o + [-0.01, 0, 0.0], "close"),
+                         (o + [-0.01, 0, 0.15], None)):
+        assert t.move_gripper_to(list(target), LEVEL), f"cannot reach {target}"
+        if grip:
+            assert t.gripper(open_=False) == obj["name"], f"{obj['name']} was not grasped"
+        t.save_pose()
+    t.save_action(name, description, keep_holding=True)
+
+
+def record_cup_grasp(out: Path) -> None:
+    """A cup on a table: grasp it from the side, and from the top."""
+    for name, how in (("side_grasp_cup", "side"), ("top_grasp_cup", "top")):
+        t = library_teacher("cup_grasp", 0, out)
+        try:
+            t.world.look_at({"pose": "table"})
+            if how == "side":
+                demonstrate_side_grasp(t, "r", name, "Grasp a cup from the side and lift it.")
+            else:
+                demonstrate_pick(t, name, "Grasp a cup from the top and lift it.")
+        finally:
+            t.world.close()
 
 
 def demonstrate_drop_into(t: Teacher, name: str, description: str, lift: float) -> None:
@@ -126,6 +159,7 @@ def main() -> None:
         t.world.close()
     record_lab(args.out)
     record_trash(args.out)
+    record_cup_grasp(args.out)
     for kind, entries in (("actions", t.world.library.actions), ("locations",
                           t.world.library.locations), ("head_poses", t.world.library.head_poses)):
         for name in entries:
