@@ -25,6 +25,9 @@ ROOT = Path(__file__).resolve().parent.parent
 DOWN = rot_to_quat(pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()  # tool x pointing down
 LAB_SEED = 11  # the seed of the lab scene that puts the mug on bench1
 TRASH_SEED = 0  # a seed of the trash scene with a cup on table1
+# fingers down and opening along the robot's x: a flat side of the hand pushes
+DOWN_ACROSS = rot_to_quat(pin.utils.rpyToMatrix(0.0, 0.0, np.pi / 2)
+                          @ pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()
 LEVEL = [0.0, 0.0, 0.0, 1.0]  # tool x pointing forward, the hand level
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
@@ -99,6 +102,50 @@ def record_cup_grasp(out: Path) -> None:
             t.world.close()
 
 
+def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: float
+                     ) -> None:
+    """Push the object in front sideways by ``shift`` metres (negative: to the
+    robot's right) with the flat of the hand, fingers down and low, then take the
+    hand back."""
+    seen = t.start_action(side)
+    obj = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][0])
+    o = np.array(obj["position"])
+    low = o[2] - obj["size"][2] / 2 + 0.02  # the finger tips just above the table
+    raised = RAISED if side == "r" else RAISED * [-1, 1, -1, 1, -1, 1, -1]  # mirrored
+    assert move_arm(t.sim, side, raised), "the arm could not be raised"
+    t.save_pose()
+    away = -np.sign(shift) * 0.1  # the open hand comes down clear of the object
+    end = shift + away / 3
+    # the sweep in short steps: a joint-space motion between far poses is no line
+    sweep = [[o[0] + 0.01, o[1] + away + (end - away) * k / 4, low] for k in range(5)]
+    for target in (o + [0, away, 0.15], *sweep, [o[0], o[1] + end, low + 0.2]):
+        assert t.move_gripper_to(list(target), DOWN_ACROSS), f"cannot reach {target}"
+        t.save_pose()
+    assert move_arm(t.sim, side, raised)
+    t.save_pose()
+    t.save_action(name, description)
+
+
+def record_bottle(out: Path) -> None:
+    """A bottle on the table: grasp it with the right arm (where that arm reaches
+    it), and push it to the right with the left arm (where it does not)."""
+    t = library_teacher("bottle", 10, out)
+    try:
+        t.world.look_at({"target": [0.6, 0.3, 0.75]})
+        t.save_head_pose("table_left")
+        demonstrate_side_grasp(t, "r", "right_grasp_bottle",
+                               "Grasp a bottle from the side with the right arm.")
+    finally:
+        t.world.close()
+    t = library_teacher("bottle", 5, out)
+    try:
+        t.world.look_at({"pose": "table_left"})
+        demonstrate_push(t, "l", "push_bottle_right",
+                         "Push a bottle to the right with the left hand.", shift=-0.2)
+    finally:
+        t.world.close()
+
+
 def demonstrate_drop_into(t: Teacher, name: str, description: str, lift: float) -> None:
     """Holding something, drop it into the container in front of the robot."""
     seen = t.start_action("r")
@@ -160,6 +207,7 @@ def main() -> None:
     record_lab(args.out)
     record_trash(args.out)
     record_cup_grasp(args.out)
+    record_bottle(args.out)
     for kind, entries in (("actions", t.world.library.actions), ("locations",
                           t.world.library.locations), ("head_poses", t.world.library.head_poses)):
         for name in entries:

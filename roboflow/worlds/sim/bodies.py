@@ -139,7 +139,7 @@ def movable(client: int, obj: Placed) -> Body:
                                   physicsClientId=client)
     body = p.createMultiBody(obj.mass, col, vis, list(obj.position), _quat(obj.yaw),
                              physicsClientId=client)
-    p.changeDynamics(body, -1, lateralFriction=1.0, spinningFriction=0.001,
+    p.changeDynamics(body, -1, lateralFriction=obj.friction, spinningFriction=0.001,
                      rollingFriction=0.0005, physicsClientId=client)
     return Body(body, obj.name, "object", shape=obj.shape, size=obj.size, color=obj.color,
                 kind=obj.kind)

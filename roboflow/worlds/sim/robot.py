@@ -28,6 +28,11 @@ TUCKED = {
 
 def _via(side: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
     out = list(TUCKED[side])
+    if side == "l":
+        # The left arm tucks under the right; it swings out folded as the right arm
+        # is (mirrored), or lifting it drives the elbow into the shoulder.
+        r = TUCKED["r"]
+        out[1:4], out[5] = [r[1], -r[2], r[3]], r[5]
     out[0] = -1.2 if side == "r" else 1.2  # swing the folded arm out to the side...
     up = list(out)
     up[1] = -0.3  # ...then lift it, clear of a table in front

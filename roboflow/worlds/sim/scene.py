@@ -82,6 +82,7 @@ class ObjectSpec(_Model):
                                    "sphere: diameter thrice")
     color: Color
     mass: float = Field(0.1, gt=0, le=20)
+    friction: float = Field(1.0, gt=0, le=2, description="sliding friction with what it stands on")
     on: str | None = Field(None, description="the table (or drawer) it stands on")
     at: Vec2 | None = None
     z: float | None = Field(None, description="height of the bottom when not on a table")
@@ -280,6 +281,7 @@ class Placed(_Model):
     size: Vec3
     color: Color
     mass: float
+    friction: float = 1.0
     position: Vec3  # centre
     yaw: float
     kind: str
@@ -330,7 +332,7 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
             name = spec.name if single else f"{spec.name}{i + 1}"
             placed.append(Placed(
                 name=name, shape=spec.shape, size=size, color=color,  # type: ignore[arg-type]
-                mass=spec.mass, position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
+                mass=spec.mass, friction=spec.friction, position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
                 kind=spec.kind, appear_at=spec.appear_at, appear_at_op=spec.appear_at_op,
             ))
     return placed
