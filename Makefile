@@ -14,7 +14,7 @@ EDITOR := web/dist/index.html
 CHROMIUM ?= /usr/bin/chromium
 WEB_SOURCES := $(wildcard web/src/*) web/index.html web/vite.config.ts web/tsconfig.json
 
-.PHONY: demo test test-all lint bench setup editor browser clean
+.PHONY: demo test test-all evaluation lint bench setup editor browser clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -51,11 +51,18 @@ test: setup browser
 	cd web && npx vitest run
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest $(PYTEST_ARGS)
 
-test-all: test
+## test-all: every test, and the sample programs over sweeps of seeds of their scenes
+test-all: setup browser
+	cd web && npx vitest run
+	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest --all-scenarios $(PYTEST_ARGS)
+
+## evaluation: reproduce the table of docs/evaluation.md (every program, every scenario)
+evaluation: setup
+	$(PY) scripts/evaluation_table.py
 
 ## lint: ruff over the code, mypy (strict) over the language core
 lint: setup
-	$(VENV)/bin/ruff check roboflow tests bench
+	$(VENV)/bin/ruff check roboflow tests bench scripts
 	$(VENV)/bin/mypy roboflow/lang
 
 ## bench: the benchmarks under bench/
@@ -63,6 +70,7 @@ bench: setup browser
 	$(PY) bench/interpreter.py
 	$(PY) bench/sim.py
 	$(PY) bench/server.py
+	$(PY) bench/eval.py
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) bench/editor.py
 
 clean:

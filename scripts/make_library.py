@@ -3,8 +3,11 @@
 A scripted demonstrator teaches the simulated PR2 through the teaching API
 (roboflow.worlds.sim.teach, the same one the editor's teaching controls use):
 it looks at the table and saves the head pose, saves the start location, and
-demonstrates putting a block into the box, pose by pose. Nothing in the library
-is typed by hand, and running this again gives the same files.
+demonstrates putting a block into the box, pose by pose; then, in the scenes of
+the other sample programs, picking up a mug and a paper cup, throwing into the
+trash can, grasping a cup from the side and from the top, grasping a bottle with
+the right arm and pushing it with the left. Nothing in the library is typed by
+hand, and running this again gives the same files.
 
     .venv/bin/python scripts/make_library.py [--out programs/library]
 """
@@ -208,11 +211,8 @@ def main() -> None:
     record_trash(args.out)
     record_cup_grasp(args.out)
     record_bottle(args.out)
-    for kind, entries in (("actions", t.world.library.actions), ("locations",
-                          t.world.library.locations), ("head_poses", t.world.library.head_poses)):
-        for name in entries:
-            print(args.out / kind / f"{name}.json")
-
+    for path in sorted(args.out.glob("*/*.json")):
+        print(path)
 
 if __name__ == "__main__":
     main()

@@ -36,3 +36,8 @@ def run_dry(
 def roboflow_cmd() -> list[str]:
     """The command line that runs the CLI in a fresh process."""
     return [sys.executable, "-m", "roboflow.cli"]
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--all-scenarios", action="store_true",
+                     help="also run the sample programs over sweeps of seeds (make test-all)")

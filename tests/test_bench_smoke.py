@@ -22,7 +22,8 @@ def test_interpreter_benchmark_runs() -> None:
 
 def test_sim_benchmark_runs() -> None:
     out = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "sim.py"), "--seeds", "1", "--ik", "20"],
+        [sys.executable, str(ROOT / "bench" / "sim.py"), "--seeds", "1", "--ik", "20",
+         "--repeats", "1"],
         capture_output=True, text=True, timeout=300, check=True,
     )
     for row in ("real-time factor", "wall / bare stepSimulation", "perception pass",
@@ -41,3 +42,13 @@ def test_server_benchmark_runs() -> None:
         assert row in out.stdout
     [errors] = [line for line in out.stdout.splitlines() if line.startswith("errors ")]
     assert errors.endswith("ok")
+
+
+def test_eval_benchmark_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "eval.py"), "--seeds", "1..2",
+         "--scene", "corridor", "--program", str(ROOT / "programs" / "navigate_with_recovery.json")],
+        capture_output=True, text=True, timeout=300, check=True,
+    )
+    for row in ("wall time, 1 worker", "wall time, 2 workers", "speed-up 1 -> 2 workers"):
+        assert row in out.stdout

@@ -88,7 +88,7 @@ class ObjectSpec(_Model):
     z: float | None = Field(None, description="height of the bottom when not on a table")
     region: Region | None = None
     one_of: tuple[Spot, ...] = ()
-    count: int | Count = 1
+    count: Annotated[int, Field(ge=0, le=50)] | Count = 1
     yaw: float = 0.0
     jitter: Jitter = Jitter()
     kind: str = Field("object", description="a free-form category, e.g. 'paper_cup'")
@@ -332,7 +332,8 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
             name = spec.name if single else f"{spec.name}{i + 1}"
             placed.append(Placed(
                 name=name, shape=spec.shape, size=size, color=color,  # type: ignore[arg-type]
-                mass=spec.mass, friction=spec.friction, position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
+                mass=spec.mass, friction=spec.friction,
+                position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
                 kind=spec.kind, appear_at=spec.appear_at, appear_at_op=spec.appear_at_op,
             ))
     return placed

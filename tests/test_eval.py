@@ -1,0 +1,188 @@
+"""roboflow eval: scenarios, coverage, reports, both backends, and bad input.
+
+Runs are real: spawned worker processes (or Ray tasks) running the simulated PR2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from conftest import PROGRAMS
+from roboflow.evaluation import (
+    Coverage,
+    ScenarioError,
+    apply_settings,
+    load_scenarios,
+    seed_scenarios,
+)
+from roboflow.lang import Machine, Op, parse
+from roboflow.procedures import REGISTRY
+from roboflow.worlds import DryWorld
+from roboflow.worlds.sim.scene import SceneError, load_scene, vary_scene
+
+BLOCKS = PROGRAMS / "blocks_into_box.json"
+NAV = PROGRAMS / "navigate_with_recovery.json"
+
+
+def rf(cmd: list[str], *args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def write_scenarios(tmp: Path, scenarios: list[dict[str, object]]) -> str:
+    path = tmp / "scenarios.json"
+    path.write_text(json.dumps({"scenarios": scenarios}))
+    return str(path)
+
+
+# -- the parts ---------------------------------------------------------------------
+
+
+def test_coverage_counts_op_outcomes_and_call_returns() -> None:
+    program = parse("""
+        main { a -> Op(LookAt(pan=0.0, tilt=0.0), [c]) c -> Call(sub, ok, ko)
+               ok -> Success ko -> Failure }
+        sub { n -> Op(Navigate(location="x"), [s, f]) s -> Success f -> Failure }""")
+    coverage = Coverage()
+    result = Machine(program, REGISTRY, DryWorld({"sub.n": ["failed"]}),
+                     observers=[coverage]).run()
+    assert result.result == "failure"
+    assert coverage.counts == {"main.a": {"success": 1}, "sub.n": {"failed": 1},
+                               "main.c": {"failure": 1}}
+
+
+def test_settings_change_one_parameter_and_name_what_is_wrong() -> None:
+    program = parse('main { a -> Op(Manipulate(action="x"), [s, s, s, s]) s -> Success }')
+    changed = apply_settings(program, {"main.a.similarity": 0.4})
+    node = changed.graph("main").node("a")
+    assert isinstance(node, Op) and dict(node.operation.params) == {"action": "x",
+                                                                    "similarity": 0.4}
+    for key, message in (("main.b.similarity", "no Op node main.b"),
+                         ("main.s.x", "is a Success node"), ("a.similarity", "graph.node.param")):
+        with pytest.raises(ScenarioError, match=message):
+            apply_settings(program, {key: 1})
+
+
+def test_scenario_files_are_checked(tmp_path: Path) -> None:
+    bad = {
+        "missing.json": None,
+        "notjson.json": "{",
+        "field.json": json.dumps({"scenarios": [{"name": "a", "scene": "blocks", "sede": 1}]}),
+        "empty.json": json.dumps({"scenarios": []}),
+        "twice.json": json.dumps({"scenarios": [{"name": "a", "scene": "blocks"},
+                                                {"name": "a", "scene": "blocks"}]}),
+    }
+    messages = {"missing.json": "no such file", "notjson.json": "not JSON",
+                "field.json": "sede", "empty.json": "at least 1",
+                "twice.json": "used twice: a"}
+    for name, text in bad.items():
+        if text is not None:
+            (tmp_path / name).write_text(text)
+        with pytest.raises(ScenarioError, match=messages[name]):
+            load_scenarios(tmp_path / name)
+    assert [s.seed for s in seed_scenarios("blocks", "3..5")] == [3, 4, 5]
+    assert [s.seed for s in seed_scenarios("blocks", "7")] == [7]
+    for seeds in ("5..3", "a..b", "1-3"):
+        with pytest.raises(ScenarioError, match="--seeds"):
+            seed_scenarios("blocks", seeds)
+
+
+def test_scene_variants_by_dotted_path() -> None:
+    blocks = load_scene("blocks")
+    assert vary_scene(blocks, {"objects.0.count": 5}).objects[0].count == 5
+    with pytest.raises(SceneError, match="objects.0.cuont"):
+        vary_scene(blocks, {"objects.0.cuont": 5})
+    with pytest.raises(SceneError, match="objects.3.count"):
+        vary_scene(blocks, {"objects.3.count": 5})
+    with pytest.raises(SceneError, match="count"):
+        vary_scene(blocks, {"objects.0.count": -1})
+
+
+# -- the command --------------------------------------------------------------------
+
+
+def test_eval_reports_runs_goal_rate_results_and_coverage(
+        roboflow_cmd: list[str], tmp_path: Path) -> None:
+    scenarios = write_scenarios(tmp_path, [
+        {"name": "none", "scene": "blocks", "seed": 1, "vary": {"objects.0.count": 0},
+         "expect": {"result": "success", "goal": True}},
+        {"name": "one", "scene": "blocks", "seed": 1, "vary": {"objects.0.count": 1},
+         "expect": {"result": "success", "goal": True}},
+        {"name": "green, strict", "scene": "blocks", "seed": 1,
+         "vary": {"objects.0.count": 1, "objects.0.color": [0.15, 0.65, 0.2]},
+         "expect": {"goal": False}},
+    ])
+    out = rf(roboflow_cmd, "eval", str(BLOCKS), "--scenarios", scenarios, "--workers", "2",
+             "--json", str(tmp_path / "r.json"), "--html", str(tmp_path / "r.html"))
+    assert out.returncode == 0, out.stderr
+    assert "none" in out.stdout and "expectations met 3/3" in out.stdout
+    assert "[3/3]" in out.stderr  # progress, one line per run when not on a terminal
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert [r["name"] for r in report["runs"]] == ["none", "one", "green, strict"]
+    assert report["goal_rate"] == pytest.approx(2 / 3)
+    assert report["results"] == {"success": 3, "failure": 0, "error": 0}
+    find = report["coverage"]["main.find"]
+    assert find == {"success": 1, "not_found": 3, "unreachable": 0, "failed": 0}
+    assert report["coverage"]["main.look"] == {"success": 4}
+    assert report["branches_taken"] == [3, 5]
+    one = report["runs"][1]
+    assert one["steps"] == 5 and one["sim_time"] > 0 and one["goal"] is True
+    page = (tmp_path / "r.html").read_text()
+    assert "<svg" in page and "green, strict" in page and "main.find" in page
+
+
+def test_eval_exits_1_when_a_run_misses_its_expectation(
+        roboflow_cmd: list[str], tmp_path: Path) -> None:
+    scenarios = write_scenarios(tmp_path, [
+        {"name": "wrong", "scene": "corridor_closed", "expect": {"result": "success"}},
+        {"name": "no scene", "scene": "atlantis"},
+    ])
+    out = rf(roboflow_cmd, "eval", str(NAV), "--scenarios", scenarios, "--json", "-")
+    assert out.returncode == 1
+    report = json.loads(out.stdout)
+    wrong, missing = report["runs"]
+    assert wrong["result"] == "failure" and wrong["met"] is False
+    assert missing["result"] == "error" and "no scene named 'atlantis'" in missing["error"]
+
+
+@pytest.mark.parametrize("args, message", [
+    ([], "give --scenarios FILE, or --scene SCENE"),
+    (["--scene", "blocks", "--seeds", "9..1"], "ends before it starts"),
+    (["--scene", "blocks", "--scenarios", "x.json"], "give --scenarios FILE, or --scene"),
+    (["--scenarios", "nowhere.json"], "no such file"),
+    (["--scene", "blocks", "--address", "1.2.3.4:6379"], "--address is for --backend ray"),
+    (["--scene", "blocks", "--workers", "0"], "--workers"),
+    (["--scene", "blocks", "--json", "-", "--html", "-"], "only one of --json and --html"),
+])
+def test_eval_bad_input_is_one_line(roboflow_cmd: list[str], args: list[str],
+                                    message: str) -> None:
+    out = rf(roboflow_cmd, "eval", str(BLOCKS), *args, timeout=60)
+    assert out.returncode == 2
+    assert message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_eval_of_a_missing_or_invalid_program(roboflow_cmd: list[str], tmp_path: Path) -> None:
+    out = rf(roboflow_cmd, "eval", str(tmp_path / "none.json"), "--scene", "blocks")
+    assert out.returncode == 2 and "no such file" in out.stderr
+    bad = tmp_path / "bad.rf"
+    bad.write_text('main { a -> Op(Navigate(location="x"), [s]) s -> Success }')
+    out = rf(roboflow_cmd, "eval", str(bad), "--scene", "blocks")
+    assert out.returncode == 2 and "is not valid" in out.stderr and "E006" in out.stderr
+
+
+def test_ray_backend_gives_the_local_backend_s_results(
+        roboflow_cmd: list[str], tmp_path: Path) -> None:
+    """A local Ray runs the same work as the process pool, with the same results."""
+    reports = {}
+    for backend in ("local", "ray"):
+        out = rf(roboflow_cmd, "eval", str(NAV), "--scene", "corridor_two_crates",
+                 "--seeds", "0..2", "--workers", "2", "--backend", backend, "--json", "-")
+        assert out.returncode == 0, out.stderr
+        reports[backend] = json.loads(out.stdout)
+    key = [(r["name"], r["result"], r["goal"], r["steps"], r["sim_time"], r["coverage"])
+           for r in reports["local"]["runs"]]
+    assert key == [(r["name"], r["result"], r["goal"], r["steps"], r["sim_time"], r["coverage"])
+                   for r in reports["ray"]["runs"]]
+    assert reports["ray"]["backend"] == "ray" and reports["local"]["goal_rate"] == 1.0

@@ -1,0 +1,70 @@
+"""The paper's sample programs (Sec. IV-A) over their scenarios (Sec. IV-B).
+
+Every program in programs/ checks against the library; every one with a
+scenarios file (programs/scenarios/NAME.json) reaches what each scenario
+expects on the simulated PR2. With --all-scenarios (make test-all), each is also
+run over a sweep of seeds of its scenes, where no run may end in an error."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from conftest import PROGRAMS
+from roboflow.evaluation import evaluate, load_scenarios, seed_scenarios
+from roboflow.lang import check_file
+from roboflow.procedures import REGISTRY
+from roboflow.procedures.library import Library, check_library
+
+LIBRARY = PROGRAMS / "library"
+SCENARIOS = PROGRAMS / "scenarios"
+PROGRAM_FILES = sorted(PROGRAMS.glob("*.json"))
+EVALUATED = sorted(p.stem for p in SCENARIOS.glob("*.json"))
+
+
+def test_every_scenarios_file_has_its_program() -> None:
+    assert EVALUATED, "no scenarios shipped"
+    assert set(EVALUATED) <= {p.stem for p in PROGRAM_FILES}
+
+
+@pytest.mark.parametrize("path", PROGRAM_FILES, ids=lambda p: p.stem)
+def test_program_checks_against_the_library(path: Path) -> None:
+    checked = check_file(path, REGISTRY)
+    assert checked.valid, [str(p) for p in checked.problems]
+    assert check_library(checked.program, _library_with_scene_locations(), "library") == []
+
+
+def _library_with_scene_locations() -> Library:
+    """The library and every shipped scene's locations, as a sim world sees them."""
+    from roboflow.worlds.sim.scene import list_scenes, load_scene
+    from roboflow.worlds.sim.world import add_scene_locations
+
+    library = Library.load(LIBRARY)
+    for name in list_scenes():
+        library = add_scene_locations(library, load_scene(name))
+    return library
+
+
+@pytest.mark.parametrize("name", EVALUATED)
+def test_program_meets_every_scenario(name: str) -> None:
+    scenarios = load_scenarios(SCENARIOS / f"{name}.json")
+    report = evaluate(PROGRAMS / f"{name}.json", scenarios, LIBRARY, workers=2)
+    missed = [(r["name"], r["result"], r["goal"], r["error"]) for r in report["runs"]
+              if not r["met"]]
+    assert not missed
+    assert report["results"]["error"] == 0
+    # the scenarios exercise different traces
+    assert len({json.dumps(r["coverage"], sort_keys=True) for r in report["runs"]}) >= 3
+
+
+@pytest.mark.parametrize("name", EVALUATED)
+def test_program_over_a_sweep_of_seeds(name: str, request: pytest.FixtureRequest) -> None:
+    if not request.config.getoption("--all-scenarios"):
+        pytest.skip("a sweep of seeds: make test-all (pytest --all-scenarios)")
+    scenes = sorted({s.scene for s in load_scenarios(SCENARIOS / f"{name}.json")})
+    sweep = [s for scene in scenes for s in seed_scenarios(scene, "0..9")]
+    report = evaluate(PROGRAMS / f"{name}.json", sweep, LIBRARY, workers=2)
+    errors = [(r["name"], r["error"]) for r in report["runs"] if r["result"] == "error"]
+    assert not errors
