@@ -47,7 +47,8 @@ def test_server_benchmark_runs() -> None:
 def test_eval_benchmark_runs() -> None:
     out = subprocess.run(
         [sys.executable, str(ROOT / "bench" / "eval.py"), "--seeds", "1..2",
-         "--scene", "corridor", "--program", str(ROOT / "programs" / "navigate_with_recovery.json")],
+         "--scene", "corridor",
+         "--program", str(ROOT / "programs" / "navigate_with_recovery.json")],
         capture_output=True, text=True, timeout=300, check=True,
     )
     for row in ("wall time, 1 worker", "wall time, 2 workers", "speed-up 1 -> 2 workers"):

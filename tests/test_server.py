@@ -61,7 +61,8 @@ def problem(response: Any, status: int) -> dict[str, Any]:
 
 
 def test_list_and_read_programs(client: TestClient) -> None:
-    assert [p["name"] for p in client.get("/api/programs").json()] == ["blocks_into_box"]
+    shipped = sorted(p.stem for p in PROGRAMS.glob("*.json"))
+    assert [p["name"] for p in client.get("/api/programs").json()] == shipped
     r = client.get("/api/programs/blocks_into_box")
     assert r.status_code == 200 and r.headers["ETag"] == r.json()["etag"]
     assert r.json()["valid"] is True and r.json()["program"]["graphs"][0]["id"] == "main"
@@ -163,7 +164,9 @@ def test_registry_validate_convert_and_scenes(client: TestClient) -> None:
     ops = {o["name"]: o for o in reg["operations"]}
     assert ops["Manipulate"]["outcomes"] == ["success", "not_found", "unreachable", "failed"]
     assert "similarity" in ops["Manipulate"]["params_schema"]["properties"]
-    assert reg["library"]["actions"] == ["block_into_box"]
+    assert reg["library"]["actions"] == sorted(
+        p.stem for p in (PROGRAMS / "library" / "actions").glob("*.json"))
+    assert "block_into_box" in reg["library"]["actions"]
     v = client.post("/api/validate", json={"rf": "main { s -> Success }"}).json()
     assert v["valid"] is False and v["problems"][0]["code"] == "E005"
     v = client.post("/api/validate", json={"rf": "main {"}).json()
