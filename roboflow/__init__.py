@@ -5,9 +5,9 @@ The public API: the language (``roboflow.lang``), the operation types
 scenarios (``roboflow.evaluation``).
 """
 
+from roboflow.evaluation import Scenario, evaluate, load_scenarios
 from roboflow.lang import *  # noqa: F403
 from roboflow.lang import __all__ as _lang_all
-from roboflow.evaluation import Scenario, evaluate, load_scenarios
 from roboflow.procedures import LOOK_AT, MANIPULATE, NAVIGATE, REGISTRY
 from roboflow.worlds import DryWorld, OutcomeScriptError, load_outcome_script
 

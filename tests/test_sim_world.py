@@ -279,3 +279,24 @@ def test_grasp_slip_is_also_a_run_option() -> None:
     with SimWorld("blocks", seed=1, library=LIBRARY, grasp_slip=1.0) as world:
         world.look_at({"pose": "table"})
         assert perform(world, MANIP) == "failed"
+
+
+def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
+    """As a tabletop segmenter sees them: the pile is named after its lowest object
+    and is as tall as both."""
+    import pybullet as p
+
+    with SimWorld("stack_cups", seed=1, library=LIBRARY) as world:
+        cups = sorted((b for b in world.sim.bodies.values() if b.role == "object"),
+                      key=lambda b: b.name)
+        lower, upper = cups[1], cups[2]
+        x, y, z = world.sim.position(lower)
+        p.resetBasePositionAndOrientation(upper.id, [x, y, z + lower.size[2] + 0.002],
+                                          [0, 0, 0, 1], physicsClientId=world.sim.client)
+        world.sim.settle(0.5)
+        world.look_at({"pose": "table"})
+        seen = {d.name: d for d in detect(world.sim)}
+    assert upper.name not in seen and {lower.name, cups[0].name} <= set(seen)
+    pile = seen[lower.name]
+    assert pile.size[2] == pytest.approx(lower.size[2] + upper.size[2], abs=0.02)
+    assert seen[cups[0].name].size[2] == pytest.approx(cups[0].size[2], abs=0.01)

@@ -147,3 +147,20 @@ def test_the_shipped_library_was_taught_by_the_script() -> None:
     action = json.loads((PROGRAMS / "library" / "actions" / "block_into_box.json").read_text())
     assert action["poses"][0]["frame"] == "base"
     assert {p["frame"] for p in action["poses"][1:-1]} == {"block", "box"}
+
+
+def test_two_landmarks_of_one_kind_get_names_of_their_own(tmp_path: Path) -> None:
+    """A cup to pick up and a cup to put it on are two landmarks, cup and cup2."""
+    t = library_teacher("stack_cups", 1, tmp_path)
+    try:
+        t.world.look_at({"pan": 0.0, "tilt": 0.6})
+        seen = sorted((d for d in t.start_action("r") if d["role"] == "object"),
+                      key=lambda d: d["position"][1])
+        for cup in seen[:2]:
+            assert t.move_gripper_to(list(np.add(cup["position"], [0, 0, 0.12])), DOWN)
+            t.save_pose()
+        action = t.save_action("two_cups")
+    finally:
+        t.world.close()
+    assert [lm.name for lm in action.landmarks] == ["cup", "cup2"]
+    assert [p.frame for p in action.poses] == ["cup", "cup2"]

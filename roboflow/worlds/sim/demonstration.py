@@ -3,7 +3,8 @@
 A demonstration starts by perceiving the scene: the detected objects are the
 candidate landmarks, described as perception measured them. Each time the
 demonstrator saves a pose, the tool frame is stored relative to the nearest
-landmark within ``LANDMARK_RADIUS`` (the pr2_pbd rule the paper builds on),
+landmark within ``LANDMARK_RADIUS`` (the pr2_pbd rule the paper builds on;
+the landmark's frame is its top centre, see ``manipulation.landmark_frame``),
 otherwise relative to the robot base, with the gripper state and the arm's
 joint values as the IK seed. Only landmarks some pose is relative to are kept.
 """
@@ -18,7 +19,7 @@ import pinocchio as pin
 from roboflow.procedures.library import Action, ActionPose, Landmark
 
 from .kinematics import rot_to_quat
-from .manipulation import is_inside, move_arm
+from .manipulation import is_inside, landmark_frame, move_arm
 from .perception import Detection, detect
 from .simulation import Simulation
 
@@ -56,8 +57,7 @@ class Recorder:
             frame_name, rel = "base", base.actInv(tool)
         else:
             d = nearest[1]
-            frame = pin.SE3(base.rotation, np.array(d.position))
-            frame_name, rel = self.landmark_name(d), frame.actInv(tool)
+            frame_name, rel = self.landmark_name(d), landmark_frame(base, d).actInv(tool)
         pose = ActionPose(
             frame=frame_name,
             position=tuple(float(v) for v in rel.translation),  # type: ignore[arg-type]
@@ -77,17 +77,27 @@ class Recorder:
         return solution is not None and move_arm(self.sim, self.side, solution.q)
 
     def action(self, name: str, description: str = "") -> Action:
-        """The recorded action, with the landmarks its poses refer to."""
+        """The recorded action, with the landmarks its poses refer to. Two landmarks
+        of one kind (a cup to pick up, a cup to put it on) are told apart by a
+        number: ``cup`` and ``cup2``."""
         used = []
         for body_name, _ in self.poses:
             d = next((d for d in self.detections if d.name == body_name), None)
             if d is not None and d not in used:
                 used.append(d)
+        names: dict[str, str] = {}
+        for d in used:
+            base_name, n = self.landmark_name(d), 1
+            while (candidate := base_name if n == 1 else f"{base_name}{n}") in names.values():
+                n += 1
+            names[d.name] = candidate
+        poses = tuple(p if body == "base" else p.model_copy(update={"frame": names[body]})
+                      for body, p in self.poses)
         landmarks = tuple(
-            Landmark(name=self.landmark_name(d), shape=d.shape,
+            Landmark(name=names[d.name], shape=d.shape,
                      size=tuple(round(v, 4) for v in d.size),  # type: ignore[arg-type]
                      color=tuple(round(min(max(v, 0.0), 1.0), 4) for v in d.color),  # type: ignore[arg-type]
                      inside=is_inside(d, self.detections))
             for d in used)
         return Action(name=name, arm=self.side, description=description,  # type: ignore[arg-type]
-                      landmarks=landmarks, poses=tuple(p for _, p in self.poses))
+                      landmarks=landmarks, poses=poses)

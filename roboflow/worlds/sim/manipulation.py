@@ -11,8 +11,9 @@ The paper's conditions, in order (Sec. III-B):
    to where it started;
 4. the motion finished unblocked and every grasp held, else ``failed``.
 
-Landmark frames are the object's estimated position with the orientation of
-the robot base, so a pose demonstrated relative to a block follows the block.
+Landmark frames are the top centre of the object as it is seen, with the
+orientation of the robot base, so a pose demonstrated relative to a block
+follows the block, and one on top of a cup goes on top of a pile of cups.
 """
 
 from __future__ import annotations
@@ -62,8 +63,11 @@ def is_inside(seen: Detection, detections: Sequence[Detection]) -> bool:
 
 def match(landmarks: Sequence[Landmark], detections: Sequence[Detection],
           threshold: float) -> list[Detection] | None:
-    """The best one-to-one assignment of detections to landmarks with every pair at
-    least ``threshold`` alike, or None. Ties go to the object nearest the robot."""
+    """A one-to-one assignment of detections to landmarks with every pair at least
+    ``threshold`` alike, or None. Landmarks are served in the order the action uses
+    them: the first gets the most alike object that leaves a match for the others,
+    and so on (the cup to pick up is a single cup; the pile is what it goes on).
+    Ties go to the object nearest the robot."""
     candidates = []
     for lm in landmarks:
         fits = [(similarity(lm, d), d) for d in detections
@@ -73,15 +77,23 @@ def match(landmarks: Sequence[Landmark], detections: Sequence[Detection],
         if not fits:
             return None
         candidates.append(fits[:6])
-    best: tuple[float, list[Detection]] | None = None
+    best: tuple[tuple[float, ...], list[Detection]] | None = None
     for combo in itertools.product(*candidates):
         ids = [d.body for _, d in combo]
         if len(set(ids)) != len(ids):
             continue
-        score = sum(s for s, _ in combo)
-        if best is None or score > best[0] + 1e-9:
-            best = (score, [d for _, d in combo])
+        key = tuple(s for s, _ in combo)  # in the order the action uses its landmarks
+        if best is None or key > best[0]:
+            best = (key, [d for _, d in combo])
     return None if best is None else best[1]
+
+
+def landmark_frame(base: pin.SE3, seen: Detection) -> pin.SE3:
+    """The frame a pose is relative to: the top centre of what was seen, with the
+    orientation of the robot base. The top, so that what was put on a cup is put
+    on top of a pile of them, and what was dropped into a box clears its rim."""
+    top = np.array(seen.position) + [0.0, 0.0, seen.size[2] / 2]
+    return pin.SE3(base.rotation, top)
 
 
 @dataclass
@@ -97,8 +109,7 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan 
     """IK for every pose placed on the matched objects; None if one is unreachable."""
     base = sim.base_transform()
     base_inv = base.inverse()
-    yaw_rot = base.rotation
-    frames = {lm.name: pin.SE3(yaw_rot, np.array(d.position))
+    frames = {lm.name: landmark_frame(base, d)
               for lm, d in zip(action.landmarks, matched, strict=True)}
     arm = sim.arms[action.arm]
     targets: list[np.ndarray] = []

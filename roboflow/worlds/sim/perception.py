@@ -6,11 +6,13 @@ current view, so where the head looks matters. Its descriptor is measured from
 the pixels, not read from the scene: colour is the mean colour of its pixels,
 size and position come from its pixels' depths back-projected into the world
 (the centre of their bounding box). The shape is the recognizer's category,
-the one thing taken from the body itself.
+the one thing taken from the body itself. Objects standing on one another are
+seen as one pile (:func:`piles`).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -128,4 +130,52 @@ def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> l
             pixels=int(count), role=body.role,
             bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
         ))
+    return piles(out)
+
+
+PILE_GAP = 0.03  # m: an object whose bottom is this close to another's top stands on it
+
+
+def piles(detections: list[Detection]) -> list[Detection]:
+    """Objects standing on one another seen as one pile, as a tabletop segmenter
+    sees them: the pile takes the name, body and shape of its lowest object, and
+    its size and colour from all of them. So a pile of cups is not a cup to pick
+    up, and the loop that stacks cups ends with one pile."""
+    out = list(detections)
+    merged = True
+    while merged:
+        merged = False
+        for a, b in itertools.permutations([d for d in out if d.role == "object"], 2):
+            if _stands_on(a, b):
+                out[out.index(b)] = _pile(b, a)
+                out.remove(a)
+                merged = True
+                break
     return out
+
+
+def _extent(d: Detection) -> tuple[np.ndarray, np.ndarray]:
+    c, h = np.array(d.position), np.array(d.size) / 2
+    return c - h, c + h
+
+
+def _stands_on(upper: Detection, lower: Detection) -> bool:
+    (ulo, uhi), (llo, lhi) = _extent(upper), _extent(lower)
+    overlap = [max(0.0, min(uhi[i], lhi[i]) - max(ulo[i], llo[i])) for i in (0, 1)]
+    smaller = min(upper.size[0] * upper.size[1], lower.size[0] * lower.size[1]) or 1e-9
+    return bool(overlap[0] * overlap[1] >= 0.3 * smaller and abs(ulo[2] - lhi[2]) <= PILE_GAP)
+
+
+def _pile(lower: Detection, upper: Detection) -> Detection:
+    (ulo, uhi), (llo, lhi) = _extent(upper), _extent(lower)
+    lo, hi = np.minimum(ulo, llo), np.maximum(uhi, lhi)
+    n = lower.pixels + upper.pixels
+    color = (np.array(lower.color) * lower.pixels + np.array(upper.color) * upper.pixels) / n
+    return Detection(
+        body=lower.body, name=lower.name, shape=lower.shape,
+        size=tuple(float(v) for v in hi - lo),  # type: ignore[arg-type]
+        color=tuple(float(v) for v in color),  # type: ignore[arg-type]
+        position=tuple(float(v) for v in (lo + hi) / 2),  # type: ignore[arg-type]
+        pixels=n, role=lower.role,
+        bbox=(min(lower.bbox[0], upper.bbox[0]), min(lower.bbox[1], upper.bbox[1]),
+              max(lower.bbox[2], upper.bbox[2]), max(lower.bbox[3], upper.bbox[3])))
