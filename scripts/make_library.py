@@ -149,6 +149,46 @@ def record_bottle(out: Path) -> None:
         t.world.close()
 
 
+def demonstrate_stack(t: Teacher, name: str, description: str) -> None:
+    """Pick up the cup furthest to the right and put it on top of the cup nearest it."""
+    seen = [d for d in t.start_action("r") if d["role"] == "object"]
+    first = min(seen, key=lambda d: d["position"][1])
+    onto = min((d for d in seen if d is not first),
+               key=lambda d: float(np.hypot(*np.subtract(d["position"][:2],
+                                                         first["position"][:2]))))
+    a, b = np.array(first["position"]), np.array(onto["position"])
+    b_top = b + [0, 0, onto["size"][2] / 2]
+    half = first["size"][2] / 2
+    assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
+    t.save_pose()
+    # high above both cups between picking and placing, so that what is carried
+    # passes over the other cups and piles
+    for target, grip in ((a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (a, "close"),
+                         (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
+                         (b_top + [0, 0, half + 0.06], None),
+                         (b_top + [0, 0, half + 0.01], "open"),
+                         (b_top + [0, 0, half + 0.25], None)):
+        assert t.move_gripper_to(list(target), DOWN), f"cannot reach {target}"
+        if grip == "close":
+            assert t.gripper(open_=False) == first["name"], f"{first['name']} was not grasped"
+        elif grip == "open":
+            t.gripper(open_=True)
+        t.save_pose()
+    assert move_arm(t.sim, "r", RAISED)
+    t.save_pose()
+    t.save_action(name, description)
+
+
+def record_stack(out: Path) -> None:
+    """Cups on a table: put one on top of another."""
+    t = library_teacher("stack_cups", 1, out)
+    try:
+        t.world.look_at({"pose": "table"})
+        demonstrate_stack(t, "stack_cup", "Put a cup on top of another cup.")
+    finally:
+        t.world.close()
+
+
 def demonstrate_drop_into(t: Teacher, name: str, description: str, lift: float) -> None:
     """Holding something, drop it into the container in front of the robot."""
     seen = t.start_action("r")
@@ -211,6 +251,7 @@ def main() -> None:
     record_trash(args.out)
     record_cup_grasp(args.out)
     record_bottle(args.out)
+    record_stack(args.out)
     for path in sorted(args.out.glob("*/*.json")):
         print(path)
 
