@@ -15,7 +15,10 @@ hand, and running this again gives the same files.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -35,41 +38,67 @@ LEVEL = [0.0, 0.0, 0.0, 1.0]  # tool x pointing forward, the hand level
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
+Step = tuple[object, str | None]  # where the gripper goes (None: stays), then close/open
+
+
+@contextmanager
+def teaching(scene: str, seed: int, out: Path) -> Iterator[Teacher]:
+    """A teacher on a fresh world of ``scene``, saving into ``out``."""
+    t = library_teacher(scene, seed, out)
+    try:
+        yield t
+    finally:
+        t.world.close()
+
+
+def raised(side: str) -> np.ndarray:
+    return RAISED if side == "r" else RAISED * [-1, 1, -1, 1, -1, 1, -1]  # mirrored
+
+
+def demonstrate(t: Teacher, side: str, orientation: list[float], steps: list[Step],
+                grasps: str | None = None, end_raised: bool = True) -> None:
+    """Guide the arm as a demonstrator does, saving a pose at each step: from the
+    raised hand, through ``steps``, and back to the raised hand. Closing must
+    grasp ``grasps`` (when given)."""
+    assert move_arm(t.sim, side, raised(side)), "the arm could not be raised"
+    t.save_pose()  # far from every object: relative to the base
+    for target, grip in steps:
+        if target is not None:
+            assert t.move_gripper_to(list(target), orientation), f"cannot reach {target}"
+        if grip == "close":
+            held = t.gripper(open_=False)
+            assert grasps is None or held == grasps, f"{grasps} was not grasped"
+        elif grip == "open":
+            t.gripper(open_=True)
+        t.save_pose()
+    if end_raised:
+        assert move_arm(t.sim, side, raised(side))
+        t.save_pose()
+
+
+def nearest(seen: list[dict[str, Any]], to: Sequence[float]) -> dict[str, Any]:
+    """The detected object nearest ``to`` (x, y)."""
+    return min((d for d in seen if d["role"] == "object"),
+               key=lambda d: float(np.hypot(*np.subtract(d["position"][:2], to[:2]))))
+
+
 def demonstrate_block_into_box(t: Teacher) -> None:
     """Pick the block nearest the right hand and drop it into the box."""
     seen = t.start_action("r")
     box = next(d for d in seen if d["role"] == "container")
     block = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][1])
     b, c = np.array(block["position"]), np.array(box["position"])
-    assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
-    t.save_pose()  # far from every object: relative to the base
-    for target, grip in ((b + [0, 0, 0.15], None), (b, "close"), (b + [0, 0, 0.2], None),
-                         (c + [0, 0, 0.12], "open")):
-        assert t.move_gripper_to(list(target), DOWN), f"cannot reach {target}"
-        if grip:
-            t.gripper(open_=grip == "open")
-        t.save_pose()
-    assert move_arm(t.sim, "r", RAISED)
-    t.save_pose()
+    demonstrate(t, "r", DOWN, [(b + [0, 0, 0.15], None), (b, "close"),
+                               (b + [0, 0, 0.2], None), (c + [0, 0, 0.12], "open")])
     t.save_action("block_into_box", "Pick up a block and drop it into the box.")
 
 
 def demonstrate_pick(t: Teacher, name: str, description: str) -> None:
     """Pick up the object nearest in front of the robot, lift it and keep it."""
-    seen = t.start_action("r")
-    obj = min((d for d in seen if d["role"] == "object"),
-              key=lambda d: float(np.hypot(*np.subtract(d["position"][:2],
-                                                        t.sim.robot.base_pose()[:2]))))
+    obj = nearest(t.start_action("r"), t.sim.robot.base_pose())
     o = np.array(obj["position"])
-    assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
-    t.save_pose()
-    for target, grip in ((o + [0, 0, 0.15], None), (o, "close"), (o + [0, 0, 0.2], None)):
-        assert t.move_gripper_to(list(target), DOWN), f"cannot reach {target}"
-        if grip:
-            assert t.gripper(open_=False) == obj["name"], f"{obj['name']} was not grasped"
-        t.save_pose()
-    assert move_arm(t.sim, "r", RAISED)
-    t.save_pose()
+    demonstrate(t, "r", DOWN, [(o + [0, 0, 0.15], None), (o, "close"),
+                               (o + [0, 0, 0.2], None)], grasps=obj["name"])
     t.save_action(name, description, keep_holding=True)
 
 
@@ -79,30 +108,10 @@ def demonstrate_side_grasp(t: Teacher, side: str, name: str, description: str) -
     seen = t.start_action(side)
     obj = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][0])
     o = np.array(obj["position"])
-    raised = RAISED if side == "r" else RAISED * [-1, 1, -1, 1, -1, 1, -1]  # mirrored
-    assert move_arm(t.sim, side, raised), "the arm could not be raised"
-    t.save_pose()
-    for target, grip in ((o + [-0.14, 0, 0.02], None), (o + [-0.01, 0, 0.0], "close"),
-                         (o + [-0.01, 0, 0.15], None)):
-        assert t.move_gripper_to(list(target), LEVEL), f"cannot reach {target}"
-        if grip:
-            assert t.gripper(open_=False) == obj["name"], f"{obj['name']} was not grasped"
-        t.save_pose()
+    demonstrate(t, side, LEVEL, [(o + [-0.14, 0, 0.02], None), (o + [-0.01, 0, 0.0], "close"),
+                                 (o + [-0.01, 0, 0.15], None)],
+                grasps=obj["name"], end_raised=False)
     t.save_action(name, description, keep_holding=True)
-
-
-def record_cup_grasp(out: Path) -> None:
-    """A cup on a table: grasp it from the side, and from the top."""
-    for name, how in (("side_grasp_cup", "side"), ("top_grasp_cup", "top")):
-        t = library_teacher("cup_grasp", 0, out)
-        try:
-            t.world.look_at({"pose": "table"})
-            if how == "side":
-                demonstrate_side_grasp(t, "r", name, "Grasp a cup from the side and lift it.")
-            else:
-                demonstrate_pick(t, name, "Grasp a cup from the top and lift it.")
-        finally:
-            t.world.close()
 
 
 def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: float
@@ -114,139 +123,110 @@ def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: 
     obj = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][0])
     o = np.array(obj["position"])
     low = o[2] - obj["size"][2] / 2 + 0.02  # the finger tips just above the table
-    raised = RAISED if side == "r" else RAISED * [-1, 1, -1, 1, -1, 1, -1]  # mirrored
-    assert move_arm(t.sim, side, raised), "the arm could not be raised"
-    t.save_pose()
     away = -np.sign(shift) * 0.1  # the open hand comes down clear of the object
     end = shift + away / 3
     # the sweep in short steps: a joint-space motion between far poses is no line
     sweep = [[o[0] + 0.01, o[1] + away + (end - away) * k / 4, low] for k in range(5)]
-    for target in (o + [0, away, 0.15], *sweep, [o[0], o[1] + end, low + 0.2]):
-        assert t.move_gripper_to(list(target), DOWN_ACROSS), f"cannot reach {target}"
-        t.save_pose()
-    assert move_arm(t.sim, side, raised)
-    t.save_pose()
+    demonstrate(t, side, DOWN_ACROSS, [(target, None) for target in (
+        o + [0, away, 0.15], *sweep, [o[0], o[1] + end, low + 0.2])])
     t.save_action(name, description)
-
-
-def record_bottle(out: Path) -> None:
-    """A bottle on the table: grasp it with the right arm (where that arm reaches
-    it), and push it to the right with the left arm (where it does not)."""
-    t = library_teacher("bottle", 10, out)
-    try:
-        t.world.look_at({"target": [0.6, 0.3, 0.75]})
-        t.save_head_pose("table_left")
-        demonstrate_side_grasp(t, "r", "right_grasp_bottle",
-                               "Grasp a bottle from the side with the right arm.")
-    finally:
-        t.world.close()
-    t = library_teacher("bottle", 5, out)
-    try:
-        t.world.look_at({"pose": "table_left"})
-        demonstrate_push(t, "l", "push_bottle_right",
-                         "Push a bottle to the right with the left hand.", shift=-0.2)
-    finally:
-        t.world.close()
 
 
 def demonstrate_stack(t: Teacher, name: str, description: str) -> None:
     """Pick up the cup furthest to the right and put it on top of the cup nearest it."""
     seen = [d for d in t.start_action("r") if d["role"] == "object"]
     first = min(seen, key=lambda d: d["position"][1])
-    onto = min((d for d in seen if d is not first),
-               key=lambda d: float(np.hypot(*np.subtract(d["position"][:2],
-                                                         first["position"][:2]))))
+    onto = nearest([d for d in seen if d is not first], first["position"])
     a, b = np.array(first["position"]), np.array(onto["position"])
     b_top = b + [0, 0, onto["size"][2] / 2]
     half = first["size"][2] / 2
-    assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
-    t.save_pose()
     # high above both cups between picking and placing, so that what is carried
     # passes over the other cups and piles
-    for target, grip in ((a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (a, "close"),
-                         (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
-                         (b_top + [0, 0, half + 0.06], None),
-                         (b_top + [0, 0, half + 0.01], "open"),
-                         (b_top + [0, 0, half + 0.25], None)):
-        assert t.move_gripper_to(list(target), DOWN), f"cannot reach {target}"
-        if grip == "close":
-            assert t.gripper(open_=False) == first["name"], f"{first['name']} was not grasped"
-        elif grip == "open":
-            t.gripper(open_=True)
-        t.save_pose()
-    assert move_arm(t.sim, "r", RAISED)
-    t.save_pose()
+    demonstrate(t, "r", DOWN, [
+        (a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (a, "close"),
+        (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
+        (b_top + [0, 0, half + 0.06], None), (b_top + [0, 0, half + 0.01], "open"),
+        (b_top + [0, 0, half + 0.25], None)], grasps=first["name"])
     t.save_action(name, description)
-
-
-def record_stack(out: Path) -> None:
-    """Cups on a table: put one on top of another."""
-    t = library_teacher("stack_cups", 1, out)
-    try:
-        t.world.look_at({"pose": "table"})
-        demonstrate_stack(t, "stack_cup", "Put a cup on top of another cup.")
-    finally:
-        t.world.close()
 
 
 def demonstrate_drop_into(t: Teacher, name: str, description: str, lift: float) -> None:
     """Holding something, drop it into the container in front of the robot."""
-    seen = t.start_action("r")
-    box = next(d for d in seen if d["role"] == "container")
-    c = np.array(box["position"])
-    assert move_arm(t.sim, "r", RAISED), "the arm could not be raised"
-    t.save_pose()
-    assert t.move_gripper_to(list(c + [0, 0, lift]), DOWN), "cannot reach over the container"
-    t.save_pose()
-    t.gripper(open_=True)
-    t.save_pose()
-    assert move_arm(t.sim, "r", RAISED)
-    t.save_pose()
+    box = next(d for d in t.start_action("r") if d["role"] == "container")
+    demonstrate(t, "r", DOWN, [(np.array(box["position"]) + [0, 0, lift], None),
+                               (None, "open")])
     t.save_action(name, description)
+
+
+def record_blocks(out: Path) -> None:
+    """The blocks scene: the head pose looking at the table, the start location,
+    and putting a block into the box."""
+    with teaching("blocks", 1, out) as t:
+        t.world.look_at({"pan": 0.0, "tilt": 0.6})
+        t.save_head_pose("table")
+        t.save_location("start")
+        demonstrate_block_into_box(t)
 
 
 def record_lab(out: Path) -> None:
     """In the lab, with the mug on the first bench: pick up a mug."""
-    t = library_teacher("lab", LAB_SEED, out)
-    try:
+    with teaching("lab", LAB_SEED, out) as t:
         assert t.go_to(0.6, 2.0, 0.0), "cannot drive to bench1"
         t.world.look_at({"pose": "table"})
         demonstrate_pick(t, "pick_mug", "Pick up a mug and hold it.")
-    finally:
-        t.world.close()
 
 
 def record_trash(out: Path) -> None:
     """At a table of the trash scene: pick up a paper cup; at the trash can: throw
     what the hand holds away; the head pose that looks down at the trash can."""
-    t = library_teacher("trash_cleanup", TRASH_SEED, out)
-    try:
+    with teaching("trash_cleanup", TRASH_SEED, out) as t:
         assert t.go_to(0.6, 2.0, 0.0), "cannot drive to table1"
         t.world.look_at({"pose": "table"})
         demonstrate_pick(t, "pick_paper_cup", "Pick up a paper cup and hold it.")
-        x, y, yaw = t.world.library.locations["trash"].x, t.world.library.locations["trash"].y, \
-            t.world.library.locations["trash"].yaw
-        assert t.go_to(x, y, yaw), "cannot drive to the trash can"
+        trash = t.world.library.locations["trash"]
+        assert t.go_to(trash.x, trash.y, trash.yaw), "cannot drive to the trash can"
         t.world.look_at({"pan": 0.0, "tilt": 0.75})
         t.save_head_pose("trash")
         demonstrate_drop_into(t, "throw_into_trash", "Drop what the hand holds into the "
                               "trash can.", lift=0.35)
-    finally:
-        t.world.close()
+
+
+def record_cup_grasp(out: Path) -> None:
+    """A cup on a table: grasp it from the side, and from the top."""
+    with teaching("cup_grasp", 0, out) as t:
+        t.world.look_at({"pose": "table"})
+        demonstrate_side_grasp(t, "r", "side_grasp_cup", "Grasp a cup from the side and lift it.")
+    with teaching("cup_grasp", 0, out) as t:
+        t.world.look_at({"pose": "table"})
+        demonstrate_pick(t, "top_grasp_cup", "Grasp a cup from the top and lift it.")
+
+
+def record_bottle(out: Path) -> None:
+    """A bottle on the table: grasp it with the right arm (where that arm reaches
+    it), and push it to the right with the left arm (where it does not)."""
+    with teaching("bottle", 10, out) as t:
+        t.world.look_at({"target": [0.6, 0.3, 0.75]})
+        t.save_head_pose("table_left")
+        demonstrate_side_grasp(t, "r", "right_grasp_bottle",
+                               "Grasp a bottle from the side with the right arm.")
+    with teaching("bottle", 5, out) as t:
+        t.world.look_at({"pose": "table_left"})
+        demonstrate_push(t, "l", "push_bottle_right",
+                         "Push a bottle to the right with the left hand.", shift=-0.2)
+
+
+def record_stack(out: Path) -> None:
+    """Cups on a table: put one on top of another."""
+    with teaching("stack_cups", 1, out) as t:
+        t.world.look_at({"pose": "table"})
+        demonstrate_stack(t, "stack_cup", "Put a cup on top of another cup.")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--out", type=Path, default=ROOT / "programs" / "library")
     args = parser.parse_args()
-    t = library_teacher("blocks", 1, args.out)
-    try:
-        t.world.look_at({"pan": 0.0, "tilt": 0.6})
-        t.save_head_pose("table")
-        t.save_location("start")
-        demonstrate_block_into_box(t)
-    finally:
-        t.world.close()
+    record_blocks(args.out)
     record_lab(args.out)
     record_trash(args.out)
     record_cup_grasp(args.out)
@@ -254,6 +234,7 @@ def main() -> None:
     record_stack(args.out)
     for path in sorted(args.out.glob("*/*.json")):
         print(path)
+
 
 if __name__ == "__main__":
     main()

@@ -74,7 +74,7 @@ def test_scenario_files_are_checked(tmp_path: Path) -> None:
         "twice.json": json.dumps({"scenarios": [{"name": "a", "scene": "blocks"},
                                                 {"name": "a", "scene": "blocks"}]}),
     }
-    messages = {"missing.json": "no such file", "notjson.json": "not JSON",
+    messages = {"missing.json": "no such file", "notjson.json": "not valid JSON",
                 "field.json": "sede", "empty.json": "at least 1",
                 "twice.json": "used twice: a"}
     for name, text in bad.items():

@@ -300,3 +300,12 @@ def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
     pile = seen[lower.name]
     assert pile.size[2] == pytest.approx(lower.size[2] + upper.size[2], abs=0.02)
     assert seen[cups[0].name].size[2] == pytest.approx(cups[0].size[2], abs=0.01)
+
+
+def test_a_blockage_is_marked_further_along_the_path_not_behind() -> None:
+    from roboflow.worlds.sim.navigation import along
+
+    path = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)]
+    assert along(path, (0.5, 0.05), 0.3) == pytest.approx((0.8, 0.0))
+    assert along(path, (0.9, 0.0), 0.3) == pytest.approx((1.0, 0.2))  # round the corner
+    assert along(path, (1.0, 0.9), 0.5) == pytest.approx((1.0, 1.0))  # not past the end

@@ -20,13 +20,13 @@ the run, blocked paths. A scenarios file is JSON::
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from roboflow.jsonfile import JsonFileError, first_error, read_json
 from roboflow.lang import Graph, Op, Operation, Program
 
 
@@ -68,19 +68,11 @@ class ScenarioFile(BaseModel):
 def load_scenarios(path: Path) -> list[Scenario]:
     """The scenarios of a file, with names made unique; ScenarioError says what to fix."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot be read ({exc})") from None
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{path}:{exc.lineno}:{exc.colno}: not JSON: {exc.msg}") from None
-    try:
-        scenarios = ScenarioFile.model_validate(data).scenarios
+        scenarios = ScenarioFile.model_validate(read_json(path)).scenarios
+    except JsonFileError as exc:
+        raise ScenarioError(str(exc)) from None
     except ValidationError as exc:
-        err = exc.errors()[0]
-        where = ".".join(str(x) for x in err["loc"])
-        raise ScenarioError(f"{path}: {where}: {err['msg']}") from None
+        raise ScenarioError(f"{path}: {first_error(exc)}") from None
     names = [s.name for s in scenarios]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:

@@ -24,6 +24,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from roboflow.atomic import atomic_write_text
+from roboflow.jsonfile import first_error
 from roboflow.lang import Op, Problem, Program
 
 Vec3 = tuple[float, float, float]
@@ -124,10 +125,7 @@ class Library:
 
 
 def _first_error(exc: Exception) -> str:
-    if isinstance(exc, ValidationError):
-        err = exc.errors()[0]
-        return f"{'.'.join(str(x) for x in err['loc'])}: {err['msg']}"
-    return str(exc)
+    return first_error(exc) if isinstance(exc, ValidationError) else str(exc)
 
 
 def check_library(program: Program, library: Library, where: str) -> list[Problem]:

@@ -7,6 +7,7 @@ from typing import Any, Literal
 from fastapi import APIRouter, Request
 from pydantic import ValidationError
 
+from roboflow.jsonfile import first_error
 from roboflow.procedures.library import KINDS, Library, LibraryError
 
 from .errors import ApiError
@@ -58,9 +59,8 @@ def put_entry(kind: Kind, name: str, body: dict[str, Any], request: Request) -> 
     try:
         entry = KINDS[kind].model_validate({**body, "name": name})
     except ValidationError as exc:
-        err = exc.errors()[0]
         raise ApiError(422, f"not a valid {kind[:-1].replace('_', ' ')}: "
-                            f"{'.'.join(str(x) for x in err['loc'])}: {err['msg']}") from None
+                            f"{first_error(exc)}") from None
     lib = load_library(request)
     lib.save(request.app.state.settings.library_dir, entry)  # type: ignore[arg-type]
     return dict(entry.model_dump(mode="json"))

@@ -12,11 +12,11 @@ snapshot of σ is just a reference and rewinding a dry run is free.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from roboflow.jsonfile import JsonFileError, read_json
 from roboflow.lang import Op, OpSite, Program, Registry
 
 DryConfig = Mapping[str, int]
@@ -80,15 +80,9 @@ def check_outcome_script(
 def load_outcome_script(path: Path, program: Program, registry: Registry) -> dict[str, list[str]]:
     """Read and check an outcomes file (``--outcomes FILE``)."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise OutcomeScriptError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise OutcomeScriptError(f"{path}: cannot be read ({exc})") from None
-    except json.JSONDecodeError as exc:
-        raise OutcomeScriptError(
-            f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
-        ) from None
+        data = read_json(path)
+    except JsonFileError as exc:
+        raise OutcomeScriptError(str(exc)) from None
     try:
         return check_outcome_script(data, program, registry)
     except OutcomeScriptError as exc:

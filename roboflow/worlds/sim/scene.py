@@ -10,7 +10,6 @@ decided), so that building the physics is deterministic and separate.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +17,8 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from roboflow.jsonfile import JsonFileError, first_error, read_json
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -231,17 +232,11 @@ def load_scene(name_or_path: str) -> Scene:
             raise SceneError(f"no scene named '{name_or_path}': use one of "
                              f"{', '.join(list_scenes())}, or a path to a .json scene")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file") from None
-    except (OSError, ValueError) as exc:
-        raise SceneError(f"{path}: cannot be read as JSON ({exc})") from None
-    try:
-        return Scene.model_validate(data)
+        return Scene.model_validate(read_json(path))
+    except JsonFileError as exc:
+        raise SceneError(str(exc)) from None
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
-        raise SceneError(f"{path}: {loc}: {err['msg']}") from None
+        raise SceneError(f"{path}: {first_error(exc)}") from None
 
 
 def vary_scene(scene: Scene, changes: dict[str, Any]) -> Scene:
@@ -265,9 +260,7 @@ def vary_scene(scene: Scene, changes: dict[str, Any]) -> Scene:
     try:
         return Scene.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
-        raise SceneError(f"vary: {loc}: {err['msg']}") from None
+        raise SceneError(f"vary: {first_error(exc)}") from None
 
 
 # -- resolving randomization ---------------------------------------------------
