@@ -33,21 +33,25 @@ from roboflow.worlds.sim.world import SimWorld
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def program_run(seed: int, library: Library) -> tuple[float, float, int, bool, float]:
+def program_run(seed: int, library: Library, *, timed: bool = False
+                ) -> tuple[float, float, int, bool, float]:
     """(wall seconds, sim seconds, physics steps, goal, seconds inside stepSimulation)
-    of blocks_into_box."""
+    of blocks_into_box. Only a ``timed`` run times each stepSimulation call (the
+    timer itself costs about 1% of the run, so the wall time of such a run is not
+    used); otherwise the last figure is 0."""
     program = read_document(ROOT / "programs" / "blocks_into_box.json").program
     inside = 0.0
     step = p.stepSimulation
 
-    def timed(**kwargs: int) -> None:
+    def timed_step(**kwargs: int) -> None:
         nonlocal inside
         t = time.perf_counter()
         step(**kwargs)
         inside += time.perf_counter() - t
 
     t0 = time.perf_counter()
-    p.stepSimulation = timed
+    if timed:
+        p.stepSimulation = timed_step
     try:
         with SimWorld("blocks", seed=seed, library=library) as world:
             result = Machine(program, REGISTRY, world, final_fields=world.final_fields).run()
@@ -110,8 +114,9 @@ def main() -> None:
         for _ in range(args.repeats):
             runs.append(program_run(seed, library))
             bares.append(bare_stepping(seed, runs[-1][2]))
-        wall, sim_time, steps, goal, inside = min(runs)
+        wall, sim_time, steps, goal, _ = min(runs)
         bare = min(bares)
+        inside = program_run(seed, library, timed=True)[4]
         rtfs.append(sim_time / wall)
         ratios.append(wall / bare)
         overheads.append(wall / inside)

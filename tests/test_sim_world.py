@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+import pybullet
 import pytest
 
 from conftest import PROGRAMS
@@ -115,6 +116,33 @@ def test_lookat_forms_move_the_head_and_always_succeed() -> None:
         cam = world.sim.camera_pose()
         ray = cam.actInv(np.array([0.63, -0.3, 0.77]))
         assert math.hypot(ray[0], ray[1]) / ray[2] < 0.03  # the point is at the centre
+
+
+def test_collision_groups_spare_the_robot_itself_the_floor_and_what_it_holds() -> None:
+    with SimWorld("blocks", seed=1) as world:
+        sim = world.sim
+        c, robot = sim.client, sim.robot.id
+        block = next(b for b in sim.bodies.values() if b.role == "object")
+
+        def touching_robot_in_palm() -> int:
+            """Contacts of the block with the robot after one step, put in the palm."""
+            tool = sim.tool_pose("r")
+            pos = tool.translation + tool.rotation @ np.array([-0.05, 0.0, 0.0])
+            pybullet.resetBasePositionAndOrientation(block.id, pos.tolist(), [0, 0, 0, 1],
+                                                     physicsClientId=c)
+            pybullet.resetBaseVelocity(block.id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            sim.step(1)
+            return len(pybullet.getContactPoints(robot, block.id, physicsClientId=c))
+
+        assert touching_robot_in_palm() > 0  # an object collides with the robot...
+        assert sim.grasp("r") is block
+        sim.step(20)
+        assert touching_robot_in_palm() == 0  # ...but not while the robot holds it
+        assert np.linalg.norm(sim.position(block) - sim.tool_pose("r").translation) < 0.06
+        sim.release("r")
+        assert touching_robot_in_palm() > 0  # ...and again once let go
+        assert not pybullet.getContactPoints(robot, robot, physicsClientId=c)
+        assert not pybullet.getContactPoints(robot, sim.floor.id, physicsClientId=c)
 
 
 # -- Manipulate --------------------------------------------------------------------------

@@ -107,11 +107,11 @@ def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> l
     f = (h / 2) / math.tan(math.radians(FOV) / 2)
     cam = sim.camera_pose()
     by_id = {b.id: b for b in sim.bodies.values() if b.role in ("object", "container")}
-    ids, counts = np.unique(frame.mask, return_counts=True)
+    counts = np.bincount(frame.mask.ravel() + 1)  # pixels of each body id; -1 is none
     out = []
-    for body_id, count in zip(ids.tolist(), counts.tolist(), strict=True):
-        body = by_id.get(body_id)
-        if body is None or count < MIN_PIXELS:
+    for body_id, body in sorted(by_id.items()):
+        count = int(counts[body_id + 1]) if body_id + 1 < len(counts) else 0
+        if count < MIN_PIXELS:
             continue
         vs, us = np.nonzero(frame.mask == body_id)
         z = frame.depth[vs, us]

@@ -48,6 +48,7 @@ ARM_SPEED = 0.9  # rad/s, the fastest joint of a synchronized arm motion
 BASE_SPEED = 0.5  # m/s
 BASE_TURN_SPEED = 0.8  # rad/s
 
+_ARM_GAINS = ([0.2] * 7, [1.0] * 7)  # position and velocity gains of the arm motors
 _FINGERS = ("l_finger", "r_finger")  # the tips and parallel links are fixed (assets.py)
 
 
@@ -78,6 +79,9 @@ class PR2:
         self.base_joints = [self.joint[n] for n in ("base_x_joint", "base_y_joint",
                                                     "base_yaw_joint")]
         self.arm = {s: [self.joint[n] for n in arm_joint_names(s)] for s in "rl"}
+        # The real arms hang on counterbalance springs; stronger motors stand in for them.
+        self._arm_forces = {s: [3.0 * max(self.effort[n], 10.0) for n in arm_joint_names(s)]
+                            for s in "rl"}
         self.fingers = {s: [self.joint[f"{s}_gripper_{f}_joint"] for f in _FINGERS]
                         for s in "rl"}
         self.head = [self.joint["head_pan_joint"], self.joint["head_tilt_joint"]]
@@ -141,12 +145,11 @@ class PR2:
         """Set the arm's motors towards ``targets``, to be reached in ``within`` seconds
         (the velocity along the way is fed forward)."""
         velocities = (np.asarray(targets) - self.arm_angles(side)) / within
-        # The real arms hang on counterbalance springs; stronger motors stand in for them.
-        forces = [3.0 * max(self.effort[n], 10.0) for n in arm_joint_names(side)]
         p.setJointMotorControlArray(
             self.id, self.arm[side], p.POSITION_CONTROL, targetPositions=list(targets),
-            targetVelocities=velocities.tolist(), forces=forces, positionGains=[0.2] * 7,
-            velocityGains=[1.0] * 7, physicsClientId=self.client)
+            targetVelocities=velocities.tolist(), forces=self._arm_forces[side],
+            positionGains=_ARM_GAINS[0], velocityGains=_ARM_GAINS[1],
+            physicsClientId=self.client)
 
     def command_gripper(self, side: str, opening: float) -> None:
         self.drive(self.fingers[side], [opening] * len(_FINGERS), [1.5] * len(_FINGERS),

@@ -39,6 +39,13 @@ TIME_STEP = 1.0 / 120.0
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
 PROGRESS_EVERY = 60  # physics steps between progress reports (0.5 s simulated)
 FLOOR_RGBA = (0.92, 0.92, 0.9, 1.0)
+# Collision groups. Bullet's own put moving bodies in group 1 and static ones in
+# group 2, which collides with everything but itself; ours are clear of Bullet's
+# (1 dynamic, 2 static, 4 ... 32).
+DYNAMIC_GROUP = 1 << 0
+STATIC_GROUP = 1 << 1
+ROBOT_GROUP = 1 << 6
+FLOOR_GROUP = 1 << 7
 
 
 @dataclass
@@ -60,8 +67,10 @@ class Simulation:
         c = self.client
         p.setTimeStep(TIME_STEP, physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
+        # collisionFilterMode=0: two bodies collide when each one's group is in the
+        # other's mask (Bullet's own rule; PyBullet's default needs only one way).
         p.setPhysicsEngineParameter(numSolverIterations=10, deterministicOverlappingPairs=1,
-                                    physicsClientId=c)
+                                    collisionFilterMode=0, physicsClientId=c)
         self.steps = 0
         self.on_progress: Callable[[float], None] | None = None
         """Called with the simulated time about twice a simulated second (debuggers)."""
@@ -103,10 +112,23 @@ class Simulation:
         self.grasps: dict[str, Grasp] = {}
         self.blockages: list[tuple[float, float]] = []
         """Where the base ran into something the map did not know (navigation's memory)."""
-        # the base rolls on the floor without touching it
-        for link in range(-1, p.getNumJoints(self.robot.id, physicsClientId=c)):
-            p.setCollisionFilterPair(self.robot.id, floor, link, -1, 0, physicsClientId=c)
+        self._collision_groups()
         self.settle()
+
+    def _collision_groups(self) -> None:
+        """The robot never collides with itself, and its base rolls on the floor
+        without touching it (nor, while held, with what it holds: :meth:`grasp`).
+        All of it is said with collision groups, never with per-pair filters: the
+        broadphase drops such pairs at once, while a single pair filter sends every
+        candidate pair through PyBullet's filter plugin, and self-pairs were added,
+        sorted and dropped again at every step the arm moved (together about 8%
+        of a run's physics)."""
+        c, robot, floor = self.client, self.robot.id, self.floor.id
+        for link in range(-1, p.getNumJoints(robot, physicsClientId=c)):
+            p.setCollisionFilterGroupMask(robot, link, ROBOT_GROUP, ~(ROBOT_GROUP | FLOOR_GROUP),
+                                          physicsClientId=c)
+        p.setCollisionFilterGroupMask(floor, -1, STATIC_GROUP | FLOOR_GROUP,
+                                      ~(STATIC_GROUP | ROBOT_GROUP), physicsClientId=c)
 
     def show_floor(self, visible: bool) -> None:
         """Draw the floor or not. Perception leaves it out: nothing can hide under
@@ -209,8 +231,8 @@ class Simulation:
         cid = p.createConstraint(robot.id, palm, body.id, -1, p.JOINT_FIXED, [0, 0, 0],
                                  rel_pos, [0, 0, 0], rel_orn, physicsClientId=c)
         p.changeConstraint(cid, maxForce=200, physicsClientId=c)
-        for link in range(p.getNumJoints(robot.id, physicsClientId=c)):
-            p.setCollisionFilterPair(robot.id, body.id, link, -1, 0, physicsClientId=c)
+        # held, it no longer collides with the robot
+        p.setCollisionFilterGroupMask(body.id, -1, DYNAMIC_GROUP, ~ROBOT_GROUP, physicsClientId=c)
         slip = self.scene.faults.grasp_slip
         slips_at = None
         if slip > 0 and self.rng.random() < slip:
@@ -222,10 +244,9 @@ class Simulation:
         g = self.grasps.pop(side, None)
         if g is None:
             return None
-        c, robot = self.client, self.robot
+        c = self.client
         p.removeConstraint(g.constraint, physicsClientId=c)
-        for link in range(p.getNumJoints(robot.id, physicsClientId=c)):
-            p.setCollisionFilterPair(robot.id, g.body.id, link, -1, 1, physicsClientId=c)
+        p.setCollisionFilterGroupMask(g.body.id, -1, DYNAMIC_GROUP, -1, physicsClientId=c)
         return g.body
 
     def held(self, side: str) -> Body | None:
