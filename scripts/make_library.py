@@ -6,7 +6,8 @@ it looks at the table and saves the head pose, saves the start location, and
 demonstrates putting a block into the box, pose by pose; then, in the scenes of
 the other sample programs, picking up a mug and a paper cup, throwing into the
 trash can, grasping a cup from the side and from the top, grasping a bottle with
-the right arm and pushing it with the left. Nothing in the library is typed by
+the right arm and pushing it with the left, stacking cups, and opening and
+closing a drawer and putting a block into it and taking it out. Nothing in the library is typed by
 hand, and running this again gives the same files.
 
     .venv/bin/python scripts/make_library.py [--out programs/library]
@@ -22,7 +23,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+import pybullet as p
 
+from roboflow.worlds.sim.bodies import HANDLE_LINK
 from roboflow.worlds.sim.kinematics import rot_to_quat
 from roboflow.worlds.sim.manipulation import move_arm
 from roboflow.worlds.sim.teach import Teacher, library_teacher
@@ -35,6 +38,9 @@ TRASH_SEED = 0  # a seed of the trash scene with a cup on table1
 DOWN_ACROSS = rot_to_quat(pin.utils.rpyToMatrix(0.0, 0.0, np.pi / 2)
                           @ pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()
 LEVEL = [0.0, 0.0, 0.0, 1.0]  # tool x pointing forward, the hand level
+# tool x pointing forward, the fingers closing up and down: around a horizontal bar
+UPRIGHT = rot_to_quat(pin.utils.rpyToMatrix(np.pi / 2, 0.0, 0.0)).tolist()
+DRAWER_PULL = 0.2  # m the drawer is opened by
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
@@ -158,6 +164,76 @@ def demonstrate_drop_into(t: Teacher, name: str, description: str, lift: float) 
     t.save_action(name, description)
 
 
+def handle_bar(t: Teacher) -> np.ndarray:
+    """Where the demonstrator puts the fingers: on the bar of the drawer's handle."""
+    cabinet = t.sim.bodies["cabinet"]
+    return np.array(p.getLinkState(cabinet.id, HANDLE_LINK, physicsClientId=t.sim.client)[0])
+
+
+def demonstrate_drawer(t: Teacher, name: str, description: str, pull: float) -> None:
+    """Take the handle, move it ``pull`` metres towards the robot (negative: push
+    the drawer in) in short steps, let go and take the hand back."""
+    t.start_action("r")
+    bar = handle_bar(t)
+    # short steps: a joint-space motion between far poses is no straight line
+    moves = [(bar + [-pull * k / 4, 0, 0], None) for k in range(1, 5)]
+    end = bar + [-pull, 0, 0]
+    demonstrate(t, "r", UPRIGHT, [(bar + [-0.12, 0, 0], None), (bar, "close"), *moves,
+                                  (None, "open"), (end + [-0.1, 0, 0.03], None)],
+                grasps="cabinet")
+    t.save_action(name, description)
+
+
+def demonstrate_block_into_drawer(t: Teacher) -> None:
+    """Pick up the block on the table and put it down in the open drawer."""
+    seen = t.start_action("r")
+    block = np.array(next(d for d in seen if d["role"] == "object")["position"])
+    into = handle_bar(t) + [0.13, 0, 0.0]  # inside the drawer, behind its front
+    demonstrate(t, "r", DOWN, [(block + [0, 0, 0.15], None), (block, "close"),
+                               (block + [0, 0, 0.2], None), (into + [0, 0, 0.16], None),
+                               (into + [0, 0, 0.01], "open"), (into + [0, 0, 0.16], None)],
+                grasps="block")
+    t.save_action("block_into_drawer", "Put the block from the table into the open drawer.")
+
+
+def demonstrate_block_out_of_drawer(t: Teacher) -> None:
+    """Pick up the block in the open drawer and drop it into the box on the table."""
+    seen = t.start_action("r")
+    block = np.array(next(d for d in seen if d["role"] == "object")["position"])
+    box = np.array(next(d for d in seen if d["role"] == "container")["position"])
+    demonstrate(t, "r", DOWN, [(block + [0, 0, 0.15], None), (block, "close"),
+                               (block + [0, 0, 0.18], None), (box + [0, 0, 0.15], "open")],
+                grasps="block")
+    t.save_action("block_out_of_drawer", "Take the block out of the open drawer and drop "
+                  "it into the box.")
+
+
+def record_drawer(out: Path) -> None:
+    """The drawer: the head pose that sees the cabinet and the table, opening and
+    closing the drawer by its handle, and putting a block into it and taking it
+    out. Each action is shown with only its own objects near the hand, so closing
+    is shown on an empty drawer."""
+    with teaching("drawer", 0, out) as t:
+        t.world.look_at({"pan": 0.1, "tilt": 0.85})
+        t.save_head_pose("cabinet")
+        demonstrate_drawer(t, "open_drawer", "Pull the drawer open by its handle.",
+                           DRAWER_PULL)
+        t.world.look_at({"pose": "cabinet"})
+        demonstrate_block_into_drawer(t)
+    with teaching("drawer", 0, out) as t:
+        t.world.look_at({"pose": "cabinet"})
+        assert t.replay("open_drawer") == "success", "the drawer did not open"
+        t.world.look_at({"pose": "cabinet"})
+        opening = t.sim.drawer_opening(t.sim.bodies["cabinet"])
+        demonstrate_drawer(t, "close_drawer", "Push the drawer closed by its handle.",
+                           -opening)  # all the way in
+    with teaching("drawer_full", 0, out) as t:
+        t.world.look_at({"pose": "cabinet"})
+        assert t.replay("open_drawer") == "success", "the drawer did not open"
+        t.world.look_at({"pose": "cabinet"})
+        demonstrate_block_out_of_drawer(t)
+
+
 def record_blocks(out: Path) -> None:
     """The blocks scene: the head pose looking at the table, the start location,
     and putting a block into the box."""
@@ -232,6 +308,7 @@ def main() -> None:
     record_cup_grasp(args.out)
     record_bottle(args.out)
     record_stack(args.out)
+    record_drawer(args.out)
     for path in sorted(args.out.glob("*/*.json")):
         print(path)
 

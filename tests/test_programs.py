@@ -68,3 +68,18 @@ def test_program_over_a_sweep_of_seeds(name: str, request: pytest.FixtureRequest
     report = evaluate(PROGRAMS / f"{name}.json", sweep, LIBRARY, workers=2)
     errors = [(r["name"], r["error"]) for r in report["runs"] if r["result"] == "error"]
     assert not errors
+
+
+@pytest.mark.parametrize("name", ["put_block_in_drawer", "take_block_out_of_drawer"])
+def test_drawer_programs_call_the_drawer_open_and_close_programs(name: str) -> None:
+    """Fig. 6: they reuse drawer_open and drawer_close by Call, graph for graph as
+    those programs are shipped, and call drawer_close on every way to the end."""
+    graphs = {g["id"]: g for g in json.loads((PROGRAMS / f"{name}.json").read_text())["graphs"]}
+    for called in ("drawer_open", "drawer_close"):
+        shipped = json.loads((PROGRAMS / f"{called}.json").read_text())["graphs"]
+        assert [g["id"] for g in shipped] == ["main"]
+        assert {**graphs[called], "id": "main"} == shipped[0]
+    main = {n["id"]: n for n in graphs["main"]["nodes"]}
+    assert main[graphs["main"]["entry"]] == {**main["open"], "graph": "drawer_open"}
+    move = main["move"]["next"]
+    assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close" for n in move)

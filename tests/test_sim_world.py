@@ -20,13 +20,16 @@ from conftest import PROGRAMS
 from roboflow.lang import Machine, Op, OpSite, TraceRecorder, parse, read_document
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
+from roboflow.worlds.sim.bodies import DRAWER_LINK, HANDLE_LINK, HANDLE_OUT
 from roboflow.worlds.sim.kinematics import ArmKinematics
 from roboflow.worlds.sim.perception import detect
 from roboflow.worlds.sim.scene import Scene, list_scenes, load_scene, resolve, vary_scene
 from roboflow.worlds.sim.world import SimWorld
 
 LIBRARY = Library.load(PROGRAMS / "library")
-BLOCKS = json.loads((Path(load_scene.__globals__["SCENES_DIR"]) / "blocks.json").read_text())
+SCENES = Path(load_scene.__globals__["SCENES_DIR"])
+BLOCKS = json.loads((SCENES / "blocks.json").read_text())
+DRAWER = json.loads((SCENES / "drawer.json").read_text())
 
 
 def scene(base: dict[str, Any], **changes: Any) -> Scene:
@@ -143,6 +146,33 @@ def test_collision_groups_spare_the_robot_itself_the_floor_and_what_it_holds() -
         assert touching_robot_in_palm() > 0  # ...and again once let go
         assert not pybullet.getContactPoints(robot, robot, physicsClientId=c)
         assert not pybullet.getContactPoints(robot, sim.floor.id, physicsClientId=c)
+
+
+def test_a_drawer_handle_is_seen_apart_from_its_cabinet_and_moves_with_the_drawer() -> None:
+    with SimWorld("drawer", seed=0) as world:
+        sim = world.sim
+        cabinet = sim.bodies["cabinet"]
+        world.look_at({"pan": 0.1, "tilt": 0.85})
+        for opening in (0.0, 0.15):
+            pybullet.resetJointState(cabinet.id, DRAWER_LINK, opening, physicsClientId=sim.client)
+            sim.settle()
+            handle = [d for d in detect(sim) if d.role == "handle"]
+            assert [d.name for d in handle] == ["cabinet_handle"]
+            bar = pybullet.getLinkState(cabinet.id, HANDLE_LINK, physicsClientId=sim.client)[0]
+            # the centre of what is seen: the bar and its posts, towards the drawer
+            assert np.allclose(handle[0].position, np.add(bar, [HANDLE_OUT / 2, 0, 0]),
+                               atol=0.02)
+
+
+@pytest.mark.parametrize(("travel", "outcome"), [(0.28, "success"), (0.05, "failed")])
+def test_a_drawer_opens_by_its_handle_as_far_as_it_goes(travel: float, outcome: str) -> None:
+    """Pulling a drawer that stops after 5 cm tears the handle from the hand."""
+    with SimWorld(scene(DRAWER, drawers__0__travel=travel), seed=0, library=LIBRARY) as world:
+        world.look_at({"pose": "cabinet"})
+        assert perform(world, 'Op(Manipulate(action="open_drawer"), [s, f, f, f])') == outcome
+        opening = world.sim.drawer_opening(world.sim.bodies["cabinet"])
+        assert opening == pytest.approx(0.2, abs=0.04) if outcome == "success" \
+            else opening < travel + 0.04
 
 
 # -- Manipulate --------------------------------------------------------------------------

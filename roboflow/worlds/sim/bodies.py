@@ -145,6 +145,23 @@ def movable(client: int, obj: Placed) -> Body:
                 kind=obj.kind)
 
 
+def _shape_arrays(client: int, boxes: Sequence[Box], rgb: Sequence[float]) -> tuple[int, int]:
+    """The collision and visual shape arrays of one link made of boxes."""
+    halves = [list(h) for h, _ in boxes]
+    offsets = [list(o) for _, o in boxes]
+    col = p.createCollisionShapeArray([p.GEOM_BOX] * len(boxes), halfExtents=halves,
+                                      collisionFramePositions=offsets, physicsClientId=client)
+    vis = p.createVisualShapeArray([p.GEOM_BOX] * len(boxes), halfExtents=halves,
+                                   visualFramePositions=offsets,
+                                   rgbaColors=[[*rgb, 1]] * len(boxes), physicsClientId=client)
+    return col, vis
+
+
+DRAWER_LINK = 0  # the links of a drawer cabinet: the drawer...
+HANDLE_LINK = 1  # ...and its handle
+HANDLE_OUT = 0.045  # m from the drawer's front to the handle bar's centre
+
+
 def drawer_cabinet(client: int, spec: Drawer) -> Body:
     """A static carcass and a drawer on a prismatic joint with a handle in front.
 
@@ -152,7 +169,7 @@ def drawer_cabinet(client: int, spec: Drawer) -> Body:
     sx, sy, sz = spec.size
     w = 0.015
     dh = spec.drawer_height
-    top_of_drawer = sz - 0.03
+    top_of_drawer = sz - spec.TOP_GAP
     carcass: list[Box] = [
         ((sx / 2, sy / 2, w / 2), (0, 0, sz - w / 2)),                  # top
         ((sx / 2, w / 2, sz / 2), (0, -sy / 2 + w / 2, sz / 2)),         # sides
@@ -162,45 +179,43 @@ def drawer_cabinet(client: int, spec: Drawer) -> Body:
         ((w / 2, sy / 2 - w, (top_of_drawer - dh - w) / 2),
          (-sx / 2 + w / 2, 0, (top_of_drawer - dh - w) / 2)),           # closed front below
     ]
-    halves = [list(h) for h, _ in carcass]
-    offsets = [list(o) for _, o in carcass]
-    col = p.createCollisionShapeArray([p.GEOM_BOX] * len(carcass), halfExtents=halves,
-                                      collisionFramePositions=offsets, physicsClientId=client)
-    vis = p.createVisualShapeArray([p.GEOM_BOX] * len(carcass), halfExtents=halves,
-                                   visualFramePositions=offsets,
-                                   rgbaColors=[[*spec.color, 1]] * len(carcass),
-                                   physicsClientId=client)
+    col, vis = _shape_arrays(client, carcass, spec.color)
     ix, iy = sx - 2 * w - 0.01, sy - 2 * w - 0.01
-    dw = 0.008
+    dw = spec.BOTTOM
     drawer: list[Box] = [
         ((ix / 2, iy / 2, dw / 2), (0, 0, dw / 2)),                        # bottom
         ((dw / 2, iy / 2, dh / 2), (-ix / 2 + dw / 2, 0, dh / 2)),         # front
         ((dw / 2, iy / 2, dh / 2), (ix / 2 - dw / 2, 0, dh / 2)),          # back
         ((ix / 2, dw / 2, dh / 2), (0, -iy / 2 + dw / 2, dh / 2)),         # sides
         ((ix / 2, dw / 2, dh / 2), (0, iy / 2 - dw / 2, dh / 2)),
-        ((0.015, 0.06, 0.012), (-ix / 2 - 0.03, 0, dh * 0.6)),             # handle bar
-        ((0.012, 0.01, 0.012), (-ix / 2 - 0.012, -0.05, dh * 0.6)),        # handle posts
-        ((0.012, 0.01, 0.012), (-ix / 2 - 0.012, 0.05, dh * 0.6)),
     ]
-    dcol = p.createCollisionShapeArray([p.GEOM_BOX] * len(drawer),
-                                       halfExtents=[list(h) for h, _ in drawer],
-                                       collisionFramePositions=[list(o) for _, o in drawer],
-                                       physicsClientId=client)
-    dvis = p.createVisualShapeArray([p.GEOM_BOX] * len(drawer),
-                                    halfExtents=[list(h) for h, _ in drawer],
-                                    visualFramePositions=[list(o) for _, o in drawer],
-                                    rgbaColors=[[0.8, 0.75, 0.6, 1]] * len(drawer),
-                                    physicsClientId=client)
+    # The handle is a link of its own (fixed to the drawer), so the camera's
+    # segmentation tells it apart and a grasp can hold it: a bar on two posts.
+    bar_out = HANDLE_OUT
+    handle: list[Box] = [
+        ((0.01, 0.06, 0.01), (0.0, 0.0, 0.0)),                             # bar
+        ((bar_out / 2, 0.008, 0.008), (bar_out / 2, -0.05, 0.0)),          # posts
+        ((bar_out / 2, 0.008, 0.008), (bar_out / 2, 0.05, 0.0)),
+    ]
+    dcol, dvis = _shape_arrays(client, drawer, (0.8, 0.75, 0.6))
+    hcol, hvis = _shape_arrays(client, handle, (0.25, 0.25, 0.28))
     body = p.createMultiBody(
         0.0, col, vis, [*spec.at, 0.0], _quat(spec.yaw),
-        linkMasses=[1.0], linkCollisionShapeIndices=[dcol], linkVisualShapeIndices=[dvis],
-        linkPositions=[[0.0, 0.0, top_of_drawer - dh]], linkOrientations=[[0, 0, 0, 1]],
-        linkInertialFramePositions=[[0, 0, 0]], linkInertialFrameOrientations=[[0, 0, 0, 1]],
-        linkParentIndices=[0], linkJointTypes=[p.JOINT_PRISMATIC], linkJointAxis=[[-1, 0, 0]],
+        linkMasses=[1.0, 0.1], linkCollisionShapeIndices=[dcol, hcol],
+        linkVisualShapeIndices=[dvis, hvis],
+        linkPositions=[[0.0, 0.0, top_of_drawer - dh], [-ix / 2 - bar_out, 0.0, dh * 0.6]],
+        linkOrientations=[[0, 0, 0, 1]] * 2,
+        linkInertialFramePositions=[[0, 0, 0]] * 2,
+        linkInertialFrameOrientations=[[0, 0, 0, 1]] * 2,
+        linkParentIndices=[0, 1], linkJointTypes=[p.JOINT_PRISMATIC, p.JOINT_FIXED],
+        linkJointAxis=[[-1, 0, 0], [0, 0, 0]],
         physicsClientId=client,
     )
-    p.changeDynamics(body, 0, jointLowerLimit=0.0, jointUpperLimit=spec.travel,
-                     linearDamping=0.5, jointDamping=2.0, physicsClientId=client)
+    # The limits in a call of their own: given with other values, PyBullet drops them.
+    p.changeDynamics(body, DRAWER_LINK, jointLowerLimit=0.0, jointUpperLimit=spec.travel,
+                     physicsClientId=client)
+    p.changeDynamics(body, DRAWER_LINK, linearDamping=0.5, jointDamping=2.0,
+                     physicsClientId=client)
     p.resetJointState(body, 0, spec.opening, physicsClientId=client)
     # a weak motor stands for the friction of the runners: the drawer stays where it is put
     p.setJointMotorControl2(body, 0, p.VELOCITY_CONTROL, targetVelocity=0, force=3.0,

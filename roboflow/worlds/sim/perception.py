@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from .bodies import HANDLE_LINK
 from .quiet import quiet_stdout  # noqa: F401,I001  (must come before pybullet)
 from .simulation import Simulation
 
@@ -39,7 +40,7 @@ class Detection:
     color: tuple[float, float, float]
     position: tuple[float, float, float]  # world frame
     pixels: int
-    role: str  # "object" or "container"
+    role: str  # "object", "container" or "handle" (of a drawer)
     bbox: tuple[int, int, int, int] = (0, 0, 0, 0)  # pixels u0, v0, u1, v1 in the image
 
     def to_json(self) -> dict[str, object]:
@@ -54,6 +55,7 @@ class Frame:
     rgb: np.ndarray  # HxWx3 uint8
     depth: np.ndarray  # HxW metres
     mask: np.ndarray  # HxW body ids (-1 for background)
+    link: np.ndarray | None = None  # HxW link indices (-1 for a body's base), if rendered
 
 
 def _matrices(sim: Simulation) -> tuple[list[float], list[float]]:
@@ -86,15 +88,19 @@ def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
     try:
         _, _, rgba, depth_buf, seg = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER,
-            physicsClientId=sim.client)
+            flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX, physicsClientId=sim.client)
     finally:
         if not floor:
             sim.show_floor(True)
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
     zb = np.asarray(depth_buf, dtype=np.float64).reshape(height, width)
     depth = FAR * NEAR / (FAR - (FAR - NEAR) * zb)
-    mask = np.asarray(seg, dtype=np.int64).reshape(height, width)
-    return Frame(rgb, depth, mask)
+    # each pixel: body id + (link index + 1) << 24, or -1 where nothing is
+    seg = np.asarray(seg, dtype=np.int64).reshape(height, width)
+    empty = seg < 0
+    mask = np.where(empty, -1, seg & 0xFFFFFF)
+    link = np.where(empty, -1, (seg >> 24) - 1)
+    return Frame(rgb, depth, mask, link)
 
 
 def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> list[Detection]:
@@ -106,14 +112,23 @@ def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> l
     h, w = frame.mask.shape
     f = (h / 2) / math.tan(math.radians(FOV) / 2)
     cam = sim.camera_pose()
-    by_id = {b.id: b for b in sim.bodies.values() if b.role in ("object", "container")}
     counts = np.bincount(frame.mask.ravel() + 1)  # pixels of each body id; -1 is none
     out = []
-    for body_id, body in sorted(by_id.items()):
-        count = int(counts[body_id + 1]) if body_id + 1 < len(counts) else 0
-        if count < MIN_PIXELS:
+    for body in sorted(sim.bodies.values(), key=lambda b: b.id):
+        if body.role not in ("object", "container", "drawer"):
             continue
-        vs, us = np.nonzero(frame.mask == body_id)
+        if body.id + 1 >= len(counts) or counts[body.id + 1] < MIN_PIXELS:
+            continue
+        seen = frame.mask == body.id
+        name, shape, role = body.name, body.shape, body.role
+        if body.role == "drawer":  # what is seen of a cabinet is its handle
+            if frame.link is None:
+                continue
+            seen &= frame.link == HANDLE_LINK
+            name, shape, role = f"{body.name}_handle", "box", "handle"
+        vs, us = np.nonzero(seen)
+        if len(vs) < MIN_PIXELS:
+            continue
         z = frame.depth[vs, us]
         local = np.stack([(us + 0.5 - w / 2) / f * z, (vs + 0.5 - h / 2) / f * z, z])
         world = cam.rotation @ local + cam.translation[:, None]
@@ -123,11 +138,11 @@ def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> l
             centre = centre + sim.rng.normal(0.0, noise, 3)
         color = frame.rgb[vs, us].mean(axis=0) / 255.0
         out.append(Detection(
-            body=body_id, name=body.name, shape=body.shape,
+            body=body.id, name=name, shape=shape,
             size=tuple(float(v) for v in hi - lo),  # type: ignore[arg-type]
             color=tuple(float(v) for v in color),  # type: ignore[arg-type]
             position=tuple(float(v) for v in centre),  # type: ignore[arg-type]
-            pixels=int(count), role=body.role,
+            pixels=len(vs), role=role,
             bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
         ))
     return piles(out)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -128,6 +128,13 @@ class Drawer(_Model):
     opening: float = Field(0.0, ge=0)
     color: Color = (0.7, 0.7, 0.72)
 
+    TOP_GAP: ClassVar[float] = 0.03  # m from the cabinet's top down to the drawer's rim
+    BOTTOM: ClassVar[float] = 0.008  # m, the drawer's walls and bottom
+
+    def drawer_floor(self) -> float:
+        """The height of the drawer's bottom, where what is put in it stands."""
+        return self.size[2] - self.TOP_GAP - self.drawer_height + self.BOTTOM
+
 
 class Obstacle(_Model):
     name: str
@@ -171,6 +178,13 @@ class DrawerClosed(_Model):
     drawer_closed: str
 
 
+class DrawerOpen(_Model):
+    """The drawer is out by at least ``at_least`` metres."""
+
+    drawer_open: str
+    at_least: float = Field(0.15, gt=0)
+
+
 class Near(_Model):
     near: str = Field(description="location name")
     within: float = 0.3
@@ -189,7 +203,7 @@ class Held(_Model):
     arm: Literal["r", "l", "any"] = "any"
 
 
-Predicate = Inside | InDrawer | DrawerClosed | Near | Held | Stacked
+Predicate = Inside | InDrawer | DrawerClosed | DrawerOpen | Near | Held | Stacked
 
 
 class Goal(_Model):
@@ -291,7 +305,10 @@ def support_height(scene: Scene, on: str | None, z: float | None) -> float:
     for c in scene.containers:
         if c.name == on:
             return support_height(scene, c.on, None)
-    raise SceneError(f"'{on}' is no table or container of scene '{scene.name}'")
+    for d in scene.drawers:
+        if d.name == on:
+            return d.drawer_floor()
+    raise SceneError(f"'{on}' is no table, container or drawer of scene '{scene.name}'")
 
 
 def resolve(scene: Scene, seed: int) -> list[Placed]:

@@ -9,7 +9,7 @@ several simulations can live in one process.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +24,7 @@ from .robot import PR2
 from .scene import (
     Descriptor,
     DrawerClosed,
+    DrawerOpen,
     Held,
     InDrawer,
     Inside,
@@ -37,6 +38,7 @@ from .scene import (
 
 TIME_STEP = 1.0 / 120.0
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
+GRASP_TORN = 0.03  # m the held thing may be pulled from where the hand holds it
 PROGRESS_EVERY = 60  # physics steps between progress reports (0.5 s simulated)
 FLOOR_RGBA = (0.92, 0.92, 0.9, 1.0)
 # Collision groups. Bullet's own put moving bodies in group 1 and static ones in
@@ -53,6 +55,9 @@ class Grasp:
     constraint: int
     body: Body
     slips_at: float | None  # sim time at which the fault injection lets it go
+    link: int = -1  # what of the body is held: its base, or a drawer's handle
+    offset: tuple[Sequence[float], Sequence[float]] = ((0, 0, 0), (0, 0, 0, 1))
+    """Where the held thing is in the palm's frame, as grasped."""
 
 
 class Simulation:
@@ -167,7 +172,7 @@ class Simulation:
         while self.pending and (self.pending[0].appear_at or 0.0) <= now:
             self._add(bodies.movable(c, self.pending.pop(0)))
         for side, g in list(self.grasps.items()):
-            if g.slips_at is not None and now >= g.slips_at:
+            if (g.slips_at is not None and now >= g.slips_at) or self._torn(side, g):
                 self.release(side)
 
     def before_operation(self, n: int) -> None:
@@ -209,44 +214,78 @@ class Simulation:
 
     # -- grasps -------------------------------------------------------------------
 
-    def grasp(self, side: str, reach: float = 0.045) -> Body | None:
-        """Hold the object between the fingers of ``side`` (a fixed constraint), if any."""
-        tool = self.tool_pose(side).translation
-        best: tuple[float, Body] | None = None
+    def _graspable(self) -> list[tuple[Body, int, np.ndarray, float]]:
+        """What a hand can take hold of: each free object (its base) and each drawer's
+        handle, with its position and how far from it the fingers may be."""
+        c = self.client
+        taken = {(g.body.id, g.link) for g in self.grasps.values()}
+        out = []
         for b in self.bodies.values():
-            if b.role != "object" or any(g.body is b for g in self.grasps.values()):
-                continue
-            d = float(np.linalg.norm(self.position(b) - tool))
-            if d <= reach + max(b.size) / 2 and (best is None or d < best[0]):
-                best = (d, b)
+            if b.role == "object" and (b.id, -1) not in taken:
+                out.append((b, -1, self.position(b), max(b.size) / 2))
+            elif b.role == "drawer" and (b.id, bodies.HANDLE_LINK) not in taken:
+                pos = p.getLinkState(b.id, bodies.HANDLE_LINK, physicsClientId=c)[0]
+                out.append((b, bodies.HANDLE_LINK, np.array(pos), 0.02))
+        return out
+
+    def _link_pose(self, body: int, link: int) -> tuple[Sequence[float], Sequence[float]]:
+        """A link's centre-of-mass frame in the world (a base's when ``link`` is -1),
+        the frame PyBullet's constraints are relative to."""
+        if link < 0:
+            return p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        return p.getLinkState(body, link, physicsClientId=self.client)[:2]
+
+    def grasp(self, side: str, reach: float = 0.045) -> Body | None:
+        """Hold what is between the fingers of ``side`` (a fixed constraint), if
+        anything: the nearest object, or a drawer's handle."""
+        tool = self.tool_pose(side).translation
+        best: tuple[float, Body, int] | None = None
+        for b, link, pos, half in self._graspable():
+            d = float(np.linalg.norm(pos - tool))
+            if d <= reach + half and (best is None or d < best[0]):
+                best = (d, b, link)
         if best is None:
             return None
-        body = best[1]
+        _, body, link = best
         c, robot = self.client, self.robot
         palm = robot.palm[side]
-        link_pos, link_orn = p.getLinkState(robot.id, palm, physicsClientId=c)[:2]
-        obj_pos, obj_orn = p.getBasePositionAndOrientation(body.id, physicsClientId=c)
-        inv_pos, inv_orn = p.invertTransform(link_pos, link_orn)
-        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)
-        cid = p.createConstraint(robot.id, palm, body.id, -1, p.JOINT_FIXED, [0, 0, 0],
+        inv_pos, inv_orn = p.invertTransform(*self._link_pose(robot.id, palm))
+        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, *self._link_pose(body.id, link))
+        cid = p.createConstraint(robot.id, palm, body.id, link, p.JOINT_FIXED, [0, 0, 0],
                                  rel_pos, [0, 0, 0], rel_orn, physicsClientId=c)
         p.changeConstraint(cid, maxForce=200, physicsClientId=c)
-        # held, it no longer collides with the robot
-        p.setCollisionFilterGroupMask(body.id, -1, DYNAMIC_GROUP, ~ROBOT_GROUP, physicsClientId=c)
+        self._touch_robot(body, link, False)  # what is held no longer collides with the robot
         slip = self.scene.faults.grasp_slip
         slips_at = None
         if slip > 0 and self.rng.random() < slip:
             slips_at = self.time + float(self.rng.uniform(0.5, 2.0))
-        self.grasps[side] = Grasp(cid, body, slips_at)
+        self.grasps[side] = Grasp(cid, body, slips_at, link, (rel_pos, rel_orn))
         return body
+
+    def _touch_robot(self, body: Body, link: int, collide: bool) -> None:
+        """Let a held thing collide with the robot again, or not. A drawer's handle
+        takes its drawer along: the fingers around the handle touch its front."""
+        mask = -1 if collide else ~ROBOT_GROUP
+        links = [link] if link < 0 else [bodies.DRAWER_LINK, bodies.HANDLE_LINK]
+        for k in links:
+            p.setCollisionFilterGroupMask(body.id, k, DYNAMIC_GROUP, mask,
+                                          physicsClientId=self.client)
+
+    def _torn(self, side: str, g: Grasp) -> bool:
+        """Whether the held thing was pulled out of the hand: a grasp holds with a
+        bounded force, so what is stuck (a drawer at the end of its travel) or
+        caught stays behind, and the hand loses it."""
+        palm = self._link_pose(self.robot.id, self.robot.palm[side])
+        expected, _ = p.multiplyTransforms(*palm, *g.offset)
+        actual, _ = self._link_pose(g.body.id, g.link)
+        return math.dist(expected, actual) > GRASP_TORN
 
     def release(self, side: str) -> Body | None:
         g = self.grasps.pop(side, None)
         if g is None:
             return None
-        c = self.client
-        p.removeConstraint(g.constraint, physicsClientId=c)
-        p.setCollisionFilterGroupMask(g.body.id, -1, DYNAMIC_GROUP, -1, physicsClientId=c)
+        p.removeConstraint(g.constraint, physicsClientId=self.client)
+        self._touch_robot(g.body, g.link, True)
         return g.body
 
     def held(self, side: str) -> Body | None:
@@ -296,6 +335,9 @@ class Simulation:
                     return False
             elif isinstance(pred, DrawerClosed):
                 if self.drawer_opening(self.bodies[pred.drawer_closed]) > 0.02:
+                    return False
+            elif isinstance(pred, DrawerOpen):
+                if self.drawer_opening(self.bodies[pred.drawer_open]) < pred.at_least:
                     return False
             elif isinstance(pred, Near):
                 x, y, _ = self.robot.base_pose()
