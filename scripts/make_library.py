@@ -6,7 +6,8 @@ it looks at the table and saves the head pose, saves the start location, and
 demonstrates putting a block into the box, pose by pose; then, in the scenes of
 the other sample programs, picking up a mug and a paper cup, throwing into the
 trash can, grasping a cup from the side and from the top, grasping a bottle with
-the right arm and pushing it with the left, stacking cups, and opening and
+the right arm and pushing it with the left, stacking cups and putting the pile
+into a box, and opening and
 closing a drawer and putting a block into it and taking it out. Nothing in the library is typed by
 hand, and running this again gives the same files.
 
@@ -234,6 +235,25 @@ def record_drawer(out: Path) -> None:
         demonstrate_block_out_of_drawer(t)
 
 
+def demonstrate_pile_into_box(t: Teacher) -> None:
+    """Take the pile of cups by its lowest cup from the side, carry it over the box
+    in short steps, the hand level, and let it down into the box."""
+    seen = t.start_action("r")
+    box = np.array(next(d for d in seen if d["role"] == "container")["position"])
+    pile = next(d for d in seen if d["role"] == "object")
+    lowest = t.sim.bodies[pile["name"]]  # a pile is named after its lowest object
+    o = t.sim.position(lowest)
+    lift = o + [-0.01, 0, 0.15]
+    over = box + [0, 0, 0.25]
+    carry = [(lift + (over - lift) * k / 4, None) for k in range(1, 5)]
+    # in short steps, the fingers straight at the lowest cup
+    demonstrate(t, "r", LEVEL, [(o + [-0.14, 0, 0], None), (o + [-0.075, 0, 0], None),
+                                (o + [-0.01, 0, 0], "close"), (lift, None), *carry, (box + [0, 0, 0.15], "open"),
+                                (over, None)], grasps=pile["name"])
+    t.save_action("pile_into_box", "Take a pile of cups by its lowest cup and put it "
+                  "into the box.")
+
+
 def record_blocks(out: Path) -> None:
     """The blocks scene: the head pose looking at the table, the start location,
     and putting a block into the box."""
@@ -292,10 +312,16 @@ def record_bottle(out: Path) -> None:
 
 
 def record_stack(out: Path) -> None:
-    """Cups on a table: put one on top of another."""
+    """Cups on a table: put one on top of another; then, with two cups stacked,
+    put the pile into the box."""
     with teaching("stack_cups", 1, out) as t:
         t.world.look_at({"pose": "table"})
         demonstrate_stack(t, "stack_cup", "Put a cup on top of another cup.")
+    with teaching("stack_cups_box", 1, out) as t:
+        t.world.look_at({"pose": "table"})
+        assert t.replay("stack_cup") == "success", "the cups were not stacked"
+        t.world.look_at({"pose": "table"})
+        demonstrate_pile_into_box(t)
 
 
 def main() -> None:

@@ -70,16 +70,27 @@ def test_program_over_a_sweep_of_seeds(name: str, request: pytest.FixtureRequest
     assert not errors
 
 
-@pytest.mark.parametrize("name", ["put_block_in_drawer", "take_block_out_of_drawer"])
-def test_drawer_programs_call_the_drawer_open_and_close_programs(name: str) -> None:
-    """Fig. 6: they reuse drawer_open and drawer_close by Call, graph for graph as
-    those programs are shipped, and call drawer_close on every way to the end."""
+REUSED = {"put_block_in_drawer": ("drawer_open", "drawer_close"),
+          "take_block_out_of_drawer": ("drawer_open", "drawer_close"),
+          "stack_cups_into_box": ("stack_cups",)}
+
+
+@pytest.mark.parametrize("name", sorted(REUSED))
+def test_programs_reuse_the_shipped_programs_they_call(name: str) -> None:
+    """Fig. 6 and 8(b): a program that Calls drawer_open, drawer_close or stack_cups
+    holds each as a graph exactly as that program is shipped."""
     graphs = {g["id"]: g for g in json.loads((PROGRAMS / f"{name}.json").read_text())["graphs"]}
-    for called in ("drawer_open", "drawer_close"):
+    assert set(graphs) == {"main", *REUSED[name]}
+    for called in REUSED[name]:
         shipped = json.loads((PROGRAMS / f"{called}.json").read_text())["graphs"]
         assert [g["id"] for g in shipped] == ["main"]
         assert {**graphs[called], "id": "main"} == shipped[0]
+
+
+@pytest.mark.parametrize("name", ["put_block_in_drawer", "take_block_out_of_drawer"])
+def test_drawer_programs_close_the_drawer_on_every_way_to_the_end(name: str) -> None:
+    graphs = {g["id"]: g for g in json.loads((PROGRAMS / f"{name}.json").read_text())["graphs"]}
     main = {n["id"]: n for n in graphs["main"]["nodes"]}
     assert main[graphs["main"]["entry"]] == {**main["open"], "graph": "drawer_open"}
-    move = main["move"]["next"]
-    assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close" for n in move)
+    assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close"
+               for n in main["move"]["next"])

@@ -360,6 +360,36 @@ def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
     assert seen[cups[0].name].size[2] == pytest.approx(cups[0].size[2], abs=0.01)
 
 
+@pytest.mark.parametrize("nests", [True, False])
+def test_a_pile_of_nesting_cups_comes_up_whole_with_its_lowest_cup(nests: bool) -> None:
+    """Paper cups nest: the pile taken by its lowest cup comes along into the box.
+    Cups that do not nest: here (seed 0) the upper one falls off on the way."""
+    varied = scene(json.loads((SCENES / "stack_cups_box.json").read_text()),
+                   objects__0__nests=nests)
+    with SimWorld(varied, seed=0, library=LIBRARY) as world:
+        for action in ("stack_cup", "pile_into_box"):
+            world.look_at({"pose": "table"})
+            assert perform(world, f'Op(Manipulate(action="{action}"), [s, f, f, f])') \
+                == "success"
+        box = world.sim.bodies["box"]
+        cups = [b for b in world.sim.bodies.values() if b.role == "object"]
+        assert sum(world.sim.inside(b, box) for b in cups) == (2 if nests else 1)
+
+
+def test_arm_motions_start_and_stop_smoothly() -> None:
+    from roboflow.worlds.sim.manipulation import ACCEL_TIME, MIN_MOTION, Ramp
+
+    for cruise in (0.05, 0.3, 2.0):
+        ramp = Ramp(cruise)
+        ts = np.linspace(0.0, ramp.duration, 400)
+        path = np.array([ramp.at(t) for t in ts])
+        speed = np.diff(path) / np.diff(ts)
+        assert path[0] == 0.0 and path[-1] == pytest.approx(1.0)
+        assert np.all(speed >= -1e-9) and speed.max() <= 1 / cruise + 1e-6
+        assert speed[0] < 0.1 / cruise and speed[-1] < 0.1 / cruise or cruise < 0.1
+        assert ramp.duration == pytest.approx(max(cruise + min(ACCEL_TIME, cruise), MIN_MOTION))
+
+
 def test_a_blockage_is_marked_further_along_the_path_not_behind() -> None:
     from roboflow.worlds.sim.navigation import along
 

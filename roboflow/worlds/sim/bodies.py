@@ -25,6 +25,7 @@ class Body:
     size: tuple[float, float, float] = (0.0, 0.0, 0.0)
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     kind: str = ""
+    nests: bool = False  # put down on another of its kind, it nests in it
 
 
 def _quat(yaw: float) -> Sequence[float]:
@@ -142,7 +143,7 @@ def movable(client: int, obj: Placed) -> Body:
     p.changeDynamics(body, -1, lateralFriction=obj.friction, spinningFriction=0.001,
                      rollingFriction=0.0005, physicsClientId=client)
     return Body(body, obj.name, "object", shape=obj.shape, size=obj.size, color=obj.color,
-                kind=obj.kind)
+                kind=obj.kind, nests=obj.nests)
 
 
 def _shape_arrays(client: int, boxes: Sequence[Box], rgb: Sequence[float]) -> tuple[int, int]:
@@ -215,7 +216,7 @@ def drawer_cabinet(client: int, spec: Drawer) -> Body:
     p.changeDynamics(body, DRAWER_LINK, jointLowerLimit=0.0, jointUpperLimit=spec.travel,
                      physicsClientId=client)
     p.changeDynamics(body, DRAWER_LINK, linearDamping=0.5, jointDamping=2.0,
-                     physicsClientId=client)
+                     lateralFriction=1.0, physicsClientId=client)  # what is in it rides along
     p.resetJointState(body, 0, spec.opening, physicsClientId=client)
     # a weak motor stands for the friction of the runners: the drawer stays where it is put
     p.setJointMotorControl2(body, 0, p.VELOCITY_CONTROL, targetVelocity=0, force=3.0,

@@ -36,6 +36,8 @@ from .simulation import TIME_STEP, Simulation
 GRIP_TIME = 0.5  # s to open or close the gripper
 JOINT_TOLERANCE = 0.03  # rad: a motion has arrived
 SEGMENT = 0.1  # s between set points along an arm trajectory
+ACCEL_TIME = 0.3  # s an arm takes to reach its full speed, and to stop
+MIN_MOTION = 0.2  # s the shortest arm motion takes
 
 
 def similarity(landmark: Landmark, seen: Detection) -> float:
@@ -128,16 +130,48 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan 
     return Plan(action.arm, targets, [p.gripper for p in action.poses])
 
 
+@dataclass(frozen=True)
+class Ramp:
+    """How far along its path (0 to 1) a motion is at each moment: the joints speed
+    up and slow down over ``ACCEL_TIME`` and go at full speed in between (or, for
+    a short motion, speed up half way and slow down again). Starting and stopping
+    at once would jerk what the hand carries: a pile of cups falls over."""
+
+    cruise: float  # s the whole path takes at full speed
+
+    @property
+    def ramp(self) -> float:
+        return min(ACCEL_TIME, self.cruise)
+
+    @property
+    def duration(self) -> float:
+        return max(self.cruise + self.ramp, MIN_MOTION)
+
+    def at(self, t: float) -> float:
+        speed = 1.0 / self.cruise  # path per second at full speed
+        ramp, end = self.ramp, self.cruise + self.ramp
+        if t <= 0:
+            return 0.0
+        if t >= end:
+            return 1.0
+        if t < ramp:
+            return 0.5 * speed * t * t / ramp
+        if t > end - ramp:
+            return 1.0 - 0.5 * speed * (end - t) ** 2 / ramp
+        return speed * (t - ramp / 2)
+
+
 def move_arm(sim: Simulation, side: str, target: np.ndarray) -> bool:
     """Move one arm to joint angles under physics along the straight line in joint
-    space, at the arm's speed; False if it did not get there (blocked)."""
+    space, at the arm's speed with smooth starts and stops (:class:`Ramp`); False if
+    it did not get there (blocked)."""
     robot = sim.robot
     start = robot.arm_angles(side)
     delta = np.asarray(target) - start
-    duration = max(float(np.abs(delta).max()) / ARM_SPEED, 0.2)
-    segments = max(1, math.ceil(duration / SEGMENT))
+    ramp = Ramp(max(float(np.abs(delta).max()) / ARM_SPEED, 1e-6))
+    segments = max(1, math.ceil(ramp.duration / SEGMENT))
     for k in range(1, segments + 1):
-        robot.command_arm(side, start + delta * (k / segments), SEGMENT)
+        robot.command_arm(side, start + delta * ramp.at(ramp.duration * k / segments), SEGMENT)
         sim.step(round(SEGMENT / TIME_STEP))
 
     def arrived() -> bool:

@@ -93,6 +93,8 @@ class ObjectSpec(_Model):
     yaw: float = 0.0
     jitter: Jitter = Jitter()
     kind: str = Field("object", description="a free-form category, e.g. 'paper_cup'")
+    nests: bool = Field(False, description="put down on another of its kind, it nests in "
+                                           "it and stays (paper cups)")
     appear_at: float | None = Field(None, ge=0, description="inserted at this sim time (s)")
     appear_at_op: int | None = Field(
         None, ge=1, description="inserted just before the world performs its N-th operation")
@@ -292,6 +294,7 @@ class Placed(_Model):
     position: Vec3  # centre
     yaw: float
     kind: str
+    nests: bool = False
     appear_at: float | None = None
     appear_at_op: int | None = None
 
@@ -344,7 +347,8 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
                 name=name, shape=spec.shape, size=size, color=color,  # type: ignore[arg-type]
                 mass=spec.mass, friction=spec.friction,
                 position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
-                kind=spec.kind, appear_at=spec.appear_at, appear_at_op=spec.appear_at_op,
+                kind=spec.kind, nests=spec.nests, appear_at=spec.appear_at,
+                appear_at_op=spec.appear_at_op,
             ))
     return placed
 

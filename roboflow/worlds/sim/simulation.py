@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -58,6 +58,8 @@ class Grasp:
     link: int = -1  # what of the body is held: its base, or a drawer's handle
     offset: tuple[Sequence[float], Sequence[float]] = ((0, 0, 0), (0, 0, 0, 1))
     """Where the held thing is in the palm's frame, as grasped."""
+    nested: list[tuple[int, Body]] = field(default_factory=list)
+    """What nests on the held thing, come up with it, and the constraints that hold it."""
 
 
 class Simulation:
@@ -259,7 +261,8 @@ class Simulation:
         slips_at = None
         if slip > 0 and self.rng.random() < slip:
             slips_at = self.time + float(self.rng.uniform(0.5, 2.0))
-        self.grasps[side] = Grasp(cid, body, slips_at, link, (rel_pos, rel_orn))
+        nested = self._take_nested(body) if link < 0 and body.nests else []
+        self.grasps[side] = Grasp(cid, body, slips_at, link, (rel_pos, rel_orn), nested)
         return body
 
     def _touch_robot(self, body: Body, link: int, collide: bool) -> None:
@@ -286,7 +289,41 @@ class Simulation:
             return None
         p.removeConstraint(g.constraint, physicsClientId=self.client)
         self._touch_robot(g.body, g.link, True)
+        for cid, upper in g.nested:
+            p.removeConstraint(cid, physicsClientId=self.client)
+            self._touch_robot(upper, -1, True)
         return g.body
+
+    def _take_nested(self, lowest: Body) -> list[tuple[int, Body]]:
+        """Nested cups come up with the lowest one, as a pile of paper cups does: a
+        fixed constraint to each object nesting on it, and on those, up the pile;
+        like the lowest, they are held, so they no longer collide with the robot.
+        At rest a pile stays loose, so what is knocked falls off it."""
+        c = self.client
+        out: list[tuple[int, Body]] = []
+        pile, rest = [lowest], [b for b in self.bodies.values() if b is not lowest]
+        while pile:
+            lower = pile.pop()
+            for upper in [b for b in rest if self._nests_on(b, lower)]:
+                inv = p.invertTransform(*self._link_pose(lower.id, -1))
+                rel_pos, rel_orn = p.multiplyTransforms(*inv, *self._link_pose(upper.id, -1))
+                cid = p.createConstraint(lower.id, -1, upper.id, -1, p.JOINT_FIXED, [0, 0, 0],
+                                         rel_pos, [0, 0, 0], rel_orn, physicsClientId=c)
+                p.changeConstraint(cid, maxForce=50, physicsClientId=c)
+                self._touch_robot(upper, -1, False)
+                out.append((cid, upper))
+                rest.remove(upper)
+                pile.append(upper)
+        return out
+
+    def _nests_on(self, upper: Body, lower: Body) -> bool:
+        """``upper`` stands on ``lower``, centred on it, and both are of one nesting kind."""
+        if not (upper.role == lower.role == "object" and lower.nests and upper.nests
+                and lower.kind == upper.kind):
+            return False
+        up, low = self.position(upper), self.position(lower)
+        return bool(abs((up[2] - upper.size[2] / 2) - (low[2] + lower.size[2] / 2)) < 0.02
+                    and math.dist(up[:2], low[:2]) < lower.size[0] / 2)
 
     def held(self, side: str) -> Body | None:
         g = self.grasps.get(side)
