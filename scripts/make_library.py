@@ -248,8 +248,9 @@ def demonstrate_pile_into_box(t: Teacher) -> None:
     carry = [(lift + (over - lift) * k / 4, None) for k in range(1, 5)]
     # in short steps, the fingers straight at the lowest cup
     demonstrate(t, "r", LEVEL, [(o + [-0.14, 0, 0], None), (o + [-0.075, 0, 0], None),
-                                (o + [-0.01, 0, 0], "close"), (lift, None), *carry, (box + [0, 0, 0.15], "open"),
-                                (over, None)], grasps=pile["name"])
+                                (o + [-0.01, 0, 0], "close"), (lift, None), *carry,
+                                (box + [0, 0, 0.15], "open"), (over, None)],
+                grasps=pile["name"])
     t.save_action("pile_into_box", "Take a pile of cups by its lowest cup and put it "
                   "into the box.")
 
