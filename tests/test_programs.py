@@ -92,5 +92,5 @@ def test_drawer_programs_close_the_drawer_on_every_way_to_the_end(name: str) -> 
     graphs = {g["id"]: g for g in json.loads((PROGRAMS / f"{name}.json").read_text())["graphs"]}
     main = {n["id"]: n for n in graphs["main"]["nodes"]}
     assert main[graphs["main"]["entry"]] == {**main["open"], "graph": "drawer_open"}
-    assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close"
-               for n in main["move"]["next"])
+    after = [main["open"]["failure"], *main["move"]["next"]]
+    assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close" for n in after)
