@@ -7,9 +7,9 @@ demonstrates putting a block into the box, pose by pose; then, in the scenes of
 the other sample programs, picking up a mug and a paper cup, throwing into the
 trash can, grasping a cup from the side and from the top, grasping a bottle with
 the right arm and pushing it with the left, stacking cups and putting the pile
-into a box, and opening and
-closing a drawer and putting a block into it and taking it out. Nothing in the library is typed by
-hand, and running this again gives the same files.
+into a box, and opening and closing a drawer and putting a block into it and
+taking it out. Nothing in the library is typed by hand, and running this again
+gives the same files.
 
     .venv/bin/python scripts/make_library.py [--out programs/library]
 """
@@ -83,6 +83,14 @@ def demonstrate(t: Teacher, side: str, orientation: list[float], steps: list[Ste
         t.save_pose()
 
 
+def in_steps(start: Sequence[float], end: Sequence[float], n: int = 4) -> list[np.ndarray]:
+    """``n`` points along the line from ``start`` to ``end`` (not ``start``, ``end``
+    last): a joint-space motion between far poses is no straight line, so a hand
+    that must keep to one (a sweep, a drawer's pull, a carried pile) goes in steps."""
+    a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    return [a + (b - a) * k / n for k in range(1, n + 1)]
+
+
 def nearest(seen: list[dict[str, Any]], to: Sequence[float]) -> dict[str, Any]:
     """The detected object nearest ``to`` (x, y)."""
     return min((d for d in seen if d["role"] == "object"),
@@ -132,8 +140,8 @@ def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: 
     low = o[2] - obj["size"][2] / 2 + 0.02  # the finger tips just above the table
     away = -np.sign(shift) * 0.1  # the open hand comes down clear of the object
     end = shift + away / 3
-    # the sweep in short steps: a joint-space motion between far poses is no line
-    sweep = [[o[0] + 0.01, o[1] + away + (end - away) * k / 4, low] for k in range(5)]
+    start = [o[0] + 0.01, o[1] + away, low]
+    sweep = [start, *in_steps(start, [o[0] + 0.01, o[1] + end, low])]
     demonstrate(t, side, DOWN_ACROSS, [(target, None) for target in (
         o + [0, away, 0.15], *sweep, [o[0], o[1] + end, low + 0.2])])
     t.save_action(name, description)
@@ -176,9 +184,8 @@ def demonstrate_drawer(t: Teacher, name: str, description: str, pull: float) -> 
     the drawer in) in short steps, let go and take the hand back."""
     t.start_action("r")
     bar = handle_bar(t)
-    # short steps: a joint-space motion between far poses is no straight line
-    moves = [(bar + [-pull * k / 4, 0, 0], None) for k in range(1, 5)]
     end = bar + [-pull, 0, 0]
+    moves = [(target, None) for target in in_steps(bar, end)]
     demonstrate(t, "r", UPRIGHT, [(bar + [-0.12, 0, 0], None), (bar, "close"), *moves,
                                   (None, "open"), (end + [-0.1, 0, 0.03], None)],
                 grasps="cabinet")
@@ -245,7 +252,7 @@ def demonstrate_pile_into_box(t: Teacher) -> None:
     o = t.sim.position(lowest)
     lift = o + [-0.01, 0, 0.15]
     over = box + [0, 0, 0.25]
-    carry = [(lift + (over - lift) * k / 4, None) for k in range(1, 5)]
+    carry = [(target, None) for target in in_steps(lift, over)]
     # in short steps, the fingers straight at the lowest cup
     demonstrate(t, "r", LEVEL, [(o + [-0.14, 0, 0], None), (o + [-0.075, 0, 0], None),
                                 (o + [-0.01, 0, 0], "close"), (lift, None), *carry,

@@ -25,7 +25,7 @@ class Body:
     size: tuple[float, float, float] = (0.0, 0.0, 0.0)
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     kind: str = ""
-    nests: bool = False  # put down on another of its kind, it nests in it
+    nests: bool = False  # stood on another of its kind, it comes up with it
 
 
 def _quat(yaw: float) -> Sequence[float]:
@@ -217,8 +217,8 @@ def drawer_cabinet(client: int, spec: Drawer) -> Body:
                      physicsClientId=client)
     p.changeDynamics(body, DRAWER_LINK, linearDamping=0.5, jointDamping=2.0,
                      lateralFriction=1.0, physicsClientId=client)  # what is in it rides along
-    p.resetJointState(body, 0, spec.opening, physicsClientId=client)
+    p.resetJointState(body, DRAWER_LINK, spec.opening, physicsClientId=client)
     # a weak motor stands for the friction of the runners: the drawer stays where it is put
-    p.setJointMotorControl2(body, 0, p.VELOCITY_CONTROL, targetVelocity=0, force=3.0,
+    p.setJointMotorControl2(body, DRAWER_LINK, p.VELOCITY_CONTROL, targetVelocity=0, force=3.0,
                             physicsClientId=client)
     return Body(body, spec.name, "drawer", size=spec.size, color=spec.color)

@@ -128,8 +128,8 @@ class Simulation:
         All of it is said with collision groups, never with per-pair filters: the
         broadphase drops such pairs at once, while a single pair filter sends every
         candidate pair through PyBullet's filter plugin, and self-pairs were added,
-        sorted and dropped again at every step the arm moved (together about 8%
-        of a run's physics)."""
+        sorted and dropped again at every step the arm moved (together about 5%
+        of a run's physics, measured with perf)."""
         c, robot, floor = self.client, self.robot.id, self.floor.id
         for link in range(-1, p.getNumJoints(robot, physicsClientId=c)):
             p.setCollisionFilterGroupMask(robot, link, ROBOT_GROUP, ~(ROBOT_GROUP | FLOOR_GROUP),
@@ -237,6 +237,18 @@ class Simulation:
             return p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         return p.getLinkState(body, link, physicsClientId=self.client)[:2]
 
+    def _fix(self, parent: int, parent_link: int, child: int, child_link: int,
+             max_force: float) -> tuple[int, tuple[Sequence[float], Sequence[float]]]:
+        """A fixed constraint of bounded force holding ``child`` where it is now
+        relative to ``parent``; returns it and the child's pose in the parent's frame."""
+        c = self.client
+        inv = p.invertTransform(*self._link_pose(parent, parent_link))
+        rel = p.multiplyTransforms(*inv, *self._link_pose(child, child_link))
+        cid = p.createConstraint(parent, parent_link, child, child_link, p.JOINT_FIXED,
+                                 [0, 0, 0], rel[0], [0, 0, 0], rel[1], physicsClientId=c)
+        p.changeConstraint(cid, maxForce=max_force, physicsClientId=c)
+        return cid, rel
+
     def grasp(self, side: str, reach: float = 0.045) -> Body | None:
         """Hold what is between the fingers of ``side`` (a fixed constraint), if
         anything: the nearest object, or a drawer's handle."""
@@ -249,20 +261,14 @@ class Simulation:
         if best is None:
             return None
         _, body, link = best
-        c, robot = self.client, self.robot
-        palm = robot.palm[side]
-        inv_pos, inv_orn = p.invertTransform(*self._link_pose(robot.id, palm))
-        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, *self._link_pose(body.id, link))
-        cid = p.createConstraint(robot.id, palm, body.id, link, p.JOINT_FIXED, [0, 0, 0],
-                                 rel_pos, [0, 0, 0], rel_orn, physicsClientId=c)
-        p.changeConstraint(cid, maxForce=200, physicsClientId=c)
+        cid, offset = self._fix(self.robot.id, self.robot.palm[side], body.id, link, 200.0)
         self._touch_robot(body, link, False)  # what is held no longer collides with the robot
         slip = self.scene.faults.grasp_slip
         slips_at = None
         if slip > 0 and self.rng.random() < slip:
             slips_at = self.time + float(self.rng.uniform(0.5, 2.0))
         nested = self._take_nested(body) if link < 0 and body.nests else []
-        self.grasps[side] = Grasp(cid, body, slips_at, link, (rel_pos, rel_orn), nested)
+        self.grasps[side] = Grasp(cid, body, slips_at, link, offset, nested)
         return body
 
     def _touch_robot(self, body: Body, link: int, collide: bool) -> None:
@@ -299,17 +305,12 @@ class Simulation:
         fixed constraint to each object nesting on it, and on those, up the pile;
         like the lowest, they are held, so they no longer collide with the robot.
         At rest a pile stays loose, so what is knocked falls off it."""
-        c = self.client
         out: list[tuple[int, Body]] = []
         pile, rest = [lowest], [b for b in self.bodies.values() if b is not lowest]
         while pile:
             lower = pile.pop()
             for upper in [b for b in rest if self._nests_on(b, lower)]:
-                inv = p.invertTransform(*self._link_pose(lower.id, -1))
-                rel_pos, rel_orn = p.multiplyTransforms(*inv, *self._link_pose(upper.id, -1))
-                cid = p.createConstraint(lower.id, -1, upper.id, -1, p.JOINT_FIXED, [0, 0, 0],
-                                         rel_pos, [0, 0, 0], rel_orn, physicsClientId=c)
-                p.changeConstraint(cid, maxForce=50, physicsClientId=c)
+                cid, _ = self._fix(lower.id, -1, upper.id, -1, 50.0)
                 self._touch_robot(upper, -1, False)
                 out.append((cid, upper))
                 rest.remove(upper)
@@ -347,12 +348,13 @@ class Simulation:
 
     def in_drawer(self, obj: Body, drawer: Body) -> bool:
         c = self.client
-        lo, hi = p.getAABB(drawer.id, 0, physicsClientId=c)
+        lo, hi = p.getAABB(drawer.id, bodies.DRAWER_LINK, physicsClientId=c)
         opos = self.position(obj)
         return bool(all(lo[i] - 0.005 < opos[i] < hi[i] + 0.05 for i in range(3)))
 
     def drawer_opening(self, drawer: Body) -> float:
-        return float(p.getJointState(drawer.id, 0, physicsClientId=self.client)[0])
+        return float(p.getJointState(drawer.id, bodies.DRAWER_LINK,
+                                     physicsClientId=self.client)[0])
 
     def goal_reached(self) -> bool | None:
         """The scene's goal, or None when the scene has none."""
