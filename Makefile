@@ -14,7 +14,7 @@ EDITOR := web/dist/index.html
 CHROMIUM ?= /usr/bin/chromium
 WEB_SOURCES := $(wildcard web/src/*) web/index.html web/vite.config.ts web/tsconfig.json
 
-.PHONY: demo test test-all evaluation lint bench setup editor browser clean
+.PHONY: demo test test-all evaluation lint bench setup editor browser clean screenshots
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -46,8 +46,11 @@ demo: setup
 	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world sim --scene blocks --seed 1
 	$(VENV)/bin/roboflow serve --host 127.0.0.1 --port 8000 --programs programs --scene blocks
 
-## test: every test: the editor's unit tests, then the Python, server and browser tests
+## test: every test: the linters (ruff, mypy --strict over roboflow), the editor's unit
+## tests, then the Python, server and browser tests
 test: setup browser
+	$(VENV)/bin/ruff check roboflow tests bench scripts
+	$(VENV)/bin/mypy roboflow
 	cd web && npx vitest run
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest $(PYTEST_ARGS)
 
@@ -56,14 +59,19 @@ test-all: setup browser
 	cd web && npx vitest run
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest --all-scenarios $(PYTEST_ARGS)
 
+## screenshots: re-make the screenshots in docs/screenshots from the browser tests (the
+## tests themselves write theirs outside the tree)
+screenshots: setup browser
+	ROBOFLOW_CHROMIUM=$(CHROMIUM) ROBOFLOW_SCREENSHOTS=docs/screenshots $(PY) -m pytest tests/test_editor_e2e.py
+
 ## evaluation: reproduce the table of docs/evaluation.md (every program, every scenario)
 evaluation: setup
 	$(PY) scripts/evaluation_table.py
 
-## lint: ruff over the code, mypy (strict) over the language core
+## lint: ruff over the code, mypy (strict) over the whole package
 lint: setup
 	$(VENV)/bin/ruff check roboflow tests bench scripts
-	$(VENV)/bin/mypy roboflow/lang
+	$(VENV)/bin/mypy roboflow
 
 ## bench: the benchmarks under bench/
 bench: setup browser

@@ -49,7 +49,7 @@ def _print_problems(problems: Sequence[Problem], stream: IO[str]) -> None:
         print(str(p), file=stream)
 
 
-def _limit(minimum: int, what: str):  # type: ignore[no-untyped-def]
+def _limit(minimum: int, what: str, maximum: int | None = None):  # type: ignore[no-untyped-def]
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -58,6 +58,22 @@ def _limit(minimum: int, what: str):  # type: ignore[no-untyped-def]
             raise argparse.ArgumentTypeError(msg) from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"{what} must be at least {minimum}, not {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"{what} must be at most {maximum}, not {value}")
+        return value
+
+    return parse
+
+
+def _seconds(what: str):  # type: ignore[no-untyped-def]
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be a number of seconds, "
+                                             f"not {text!r}") from None
+        if not 0.1 <= value <= 86400:
+            raise argparse.ArgumentTypeError(f"{what} must be from 0.1 to 86400 seconds")
         return value
 
     return parse
@@ -291,11 +307,17 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from roboflow.server import Settings, create_app, is_loopback
+    from roboflow.server.settings import MIN_TOKEN, hosts_for
 
     token = os.environ.get("ROBOFLOW_TOKEN") or None
     if not is_loopback(args.host) and not token:
         raise UsageError(f"--host {args.host} lets other machines in: set ROBOFLOW_TOKEN to a "
                          f"secret first (every request must then carry it), or use 127.0.0.1")
+    if not is_loopback(args.host) and token is not None and len(token) < MIN_TOKEN:
+        raise UsageError(f"ROBOFLOW_TOKEN is {len(token)} characters long: with --host "
+                         f"{args.host} other machines can guess at it, so make it at least "
+                         f"{MIN_TOKEN} (for example: python3 -c 'import secrets; "
+                         f"print(secrets.token_urlsafe(24))')")
     programs = Path(args.programs)
     if not programs.is_dir():
         raise UsageError(f"--programs {args.programs}: no such directory")
@@ -304,8 +326,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
     settings = Settings(programs=programs.resolve(),
                         library=Path(args.library).resolve() if args.library else None,
                         token=token, cors_origins=tuple(args.cors or ()), editor=editor,
+                        allowed_hosts=hosts_for(args.host, tuple(args.allow_host or ())),
                         max_sessions=args.max_sessions, idle_timeout=args.idle_timeout,
-                        scene=args.scene)
+                        sim_call_timeout=args.sim_timeout,
+                        sim_stall_timeout=args.sim_stall_timeout, scene=args.scene)
     from roboflow.worlds.sim.scene import SceneError, load_scene
 
     try:
@@ -377,8 +401,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scene", metavar="SCENE",
                    help="sim world: a shipped scene's name (see 'roboflow scenes') or a "
                         ".json scene file")
-    p.add_argument("--seed", type=int, metavar="N",
-                   help="sim world: the randomization seed (default 0)")
+    p.add_argument("--seed", type=_limit(0, "--seed", 2**31 - 1), metavar="N",
+                   help="sim world: the randomization seed, a whole number from 0 (default 0)")
     p.add_argument("--library", metavar="DIR",
                    help="sim world: the procedure library (default: library/ beside PROGRAM)")
     p.add_argument("--gui", action="store_true",
@@ -433,7 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "request must then carry (Authorization: Bearer TOKEN).",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--port", type=_limit(0, "--port", 65535), default=8000,
+                   help="port (default 8000)")
     p.add_argument("--programs", default="programs", metavar="DIR",
                    help="the program store (default ./programs)")
     p.add_argument("--library", metavar="DIR",
@@ -446,8 +471,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the scene of sim sessions that name none (default blocks)")
     p.add_argument("--max-sessions", type=_limit(1, "--max-sessions"), default=32, metavar="N",
                    help="the most debugging sessions open at once (default 32)")
-    p.add_argument("--idle-timeout", type=float, default=1800.0, metavar="S",
+    p.add_argument("--idle-timeout", type=_seconds("--idle-timeout"), default=1800.0,
+                   metavar="S",
                    help="close a session after S seconds without a request (default 1800)")
+    p.add_argument("--sim-timeout", type=_seconds("--sim-timeout"), default=600.0, metavar="S",
+                   help="stop a simulator command that takes longer than S seconds in all, "
+                        "and end its session (default 600)")
+    p.add_argument("--sim-stall-timeout", type=_seconds("--sim-stall-timeout"), default=15.0,
+                   metavar="S",
+                   help="a simulator process that says nothing for S seconds is hung: it is "
+                        "killed and its session ends with that error (default 15; a working "
+                        "one says it is alive every second)")
+    p.add_argument("--allow-host", action="append", metavar="NAME",
+                   help="also answer requests whose Host header is NAME (repeatable; by "
+                        "default a loopback server answers only to 127.0.0.1, localhost and "
+                        "::1, which keeps web pages on other names out)")
     p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("scenes", help="list the scenes shipped with the simulator",

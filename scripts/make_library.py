@@ -73,10 +73,10 @@ def demonstrate(t: Teacher, side: str, orientation: list[float], steps: list[Ste
         if target is not None:
             assert t.move_gripper_to(list(target), orientation), f"cannot reach {target}"
         if grip == "close":
-            held = t.gripper(open_=False)
+            held = t.gripper(open=False)
             assert grasps is None or held == grasps, f"{grasps} was not grasped"
         elif grip == "open":
-            t.gripper(open_=True)
+            t.gripper(open=True)
         t.save_pose()
     if end_raised:
         assert move_arm(t.sim, side, raised(side))

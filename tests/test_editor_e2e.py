@@ -20,7 +20,9 @@ from roboflow.server.local import LocalServer
 
 DIST = ROOT / "web" / "dist"
 CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
-SHOTS = ROOT / "docs" / "screenshots"
+SHOTS = Path(os.environ.get("ROBOFLOW_SCREENSHOTS", "/tmp/roboflow-screenshots"))
+"""Where the tests write their screenshots: outside the tracked tree (make screenshots
+copies them into docs/screenshots when the docs are to be re-made)."""
 
 
 @pytest.fixture(scope="module")

@@ -137,19 +137,38 @@ def test_eval_exits_1_when_a_run_misses_its_expectation(
         roboflow_cmd: list[str], tmp_path: Path) -> None:
     scenarios = write_scenarios(tmp_path, [
         {"name": "wrong", "scene": "corridor_closed", "expect": {"result": "success"}},
-        {"name": "no scene", "scene": "atlantis"},
     ])
     out = rf(roboflow_cmd, "eval", str(NAV), "--scenarios", scenarios, "--json", "-")
     assert out.returncode == 1
-    report = json.loads(out.stdout)
-    wrong, missing = report["runs"]
+    (wrong,) = json.loads(out.stdout)["runs"]
     assert wrong["result"] == "failure" and wrong["met"] is False
-    assert missing["result"] == "error" and "no scene named 'atlantis'" in missing["error"]
+
+
+@pytest.mark.parametrize("scenario, message", [
+    ({"scene": "atlantis"}, "scenario 'bad': scene no scene named 'atlantis'"),
+    ({"scene": "blocks", "vary": {"objects.9.count": 2}}, "vary: objects.9.count"),
+    ({"scene": "blocks", "set": {"main.nowhere.similarity": 0.5}}, "no Op node main.nowhere"),
+    ({"scene": "blocks", "set": {"main.find.similarity": "high"}}, "set: E010"),
+    ({"scene": "blocks", "seed": -1}, "seed: Input should be greater than or equal to 0"),
+])
+def test_eval_checks_every_scenario_before_running_any(
+        roboflow_cmd: list[str], tmp_path: Path, scenario: dict[str, object],
+        message: str) -> None:
+    """A typo in one scenario is one clear error up front (exit 2), not a failed run
+    per scenario after the good ones ran."""
+    scenarios = write_scenarios(tmp_path, [
+        {"name": "fine", "scene": "blocks"}, {"name": "bad", **scenario}])
+    out = rf(roboflow_cmd, "eval", str(BLOCKS), "--scenarios", scenarios, timeout=60)
+    assert out.returncode == 2, out.stderr
+    assert message in out.stderr and "Traceback" not in out.stderr
+    assert "[1/" not in out.stderr  # no run was made
 
 
 @pytest.mark.parametrize("args, message", [
     ([], "give --scenarios FILE, or --scene SCENE"),
     (["--scene", "blocks", "--seeds", "9..1"], "ends before it starts"),
+    (["--scene", "blocks", "--seeds=-2..3"], "seeds are whole numbers from 0"),
+    (["--scene", "atlantis"], "no scene named 'atlantis'"),
     (["--scene", "blocks", "--scenarios", "x.json"], "give --scenarios FILE, or --scene"),
     (["--scenarios", "nowhere.json"], "no such file"),
     (["--scene", "blocks", "--address", "1.2.3.4:6379"], "--address is for --backend ray"),

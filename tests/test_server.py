@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import threading
 import time
@@ -16,10 +15,8 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from conftest import PROGRAMS
-from roboflow.lang import dump_document, parse
-from roboflow.lang.fileformat import Document
-from roboflow.server import Settings, create_app
+from conftest import PROGRAMS, doc, problem, serve, start
+from roboflow.lang import parse
 
 CALLS = """
 main { go -> Call(sub, ok, ko) ok -> Success ko -> Failure }
@@ -32,29 +29,10 @@ sub {
 """
 
 
-def doc(text: str, name: str = "") -> dict[str, Any]:
-    return dump_document(Document(parse(text), name=name))
-
-
-@pytest.fixture
-def programs(tmp_path: Path) -> Path:
-    root = tmp_path / "programs"
-    shutil.copytree(PROGRAMS, root)
-    return root
-
-
 @pytest.fixture
 def client(programs: Path) -> Iterator[TestClient]:
-    with TestClient(create_app(Settings(programs=programs, max_body=200_000))) as c:
+    with serve(programs, max_body=200_000) as c:
         yield c
-
-
-def problem(response: Any, status: int) -> dict[str, Any]:
-    assert response.status_code == status, response.text
-    assert response.headers["content-type"].startswith("application/problem+json")
-    body = response.json()
-    assert body["status"] == status and body["detail"]
-    return dict(body)
 
 
 # -- programs -------------------------------------------------------------------------
@@ -80,11 +58,11 @@ def test_save_keeps_every_version_and_checks_etags(client: TestClient) -> None:
     stale = client.put("/api/programs/calls", json=doc(CALLS), headers={"If-Match": etag})
     assert "changed by someone else" in problem(stale, 412)["detail"]
     assert client.get("/api/programs/calls").json()["etag"] == second.json()["etag"]
-    versions = client.get("/api/programs/calls/versions").json()
+    versions = client.get("/api/history/calls").json()
     assert [v["version"] for v in versions] == [1, 2] and versions[-1]["current"]
-    old = client.get("/api/programs/calls/versions/1").json()
+    old = client.get("/api/history/calls/1").json()
     assert old["program"]["graphs"] == first.json()["program"]["graphs"]
-    restored = client.post("/api/programs/calls/versions/1/restore")
+    restored = client.post("/api/history/calls/1/restore")
     assert restored.json()["version"] == 3
     assert restored.json()["program"]["graphs"] == first.json()["program"]["graphs"]
     problem(client.put("/api/programs/calls", json=doc(CALLS),
@@ -117,7 +95,7 @@ def test_delete_keeps_the_last_version_in_history(client: TestClient, programs: 
 @pytest.mark.parametrize("name", ["..", ".hidden", "a" * 65, "1abc", "a-b", "%2e%2e%2fetc"])
 def test_bad_names_are_refused(client: TestClient, name: str) -> None:
     r = client.put(f"/api/programs/{name}", json=doc(CALLS))
-    assert r.status_code in (400, 404, 405), r.text
+    assert r.status_code in (404, 405, 422), r.text
     assert r.headers["content-type"].startswith("application/problem+json")
 
 
@@ -149,9 +127,9 @@ def test_concurrent_saves_keep_every_version(client: TestClient) -> None:
     for t in threads:
         t.join()
     assert errors == []
-    versions = client.get("/api/programs/busy/versions").json()
+    versions = client.get("/api/history/busy").json()
     assert len(versions) == 17
-    writers = {client.get(f"/api/programs/busy/versions/{v['version']}").json()["program"]
+    writers = {client.get(f"/api/history/busy/{v['version']}").json()["program"]
                ["metadata"].get("writer") for v in versions}
     assert writers == {None, *range(16)}
 
@@ -192,13 +170,6 @@ def test_library_read_and_write(client: TestClient, programs: Path) -> None:
 
 
 # -- dry sessions -------------------------------------------------------------------------
-
-
-def start(client: TestClient, **body: Any) -> dict[str, Any]:
-    body.setdefault("world", {"kind": "dry"})
-    r = client.post("/api/sessions", json=body)
-    assert r.status_code == 201, r.text
-    return dict(r.json())
 
 
 def test_stepping_a_dry_session(client: TestClient) -> None:
@@ -308,7 +279,7 @@ def test_session_errors(client: TestClient) -> None:
 
 
 def test_session_limit(programs: Path) -> None:
-    with TestClient(create_app(Settings(programs=programs, max_sessions=2))) as c:
+    with serve(programs, max_sessions=2) as c:
         start(c, program="blocks_into_box")
         start(c, program="blocks_into_box")
         problem(c.post("/api/sessions", json={"program": "blocks_into_box",
@@ -380,7 +351,7 @@ def test_a_crashed_simulator_leaves_other_sessions_working(client: TestClient) -
 
 
 def test_token_is_checked_on_http_and_websocket(programs: Path) -> None:
-    with TestClient(create_app(Settings(programs=programs, token="s3cret"))) as c:
+    with serve(programs, token="s3cret") as c:
         problem(c.get("/api/programs"), 401)
         assert c.get("/api/programs", headers={"Authorization": "Bearer s3cret"}).status_code == 200
         problem(c.get("/api/programs", headers={"Authorization": "Bearer wrong"}), 401)
@@ -396,8 +367,7 @@ def test_token_is_checked_on_http_and_websocket(programs: Path) -> None:
 def test_cors_is_off_unless_configured(client: TestClient, programs: Path) -> None:
     r = client.get("/api/health", headers={"Origin": "http://evil.example"})
     assert "access-control-allow-origin" not in r.headers
-    with TestClient(create_app(Settings(programs=programs, cors_origins=("http://ok.example",)))
-                    ) as c:
+    with serve(programs, cors_origins=("http://ok.example",)) as c:
         r = c.get("/api/health", headers={"Origin": "http://ok.example"})
         assert r.headers["access-control-allow-origin"] == "http://ok.example"
 
@@ -426,7 +396,7 @@ def test_teaching_over_the_api(client: TestClient, programs: Path) -> None:
     assert "back" in client.get("/api/registry").json()["library"]["locations"]
     problem(client.post(f"/api/sessions/{sid}/teach/jog_arm", json={"dx": 0.01}), 409)
     problem(client.post(f"/api/sessions/{sid}/teach/explode", json={}), 404)
-    problem(client.post(f"/api/sessions/{sid}/teach/drive", json={"speed": 3}), 409)
+    problem(client.post(f"/api/sessions/{sid}/teach/drive", json={"speed": 3}), 422)
     made = client.post(f"/api/sessions/{sid}/teach_program", json={"name": "taught"}).json()
     assert [n["id"] for n in made["program"]["graphs"][0]["nodes"]] == ["s1", "s2", "done",
                                                                           "fail"]

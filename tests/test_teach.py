@@ -59,7 +59,7 @@ def teach_block_into_box(t: Teacher) -> None:
                          (c + [0, 0, 0.12], "open")):
         assert t.move_gripper_to(list(target), DOWN)
         if grip:
-            held = t.gripper(open_=grip == "open")
+            held = t.gripper(open=grip == "open")
             assert (held is not None) == (grip == "close")
         pose = t.save_pose()
         assert pose["frame"] == ("box" if grip == "open" else "block")

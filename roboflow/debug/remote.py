@@ -5,6 +5,14 @@ A simulated world runs C code (PyBullet, Pinocchio) that can crash or hang; a
 child process and talks to it over a pipe, so a crash or a hang becomes that
 session's error and never takes down the server or another session. It has
 the same methods as a local session.
+
+The child says it is alive at least once a second (a heartbeat from a thread of
+its own, so a long operation does not hide it). A child that says nothing for
+``stall_timeout`` seconds — stopped, or stuck in C code that holds the
+interpreter — is reported as stopped answering and killed, whether a command
+was under way or not. The parent keeps a mirror of the child's state and trace,
+updated after every command and step, so reading the state never waits for
+the child.
 """
 
 from __future__ import annotations
@@ -16,16 +24,25 @@ import threading
 import time
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
+from pathlib import Path
 from typing import Any
 
 from .session import Listener, SessionError
+from .tracelog import TraceLog
 
 _CTX = mp.get_context("spawn")
 FRAME_EVERY = 0.5  # s of wall time between camera frames pushed while a command runs
+HEARTBEAT = 1.0  # s between the child's "alive" messages
+DEFAULT_STALL_TIMEOUT = 15.0  # s of silence after which a child counts as hung
+DEFAULT_CALL_TIMEOUT = 600.0  # s one command may take in all
 
 
 class SessionCrashed(RuntimeError):
     """The session's process died or stopped answering; the session is over."""
+
+
+class SessionBusy(SessionError):
+    """Another command of the same session holds its process."""
 
 
 @dataclass(frozen=True)
@@ -41,59 +58,85 @@ class SimSpec:
     grasp_slip: float | None = None
 
 
+class _Pipe:
+    """The child's end: sends from several threads, one message at a time."""
+
+    def __init__(self, conn: Connection) -> None:
+        self.conn = conn
+        self.lock = threading.Lock()
+
+    def send(self, msg: tuple[Any, ...]) -> None:
+        with self.lock:
+            self.conn.send(msg)
+
+
+def _heartbeat(pipe: _Pipe) -> None:  # pragma: no cover - child process
+    while True:
+        time.sleep(HEARTBEAT)
+        try:
+            pipe.send(("alive",))
+        except OSError:
+            return
+
+
 def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - child process
+    pipe = _Pipe(conn)
+    threading.Thread(target=_heartbeat, args=(pipe,), daemon=True).start()
+
     from roboflow.lang import parse
     from roboflow.procedures import REGISTRY
     from roboflow.procedures.library import Library
+    from roboflow.worlds.sim.teach import COMMANDS, Teacher, TeachError, perform
     from roboflow.worlds.sim.world import SimWorld
 
     from .session import Session
 
-    library = Library.load(__import__("pathlib").Path(spec.library_dir)) \
-        if spec.library_dir else Library()
+    library_dir = Path(spec.library_dir) if spec.library_dir else None
+    library = Library.load(library_dir) if library_dir else Library()
 
     def make_world() -> SimWorld:
         return SimWorld(spec.scene, spec.seed, library, grasp_slip=spec.grasp_slip)
 
     last_frame = [0.0]
+    pending: list[Any] = []
+    session: Session | None = None
 
     def forward(kind: str, data: dict[str, Any]) -> None:
-        conn.send(("event", kind, data))
+        pipe.send(("event", kind, data))
         if kind == "progress" and time.monotonic() - last_frame[0] > FRAME_EVERY:
             # during a long operation, fresh camera frames for viewers (2 a second)
             last_frame[0] = time.monotonic()
             for view in ("head", "overview"):
-                conn.send(("frame", view, session.world.camera_png(view)))  # type: ignore[union-attr]
+                pipe.send(("frame", view, world().camera_png(view)))
         while conn.poll():  # a pause may arrive while a run is going on
             msg = conn.recv()
-            if msg[0] == "pause":
+            if msg[0] == "pause" and session is not None:
                 session.pause()
-            else:
+            elif msg[0] != "pause":
                 pending.append(msg)
 
-    pending: list[Any] = []
-    from roboflow.worlds.sim.teach import Teacher, TeachError
-
-    library_dir = __import__("pathlib").Path(spec.library_dir) if spec.library_dir else None
     try:
         if spec.program_rf is None:
-            session = None
             own_world = make_world()
         else:
             session = Session(parse(spec.program_rf), REGISTRY, make_world,
                               max_steps=spec.max_steps, max_depth=spec.max_depth)
     except Exception as exc:  # noqa: BLE001 - reported to the parent as the session's error
-        conn.send(("reply", False, f"{type(exc).__name__}: {exc}"))
+        pipe.send(("reply", False, f"{type(exc).__name__}: {exc}"))
         return
     teachers: dict[int, Teacher] = {}
 
+    def world() -> SimWorld:
+        w = own_world if session is None else session.world
+        assert isinstance(w, SimWorld)
+        return w
+
     def teacher() -> Teacher:
         """The teacher of the world the session has now (a restart makes a new one)."""
-        world = own_world if session is None else session.world
-        t = teachers.get(id(world))
+        t = teachers.get(id(world()))
         if t is None:
             teachers.clear()
-            t = teachers[id(world)] = Teacher(world, library_dir)  # type: ignore[arg-type]
+            t = teachers[id(world())] = Teacher(world(), library_dir)
         return t
 
     def state() -> dict[str, Any]:
@@ -103,86 +146,67 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
 
     if session is not None:
         session.listeners.append(forward)
-    conn.send(("reply", True, state()))
+    pipe.send(("reply", True, state()))
     while True:
         msg = pending.pop(0) if pending else conn.recv()
         cmd, args = msg[0], msg[1:]
         if cmd == "close":
             (own_world if session is None else session).close()
-            conn.send(("reply", True, None))
+            pipe.send(("reply", True, None))
             return
         if cmd == "pause":
             continue
         try:
             if cmd == "camera":
-                value: Any = teacher().world.camera_png(*args)
+                value: Any = world().camera_png(*args)
             elif cmd == "state":
                 value = state()
             elif cmd == "teach":
-                value = _teach(teacher(), args[0], args[1])
+                command = COMMANDS[args[0]].model_validate(args[1])
+                value = {"result": perform(teacher(), command), "state": teacher().state()}
+            elif cmd == "default_program":
+                from roboflow.lang import print_program
+
+                value = print_program(teacher().default_program())
             elif session is None:
                 raise SessionError("this session is for teaching and has no program to run: "
                                    "start one with a program to debug it")
             elif cmd == "trace":
-                value = session.trace
+                value = list(session.trace)
             else:
                 value = getattr(session, cmd)(*args)
-            conn.send(("reply", True, value))
-        except (SessionError, TeachError, ValueError) as exc:
-            conn.send(("reply", False, str(exc)))
-
-
-TEACHING = frozenset({
-    "look_at_pixel", "save_head_pose", "drive", "go_to", "save_location", "start_action",
-    "jog_arm", "move_gripper_to", "gripper", "save_pose", "save_action", "replay",
-    "set_recording", "default_program", "state",
-})
-"""The teacher's methods a client may call (roboflow.worlds.sim.teach.Teacher)."""
-
-
-def _teach(teacher: Any, method: str, kwargs: dict[str, Any]) -> Any:  # pragma: no cover
-    from roboflow.lang import print_program
-
-    if method not in TEACHING:
-        raise SessionError(f"no teaching command '{method}'")
-    if method == "set_recording":
-        teacher.recording = bool(kwargs.get("on", True))
-        if kwargs.get("clear"):
-            teacher.run.clear()
-        return teacher.state()
-    if method == "default_program":
-        return print_program(teacher.default_program())
-    try:
-        value = getattr(teacher, method)(**kwargs)
-    except TypeError as exc:
-        raise SessionError(f"{method}: {exc}") from None
-    if hasattr(value, "model_dump"):
-        value = value.model_dump(mode="json")
-    return {"result": value, "state": teacher.state()}
+            pipe.send(("mirror", state()))
+            pipe.send(("reply", True, value))
+        except (SessionError, TeachError, ValueError, KeyError) as exc:
+            pipe.send(("reply", False, str(exc)))
 
 
 class RemoteSession:
     """A session running in a child process (see the module docstring)."""
 
     def __init__(self, spec: SimSpec, *, start_timeout: float = 60.0,
-                 call_timeout: float = 600.0) -> None:
+                 call_timeout: float = DEFAULT_CALL_TIMEOUT,
+                 stall_timeout: float = DEFAULT_STALL_TIMEOUT) -> None:
         self.listeners: list[Listener] = []
         self.crashed: str | None = None
         self.call_timeout = call_timeout
+        self.stall_timeout = stall_timeout
         self.running = False
         self._replies: queue.Queue[tuple[bool, Any]] = queue.Queue()
-        self._trace: list[dict[str, Any]] = []  # mirrored from step events
+        self._trace = TraceLog()  # mirrored from step events
         self.frames: dict[str, bytes] = {}  # the latest camera frames pushed while running
         self._state: dict[str, Any] = {}
         self._lock = threading.Lock()  # one command at a time
         self._send_lock = threading.Lock()  # a pause may be sent while a command runs
+        self._heard = time.monotonic()
         self._conn, child = _CTX.Pipe()
         self._process = _CTX.Process(target=_worker, args=(child, spec), daemon=True)
         self._process.start()
         child.close()
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
-        ok, value = self._wait(start_timeout)
+        with self._lock:
+            ok, value = self._wait(start_timeout)
         if not ok:
             self.close()
             raise SessionError(f"the simulator could not start: {value}")
@@ -193,46 +217,74 @@ class RemoteSession:
     def _read(self) -> None:
         try:
             while True:
+                if not self._conn.poll(0.25):
+                    silent = time.monotonic() - self._heard
+                    if silent > self.stall_timeout:
+                        self._fail(f"the simulator stopped answering (nothing for "
+                                   f"{silent:.0f} s) and was stopped")
+                        return
+                    continue
                 msg = self._conn.recv()
-                if msg[0] == "frame":
+                self._heard = time.monotonic()
+                kind = msg[0]
+                if kind == "alive":
+                    continue
+                if kind == "frame":
                     self.frames[msg[1]] = msg[2]
-                elif msg[0] == "event":
-                    kind, data = msg[1], msg[2]
-                    if kind == "step":
+                elif kind == "mirror":
+                    self._state = msg[1]
+                elif kind == "event":
+                    event, data = msg[1], msg[2]
+                    if event == "step":
                         self._trace.append(data)
-                    elif kind == "state" and "graph" in data:
+                    elif event == "state" and "graph" in data:
                         self._state = data
                     for listener in list(self.listeners):
-                        listener(kind, data)
+                        listener(event, data)
                 else:
                     self._replies.put((msg[1], msg[2]))
         except (EOFError, OSError):
-            code = self._process.exitcode
-            self.crashed = self.crashed or (
-                f"the simulator process ended unexpectedly (exit code {code})")
-            self._replies.put((False, SessionCrashed(self.crashed)))
+            if not self.crashed:
+                self._fail(f"the simulator process ended unexpectedly "
+                           f"(exit code {self._process.exitcode})")
+
+    def _fail(self, why: str) -> None:
+        """The session is over: say so to whoever waits and listens, kill the child."""
+        if self.crashed:
+            return
+        self.crashed = why
+        self._kill()
+        self._replies.put((False, SessionCrashed(why)))
+        for listener in list(self.listeners):
+            listener("error", {"error": why})
 
     def _wait(self, timeout: float) -> tuple[bool, Any]:
         try:
             ok, value = self._replies.get(timeout=timeout)
         except queue.Empty:
-            self.crashed = f"the simulator did not answer within {timeout:.0f} s and was stopped"
-            self._kill()
+            self._fail(f"the simulator did not finish a command within {timeout:.0f} s "
+                       f"and was stopped")
             raise SessionCrashed(self.crashed) from None
         if isinstance(value, SessionCrashed):
             raise value
         return ok, value
 
-    def _call(self, cmd: str, *args: Any, timeout: float | None = None) -> Any:
+    def _call(self, cmd: str, *args: Any, timeout: float | None = None,
+              queue_timeout: float = 5.0) -> Any:
         if self.crashed:
             raise SessionCrashed(self.crashed)
-        with self._lock:
+        if not self._lock.acquire(timeout=queue_timeout):
+            raise SessionBusy("the simulator is busy with another command of this session: "
+                              "try again when it is done")
+        try:
             try:
                 with self._send_lock:
                     self._conn.send((cmd, *args))
             except (OSError, BrokenPipeError):
                 raise SessionCrashed(self.crashed or "the simulator process is gone") from None
             ok, value = self._wait(timeout or self.call_timeout)
+        finally:
+            self._lock.release()
         if not ok:
             raise SessionError(value)
         return value
@@ -249,15 +301,16 @@ class RemoteSession:
     # -- the session's methods ----------------------------------------------------------
 
     def state(self) -> dict[str, Any]:
-        """The state; while a command runs, the last one reported, with the step count
-        of the last step event."""
+        """The state, from the mirror (never waits for the child); while a command
+        runs, the last state reported, with the step count of the last step event."""
+        if self.crashed:
+            return {"error": self.crashed}
+        state = dict(self._state)
         if self.running:
-            state = {**self._state, "running": True}
+            state["running"] = True
             if self._trace:
                 state["steps"] = self._trace[-1]["step"]
-            return state
-        self._state = dict(self._call("state"))
-        return self._state
+        return state
 
     def _run(self, cmd: str, *args: Any) -> dict[str, Any]:
         self.running = True
@@ -267,7 +320,10 @@ class RemoteSession:
             self.running = False
         self._state = state
         if cmd in ("restart", "rewind"):
-            self._trace = list(self._call("trace"))
+            trace = TraceLog()
+            for record in self._call("trace"):
+                trace.append(record)
+            self._trace = trace
         return state
 
     def step(self) -> dict[str, Any]:
@@ -303,16 +359,21 @@ class RemoteSession:
         self._call("force", graph, node, outcome)
 
     @property
-    def trace(self) -> list[dict[str, Any]]:
+    def trace(self) -> TraceLog:
         return self._trace
 
-    def teach(self, method: str, **kwargs: Any) -> Any:
-        """Call a teaching method of the robot (see :data:`TEACHING`)."""
+    def teach(self, command: str, body: dict[str, Any]) -> dict[str, Any]:
+        """A teaching command (:data:`roboflow.worlds.sim.teach.COMMANDS`): what it
+        returned and the teaching state after it."""
         self.running = True
         try:
-            return self._call("teach", method, kwargs)
+            return dict(self._call("teach", command, body))
         finally:
             self.running = False
+
+    def default_program(self) -> str:
+        """The default program of the demonstrated run, as .rf text."""
+        return str(self._call("default_program"))
 
     def camera_png(self, view: str = "head", width: int = 320, height: int = 240) -> bytes:
         """A camera frame; while a command runs, the latest one it pushed."""
@@ -321,7 +382,17 @@ class RemoteSession:
         return bytes(self._call("camera", view, width, height))
 
     def close(self) -> None:
-        if self._process.is_alive() and not self.crashed:
-            with contextlib.suppress(SessionCrashed, SessionError):
-                self._call("close", timeout=10)
+        """End the child: politely when it is free, at once when a command still holds
+        it (a long drive, a stuck simulator)."""
+        if self._process.is_alive() and not self.crashed and self._lock.acquire(timeout=1.0):
+            try:
+                with self._send_lock:
+                    self._conn.send(("close",))
+                with contextlib.suppress(queue.Empty):
+                    self._replies.get(timeout=10)
+            except OSError:
+                pass
+            finally:
+                self._lock.release()
+        self.crashed = self.crashed or "the session was closed"
         self._kill()

@@ -33,6 +33,8 @@ from roboflow.lang import (
     World,
 )
 
+from .tracelog import TraceLog
+
 Listener = Callable[[str, dict[str, Any]], None]
 """Called with an event kind ("step", "state", "progress") and its data."""
 
@@ -66,7 +68,7 @@ class _Forcing:
 @dataclass
 class _Recorder:
     session: Session
-    records: list[dict[str, Any]] = field(default_factory=list)
+    records: TraceLog = field(default_factory=TraceLog)
 
     def on_step(self, event: StepEvent) -> None:
         s = self.session
@@ -147,14 +149,14 @@ class Session:
     # -- inspection -------------------------------------------------------------------
 
     @property
-    def trace(self) -> list[dict[str, Any]]:
+    def trace(self) -> TraceLog:
         return self._recorder.records
 
     def node_kind(self) -> str | None:
-        st = self.machine.state
-        if st.graph is None or st.node is None:
+        at = self.machine.at
+        if at is None:
             return None
-        return self.program.graph(st.graph).node(st.node).kind
+        return self.program.graph(at[0]).node(at[1]).kind
 
     def state(self) -> dict[str, Any]:
         st = self.machine.state
@@ -199,8 +201,7 @@ class Session:
         return state
 
     def _at_breakpoint(self) -> bool:
-        st = self.machine.state
-        return (st.graph, st.node) in self.breakpoints
+        return self.machine.at in self.breakpoints
 
     def step(self) -> dict[str, Any]:
         """One small step of the semantics."""
@@ -210,13 +211,13 @@ class Session:
         """A Call runs until it returns; any other node is one step."""
         if self.node_kind() != "Call":
             return self.step()
-        depth = len(self.machine.state.stack)
-        return self._advance(lambda: len(self.machine.state.stack) <= depth)
+        depth = self.machine.depth
+        return self._advance(lambda: self.machine.depth <= depth)
 
     def step_out(self) -> dict[str, Any]:
         """Run until the current graph returns to its caller (or the run ends)."""
-        depth = len(self.machine.state.stack)
-        return self._advance(lambda: len(self.machine.state.stack) < depth)
+        depth = self.machine.depth
+        return self._advance(lambda: self.machine.depth < depth)
 
     def continue_(self) -> dict[str, Any]:
         """Run until a breakpoint, the end, a limit or :meth:`pause`."""

@@ -13,7 +13,7 @@ from roboflow.procedures import REGISTRY
 from .backends import run_local, run_ray
 from .report import build_report
 from .runner import Job, RunRecord
-from .scenarios import Scenario, ScenarioError
+from .scenarios import Scenario, ScenarioError, check_scenarios
 
 Progress = Callable[[int, int, RunRecord], None]
 
@@ -30,6 +30,7 @@ def evaluate(program: Path, scenarios: Sequence[Scenario], library: Path, *,
         raise ScenarioError(f"{program} is not valid: {first} (see 'roboflow check {program}')")
     if not library.is_dir():
         raise ScenarioError(f"library {library}: no such directory")
+    check_scenarios(checked.program, list(scenarios))
     jobs = [Job(i, str(program.resolve()), str(library.resolve()), s.model_dump())
             for i, s in enumerate(scenarios)]
     t0 = time.perf_counter()

@@ -27,7 +27,8 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from roboflow.jsonfile import JsonFileError, first_error, read_json
-from roboflow.lang import Graph, Op, Operation, Program
+from roboflow.lang import Graph, Op, Operation, Program, validate
+from roboflow.procedures import REGISTRY
 
 
 class ScenarioError(ValueError):
@@ -48,7 +49,7 @@ class Scenario(BaseModel):
 
     name: str = Field(min_length=1)
     scene: str = Field(min_length=1, description="a shipped scene's name or a .json path")
-    seed: int = 0
+    seed: int = Field(0, ge=0, le=2**31 - 1)
     expect: Expectation = Field(default_factory=Expectation)
     vary: dict[str, Any] = Field(default_factory=dict,
                                  description="scene values: dotted path -> value")
@@ -90,6 +91,8 @@ def seed_scenarios(scene: str, seeds: str) -> list[Scenario]:
         raise ScenarioError(f"--seeds {seeds!r}: write a range A..B (like 1..20) or one seed")
     first = int(m.group(1))
     last = int(m.group(2)) if m.group(2) is not None else first
+    if first < 0:
+        raise ScenarioError(f"--seeds {seeds}: seeds are whole numbers from 0")
     if last < first:
         raise ScenarioError(f"--seeds {seeds}: the range ends before it starts")
     if last - first >= 100_000:
@@ -126,3 +129,26 @@ def apply_settings(program: Program, settings: dict[str, Any]) -> Program:
         missing = ", ".join(f"{g}.{n}" for g, n in changes)
         raise ScenarioError(f"set: the program has no Op node {missing}")
     return Program(tuple(graphs))
+
+
+def check_scenarios(program: Program, scenarios: list[Scenario]) -> None:
+    """Every scenario's scene, ``vary`` and ``set`` checked before any run starts, so
+    a typo is one clear error up front, not a failed run per scenario."""
+    from roboflow.worlds.sim.scene import SceneError, load_scene, vary_scene
+
+    scenes: dict[str, Any] = {}
+    for s in scenarios:
+        where = f"scenario '{s.name}'"
+        try:
+            if s.scene not in scenes:
+                scenes[s.scene] = load_scene(s.scene)
+            vary_scene(scenes[s.scene], s.vary)
+        except SceneError as exc:
+            raise ScenarioError(f"{where}: scene {exc}") from None
+        try:
+            changed = apply_settings(program, s.set)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        errors = [p for p in validate(changed, REGISTRY) if p.is_error]
+        if errors:
+            raise ScenarioError(f"{where}: set: {errors[0]}")

@@ -4,7 +4,15 @@ beyond parsing; worlds and operation types are handed in."""
 
 from .events import JsonLinesTrace, Observer, RunResult, StepEvent, TraceRecorder
 from .fileformat import FORMAT_VERSION, Document, dump_document, json_schema, load_document
-from .files import Checked, FileError, check_file, format_document, parse_document, read_document
+from .files import (
+    Checked,
+    FileError,
+    check_document,
+    check_file,
+    format_document,
+    parse_document,
+    read_document,
+)
 from .linking import Finder, link
 from .model import Call, Failure, Graph, Node, Op, Operation, Program, Success, is_ident
 from .operations import CALL_OUTCOMES, OperationType, Registry
@@ -30,7 +38,7 @@ __all__ = [
     "FileError", "Finder", "Frame", "Graph", "JsonLinesTrace", "Machine", "Node", "Observer",
     "Op", "OpSite", "Operation", "OperationType", "Params", "Problem", "Program",
     "ProgramError", "Registry", "RunResult", "State", "StepEvent", "Success", "TraceRecorder",
-    "World", "WorldFault", "check_file", "dump_document", "format_document", "format_node",
-    "freeze", "has_errors", "is_ident", "json_schema", "link", "load_document",
+    "World", "WorldFault", "check_document", "check_file", "dump_document", "format_document",
+    "format_node", "freeze", "has_errors", "is_ident", "json_schema", "link", "load_document",
     "parse", "parse_document", "print_program", "read_document", "run", "thaw", "validate",
 ]

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .model import Call, Failure, Graph, Node, Op, Operation, Program, Success, is_ident
 from .problems import Problem, ProgramError
-from .values import JSONValue, thaw
+from .values import JSONValue, json_problem, thaw
 
 FORMAT_VERSION = 1
 """The newest file format this version of RoboFlow reads and the one it writes."""
@@ -83,7 +83,7 @@ class ProgramFile(_Strict):
 
     format_version: int = Field(FORMAT_VERSION, ge=1)
     name: str = Field("", max_length=200)
-    graphs: list[GraphFile]
+    graphs: list[GraphFile] = Field(min_length=1, description="The main graph first.")
     layout: dict[str, dict[str, Position]] = Field(
         default_factory=dict, description="Box positions: graph id -> node id -> position."
     )
@@ -135,6 +135,9 @@ def load_document(data: Any) -> Document:
     what is malformed, or that the file is from a newer RoboFlow."""
     if not isinstance(data, dict):
         raise ProgramError([Problem("E000", "a program file must hold a JSON object")])
+    unfit = json_problem(data, "file")
+    if unfit is not None:
+        raise ProgramError([Problem("E000", unfit)])
     version = data.get("format_version", FORMAT_VERSION)
     if isinstance(version, int) and version > FORMAT_VERSION:
         raise ProgramError([Problem(

@@ -18,6 +18,7 @@ from .operations import Registry
 from .problems import Problem, ProgramError
 from .syntax import parse, print_program
 from .validate import validate
+from .values import MAX_NESTING
 
 SUFFIXES = (".json", ".rf")
 
@@ -30,6 +31,15 @@ def _no_constant(name: str) -> object:
     raise ValueError(f"{name} is not allowed in JSON")
 
 
+def read_text_file(path: Path) -> str:
+    """The UTF-8 text of ``path``, which must be a regular file: a FIFO or a device
+    would block or never end, so it is refused (OSError) before it is opened."""
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        raise OSError("not a regular file (a folder, a FIFO or a device)")
+    return path.read_text(encoding="utf-8")
+
+
 def parse_document(text: str, suffix: str, name: str = "") -> Document:
     """Parse file contents by suffix; raises :class:`ProgramError` (E000)."""
     if suffix == ".rf":
@@ -37,7 +47,8 @@ def parse_document(text: str, suffix: str, name: str = "") -> Document:
     try:
         data = json.loads(text, parse_constant=_no_constant)
     except RecursionError:
-        raise ProgramError([Problem("E000", "the JSON is nested too deeply")]) from None
+        raise ProgramError([Problem("E000", f"the JSON is nested more than {MAX_NESTING} "
+                                            f"levels deep; flatten it")]) from None
     except ValueError as exc:
         line = getattr(exc, "lineno", None)
         col = getattr(exc, "colno", None)
@@ -56,7 +67,7 @@ def read_document(path: Path) -> Document:
     if path.suffix not in SUFFIXES:
         raise FileError(f"{path}: a program file must end in .rf or .json")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text_file(path)
     except FileNotFoundError:
         raise FileError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -103,6 +114,13 @@ class Checked:
         return not any(p.is_error for p in self.problems)
 
 
+def check_document(doc: Document, find: Finder, registry: Registry) -> Checked:
+    """Link a document with the programs it calls (found by ``find``) and validate
+    the whole: the one way every caller (CLI, store, sessions) checks a program."""
+    program, problems = link(doc, find)
+    return Checked(doc, program, problems + validate(program, registry))
+
+
 def check_file(path: Path, registry: Registry) -> Checked:
     """Read, link and validate a program file. Malformed files come back with their
     E000 problems and an empty program; only :class:`FileError` is raised."""
@@ -110,5 +128,4 @@ def check_file(path: Path, registry: Registry) -> Checked:
         doc = read_document(path)
     except ProgramError as exc:
         return Checked(Document(Program(), name=path.stem), Program(), exc.problems)
-    program, problems = link(doc, directory_finder(path.parent))
-    return Checked(doc, program, problems + validate(program, registry))
+    return check_document(doc, directory_finder(path.parent), registry)

@@ -174,6 +174,18 @@ class Machine:
     def config(self) -> Configuration:
         return self._config
 
+    @property
+    def at(self) -> tuple[str, str] | None:
+        """The current (graph, node), None once halted: :attr:`state` without building
+        the stack, for checks made at every step (breakpoints)."""
+        n = self._n
+        return self._names[n] if n >= 0 else None
+
+    @property
+    def depth(self) -> int:
+        """The number of frames on the call stack, without building them."""
+        return len(self._stack)
+
     def site(self, graph: str, node: str) -> OpSite | None:
         """The operation site of an Op node, or None for other nodes."""
         for i, name in enumerate(self._names):

@@ -22,7 +22,7 @@ import re
 
 from .model import Call, Failure, Graph, Node, Op, Operation, Program, Success
 from .problems import Problem, ProgramError
-from .values import JSONValue, thaw
+from .values import MAX_NESTING, JSONValue, json_problem, thaw
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # One match per token: skip blanks and comments, then an identifier, an arrow, or
@@ -126,10 +126,11 @@ class _Parser:
         except ValueError as exc:
             raise self.fail(f"the value of parameter '{name}': {exc}", start) from None
         except RecursionError:
-            raise self.fail(f"the value of parameter '{name}' is nested too deeply",
-                            start) from None
-        if isinstance(value, float) and not math.isfinite(value):
-            raise self.fail(f"the value of parameter '{name}' must be a finite number", start)
+            raise self.fail(f"the value of parameter {name}: nested more than "
+                            f"{MAX_NESTING} levels deep; flatten it", start) from None
+        unfit = json_problem(value, name)
+        if unfit is not None:
+            raise self.fail(f"the value of parameter {unfit}", start)
         self.end = end
         self.advance()
         return value

@@ -22,6 +22,8 @@ _END = "<end>"  # not an identifier, so never a node id
 def validate(program: Program, registry: Registry) -> list[Problem]:
     """Return every problem of ``program``, program-level ones first, then per graph
     in file order, each graph's problems in node order."""
+    if not program.graphs:  # the text syntax cannot say this; a built Program can
+        return [Problem("E003", "the program has no graph, so no start: add a main graph")]
     problems: list[Problem] = []
     counts = Counter(g.id for g in program.graphs)
     reported: set[str] = set()

@@ -7,11 +7,51 @@ JSON) are frozen on the way in: lists become tuples and objects become
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping
 from typing import Any
 
 JSONValue = Any
 """A JSON value: None, bool, int, float, str, list/tuple or mapping of JSON values."""
+
+MAX_NESTING = 64
+"""The deepest a JSON value may nest (arrays and objects inside one another). Far
+beyond what any program needs, and far below where recursive code (pydantic,
+``json``, :func:`freeze`) would run out of stack: a deeper value is refused on
+the way in, with E000, instead of being written and then failing to load."""
+
+
+def json_problem(value: JSONValue, where: str = "") -> str | None:
+    """Why ``value`` cannot be kept as plain JSON, or None if it can: nested deeper
+    than :data:`MAX_NESTING`, a number that is not finite (NaN, Infinity, 1e400),
+    or a key that is not a string. The answer names where, as a dotted path.
+
+    Walks iteratively, so any depth is safe to check."""
+    todo: list[tuple[JSONValue, int, tuple[str | int, ...]]] = [(value, 0, ())]
+    while todo:
+        v, depth, path = todo.pop()
+        if isinstance(v, float):
+            if not math.isfinite(v):
+                return f"{_path(where, path)}: {v} is not a finite number; JSON has no NaN " \
+                       f"or Infinity, so give a number"
+        elif isinstance(v, Mapping | list | tuple):
+            if depth >= MAX_NESTING:
+                return f"{_path(where, path)}: nested more than {MAX_NESTING} levels deep; " \
+                       f"flatten it"
+            if isinstance(v, Mapping):
+                for k, item in v.items():
+                    if not isinstance(k, str):
+                        return f"{_path(where, path)}: key {k!r} is not a string"
+                    todo.append((item, depth + 1, (*path, k)))
+            else:
+                todo.extend((item, depth + 1, (*path, i)) for i, item in enumerate(v))
+    return None
+
+
+def _path(where: str, path: tuple[str | int, ...]) -> str:
+    if len(path) > 10:
+        path = (*path[:7], "...", *path[-2:])
+    return ".".join(str(p) for p in (where, *path) if p != "") or "the value"
 
 
 class Params(Mapping[str, JSONValue]):

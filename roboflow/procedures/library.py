@@ -24,8 +24,9 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from roboflow.atomic import atomic_write_text
-from roboflow.jsonfile import first_error
+from roboflow.jsonfile import JsonFileError, first_error, read_json
 from roboflow.lang import Op, Problem, Program
+from roboflow.names import Name, check_name
 
 Vec3 = tuple[float, float, float]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
@@ -56,7 +57,7 @@ class ActionPose(_Entry):
 
 
 class Action(_Entry):
-    name: str
+    name: Name
     arm: Literal["r", "l"] = "r"
     description: str = ""
     landmarks: tuple[Landmark, ...] = ()
@@ -64,14 +65,14 @@ class Action(_Entry):
 
 
 class Location(_Entry):
-    name: str
+    name: Name
     x: float
     y: float
     yaw: float = 0.0
 
 
 class HeadPose(_Entry):
-    name: str
+    name: Name
     pan: float
     tilt: float
 
@@ -103,9 +104,11 @@ class Library:
                 continue
             for path in sorted(folder.glob("*.json")):
                 try:
-                    entry = model.model_validate(json.loads(path.read_text(encoding="utf-8")))
-                except (OSError, ValueError, ValidationError) as exc:
-                    raise LibraryError(f"{path}: {_first_error(exc)}") from None
+                    entry = model.model_validate(read_json(path))
+                except JsonFileError as exc:
+                    raise LibraryError(str(exc)) from None
+                except ValidationError as exc:
+                    raise LibraryError(f"{path}: {first_error(exc)}") from None
                 if getattr(entry, "name", None) != path.stem:
                     raise LibraryError(f"{path}: its name must be '{path.stem}', like the file")
                 getattr(lib, kind)[path.stem] = entry
@@ -115,17 +118,13 @@ class Library:
         """Write one entry atomically (keeping the previous file as NAME.json.bak)."""
         kind = {Action: "actions", Location: "locations", HeadPose: "head_poses"}[type(entry)]
         folder = directory / kind
+        path = folder / f"{check_name(entry.name, 'library entry name')}.json"
         folder.mkdir(parents=True, exist_ok=True)
-        path = folder / f"{entry.name}.json"
         if path.exists():
             atomic_write_text(path.with_suffix(".json.bak"), path.read_text(encoding="utf-8"))
         atomic_write_text(path, json.dumps(entry.model_dump(mode="json"), indent=2) + "\n")
         getattr(self, kind)[entry.name] = entry
         return path
-
-
-def _first_error(exc: Exception) -> str:
-    return first_error(exc) if isinstance(exc, ValidationError) else str(exc)
 
 
 def check_library(program: Program, library: Library, where: str) -> list[Problem]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, Request
-from pydantic import BaseModel, Field, model_validator
+from fastapi import APIRouter
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from roboflow.lang import (
     CALL_OUTCOMES,
@@ -19,8 +19,9 @@ from roboflow.lang import (
 )
 from roboflow.procedures import REGISTRY
 
-from .api_programs import ProblemModel, problems_of, store_of
-from .errors import ApiError
+from .api_programs import problems_of
+from .deps import LibraryDep, SettingsDep, StoreDep
+from .errors import ApiError, ProblemModel, problem_responses
 
 router = APIRouter(prefix="/api", tags=["language"])
 
@@ -42,9 +43,10 @@ class RegistryOut(BaseModel):
 class SourceIn(BaseModel):
     """A program as a file document (``program``) or as ``.rf`` text (``rf``)."""
 
+    model_config = ConfigDict(extra="forbid")
     program: dict[str, Any] | None = None
     rf: str | None = Field(None, max_length=1_000_000)
-    name: str = ""
+    name: str = Field("", max_length=200)
 
     @model_validator(mode="after")
     def _one(self) -> SourceIn:
@@ -88,10 +90,7 @@ def health() -> dict[str, str]:
 
 
 @router.get("/registry", response_model=RegistryOut, summary="Operation types and the palette")
-def registry(request: Request) -> RegistryOut:
-    from .api_library import load_library
-
-    library = load_library(request)
+def registry(library: LibraryDep, store: StoreDep) -> RegistryOut:
     return RegistryOut(
         operations=[OperationOut(name=t.name, outcomes=list(t.outcomes),
                                  description=t.description, params_schema=t.params_schema())
@@ -99,27 +98,29 @@ def registry(request: Request) -> RegistryOut:
         call_outcomes=list(CALL_OUTCOMES),
         library={"actions": sorted(library.actions), "locations": sorted(library.locations),
                  "head_poses": sorted(library.head_poses)},
-        programs=store_of(request).names(),
+        programs=store.names(),
     )
 
 
-@router.post("/validate", response_model=ValidateOut, summary="Every problem of a program")
-def validate_program(src: SourceIn, request: Request) -> ValidateOut:
+@router.post("/validate", response_model=ValidateOut, summary="Every problem of a program",
+             responses=problem_responses(413, 422))
+def validate_program(src: SourceIn, store: StoreDep) -> ValidateOut:
     """Calls to saved programs are linked in; malformed input comes back as E000."""
     if src.rf is not None:
         try:
             data = dump_document(Document(parse(src.rf), name=src.name))
         except ProgramError as exc:
-            problems = [p.to_json() for p in exc.problems]
-            return ValidateOut(valid=False, problems=problems)  # type: ignore[arg-type]
+            return ValidateOut(valid=False,
+                               problems=[ProblemModel(**p.to_json()) for p in exc.problems])
     else:
         data = src.program or {}
-    problems = problems_of(store_of(request), data)
+    problems = problems_of(store, data)
     return ValidateOut(valid=not any(p["severity"] == "error" for p in problems),
-                       problems=problems)  # type: ignore[arg-type]
+                       problems=[ProblemModel(**p) for p in problems])
 
 
-@router.post("/convert", response_model=ConvertOut, summary="File document <-> .rf text")
+@router.post("/convert", response_model=ConvertOut, summary="File document <-> .rf text",
+             responses=problem_responses(413, 422))
 def convert(src: SourceIn) -> ConvertOut:
     """Either way, both forms come back (layout and metadata exist only in the file)."""
     doc = _document(src)
@@ -132,10 +133,10 @@ def convert(src: SourceIn) -> ConvertOut:
 
 
 @router.get("/scenes", response_model=list[SceneOut], summary="The simulator's scenes")
-def scenes(request: Request) -> list[SceneOut]:
+def scenes(settings: SettingsDep) -> list[SceneOut]:
     from roboflow.worlds.sim.scene import list_scenes, load_scene
 
-    default = request.app.state.settings.scene
+    default = settings.scene
     out = []
     for name in list_scenes():
         s = load_scene(name)

@@ -4,24 +4,18 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, Request, Response
+from fastapi import APIRouter, Header, Path, Response
 from pydantic import BaseModel, Field
 
-from roboflow.lang import ProgramError, link, load_document, validate
+from roboflow.lang import ProgramError, check_document, load_document
+from roboflow.names import NAME_PATTERN
 from roboflow.procedures import REGISTRY
 
-from .errors import ApiError
+from .deps import StoreDep
+from .errors import ApiError, ProblemModel, problem_responses
 from .store import ProgramStore, Saved, StoreError
 
 router = APIRouter(prefix="/api/programs", tags=["programs"])
-
-
-class ProblemModel(BaseModel):
-    code: str
-    severity: str
-    graph: str | None
-    node: str | None
-    message: str
 
 
 class ProgramOut(BaseModel):
@@ -46,8 +40,7 @@ class VersionOut(BaseModel):
     current: bool
 
 
-def store_of(request: Request) -> ProgramStore:
-    return request.app.state.store  # type: ignore[no-any-return]
+ProgramName = Annotated[str, Path(pattern=NAME_PATTERN, description="A program's name")]
 
 
 def _store_call(fn: Any, *args: Any, **kwargs: Any) -> Any:
@@ -63,15 +56,7 @@ def problems_of(store: ProgramStore, data: dict[str, Any]) -> list[dict[str, Any
         doc = load_document(data)
     except ProgramError as exc:
         return [p.to_json() for p in exc.problems]
-
-    def find(name: str) -> Any:
-        try:
-            return store.find(name)
-        except StoreError:
-            return None
-
-    program, problems = link(doc, find)
-    return [p.to_json() for p in problems + validate(program, REGISTRY)]
+    return [p.to_json() for p in check_document(doc, store.find, REGISTRY).problems]
 
 
 def _out(store: ProgramStore, saved: Saved, response: Response) -> ProgramOut:
@@ -79,13 +64,12 @@ def _out(store: ProgramStore, saved: Saved, response: Response) -> ProgramOut:
     problems = problems_of(store, data)
     response.headers["ETag"] = saved.etag
     return ProgramOut(name=saved.name, etag=saved.etag, version=saved.version, program=data,
-                      problems=problems,  # type: ignore[arg-type]
+                      problems=[ProblemModel(**p) for p in problems],
                       valid=not any(p["severity"] == "error" for p in problems))
 
 
 @router.get("", response_model=list[ProgramSummary], summary="List saved programs")
-def list_programs(request: Request) -> list[ProgramSummary]:
-    store = store_of(request)
+def list_programs(store: StoreDep) -> list[ProgramSummary]:
     out = []
     for name in store.names():
         try:
@@ -100,24 +84,23 @@ def list_programs(request: Request) -> list[ProgramSummary]:
 
 
 @router.get("/{name}", response_model=ProgramOut, summary="Read a program",
-            responses={404: {"description": "No such program"}})
-def get_program(name: str, request: Request, response: Response) -> ProgramOut:
-    store = store_of(request)
+            responses=problem_responses(404))
+def get_program(name: ProgramName, store: StoreDep, response: Response) -> ProgramOut:
     return _out(store, _store_call(store.get, name), response)
 
 
 @router.put("/{name}", response_model=ProgramOut, summary="Save a program (drafts too)",
-            responses={412: {"description": "Stale If-Match"},
-                       422: {"description": "Malformed program file (E000)"}})
+            responses={201: {"model": ProgramOut, "description": "Saved as a new program"},
+                       **problem_responses(409, 412, 413, 422)})
 def put_program(
-    name: str, body: dict[str, Any], request: Request, response: Response,
+    name: ProgramName, body: dict[str, Any], store: StoreDep, response: Response,
     if_match: Annotated[str | None, Header()] = None,
     if_none_match: Annotated[str | None, Header()] = None,
 ) -> ProgramOut:
     """Saves the program whatever its problems (they come back in the answer), keeping
     the version it replaces. With If-Match, saves only over that version; with
-    ``If-None-Match: *``, only if no program has that name yet."""
-    store = store_of(request)
+    ``If-None-Match: *``, only if no program has that name yet. A save that changes
+    nothing makes no new version."""
     try:
         load_document(body)
     except ProgramError as exc:
@@ -128,39 +111,21 @@ def put_program(
     return _out(store, saved, response)
 
 
-@router.delete("/{name}", status_code=204, summary="Delete a program (kept in its history)")
-def delete_program(name: str, request: Request,
+@router.delete("/{name}", status_code=204, summary="Delete a program (kept in its history)",
+               responses=problem_responses(404, 412))
+def delete_program(name: ProgramName, store: StoreDep,
                    if_match: Annotated[str | None, Header()] = None) -> Response:
-    _store_call(store_of(request).delete, name, if_match)
+    _store_call(store.delete, name, if_match)
     return Response(status_code=204)
 
 
-@router.get("/{name}/versions", response_model=list[VersionOut], summary="A program's history")
-def list_versions(name: str, request: Request) -> list[VersionOut]:
-    return [VersionOut(**v) for v in _store_call(store_of(request).history, name)]
-
-
-@router.get("/{name}/versions/{version}", response_model=ProgramOut,
-            summary="Read an earlier version")
-def get_version(name: str, version: int, request: Request, response: Response) -> ProgramOut:
-    store = store_of(request)
-    return _out(store, _store_call(store.version, name, version), response)
-
-
-@router.post("/{name}/versions/{version}/restore", response_model=ProgramOut,
-             summary="Make an earlier version current (as a new version)")
-def restore_version(name: str, version: int, request: Request, response: Response,
-                    if_match: Annotated[str | None, Header()] = None) -> ProgramOut:
-    store = store_of(request)
-    return _out(store, _store_call(store.restore, name, version, if_match), response)
-
-
 @router.get("/{name}/rf", summary="The program in .rf text syntax",
-            response_class=Response, responses={200: {"content": {"text/plain": {}}}})
-def get_rf(name: str, request: Request) -> Response:
+            response_class=Response,
+            responses={200: {"content": {"text/plain": {"schema": {"type": "string"}}}},
+                       **problem_responses(404, 422)})
+def get_rf(name: ProgramName, store: StoreDep) -> Response:
     from roboflow.lang import print_program
 
-    store = store_of(request)
     try:
         doc = load_document(_store_call(store.get, name).data)
     except ProgramError as exc:
@@ -173,3 +138,31 @@ def get_rf(name: str, request: Request) -> Response:
                             "cannot show: connect them first", code="E007",
                        problems=[p.to_json() for p in exc.problems]) from None
     return Response(text, media_type="text/plain; charset=utf-8")
+
+
+history = APIRouter(prefix="/api/history", tags=["history"])
+"""A program's history is a resource of its own: deleting a program keeps it, so a
+deleted program can still be read and restored."""
+
+
+@history.get("/{name}", response_model=list[VersionOut], summary="A program's versions",
+             responses=problem_responses(404))
+def list_versions(name: ProgramName, store: StoreDep) -> list[VersionOut]:
+    """Every version, oldest first, the current one last (none once deleted)."""
+    return [VersionOut(**v) for v in _store_call(store.history, name)]
+
+
+@history.get("/{name}/{version}", response_model=ProgramOut, summary="Read one version",
+             responses=problem_responses(404))
+def get_version(name: ProgramName, version: Annotated[int, Path(ge=1)], store: StoreDep,
+                response: Response) -> ProgramOut:
+    return _out(store, _store_call(store.version, name, version), response)
+
+
+@history.post("/{name}/{version}/restore", response_model=ProgramOut,
+              summary="Make a version current again (as a new version; undeletes)",
+              responses=problem_responses(404, 412))
+def restore_version(name: ProgramName, version: Annotated[int, Path(ge=1)], store: StoreDep,
+                    response: Response,
+                    if_match: Annotated[str | None, Header()] = None) -> ProgramOut:
+    return _out(store, _store_call(store.restore, name, version, if_match), response)

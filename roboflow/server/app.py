@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import hmac
 from collections.abc import AsyncIterator
 from typing import Any
 
@@ -17,10 +16,10 @@ from fastapi import FastAPI, WebSocket
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from . import api_library, api_meta, api_programs, api_sessions, errors
-from .errors import problem_response
+from . import api_library, api_meta, api_programs, api_sessions, api_teach, errors
+from .errors import ProblemDocument
+from .middleware import BodyLimit, CatchAll, HostCheck, TokenAuth
 from .sessions import SessionManager
 from .settings import Settings
 from .store import ProgramStore
@@ -35,83 +34,11 @@ this server.</p>
 """
 
 
-class Guard:
-    """ASGI middleware: the token on every HTTP and WebSocket request (when set), and
-    the size limit on request bodies (413)."""
-
-    def __init__(self, app: ASGIApp, settings: Settings) -> None:
-        self.app = app
-        self.token = settings.token
-        self.max_body = settings.max_body
-
-    def _authorized(self, scope: Scope) -> bool:
-        if not self.token:
-            return True
-        headers = dict(scope.get("headers") or [])
-        auth = headers.get(b"authorization", b"").decode("latin-1")
-        given = auth[7:] if auth.lower().startswith("bearer ") else ""
-        if not given:
-            from urllib.parse import parse_qs
-
-            given = parse_qs(scope.get("query_string", b"").decode()).get("token", [""])[0]
-        return hmac.compare_digest(given, self.token)
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] not in ("http", "websocket"):
-            await self.app(scope, receive, send)
-            return
-        if not self._authorized(scope):
-            if scope["type"] == "websocket":
-                await send({"type": "websocket.close", "code": 4401,
-                            "reason": "a valid token is required"})
-                return
-            response = problem_response(
-                401, "this server needs its token: send 'Authorization: Bearer TOKEN' "
-                     "(the value of ROBOFLOW_TOKEN)", headers={"WWW-Authenticate": "Bearer"})
-            await response(scope, receive, send)
-            return
-        if scope["type"] == "http":
-            headers = dict(scope.get("headers") or [])
-            length = headers.get(b"content-length")
-            if length is not None and length.isdigit() and int(length) > self.max_body:
-                await self._too_large(scope, receive, send)
-                return
-            receive = self._counting(receive)
-            try:
-                await self.app(scope, receive, send)
-            except _TooLarge:
-                await self._too_large(scope, receive, send)
-            return
-        await self.app(scope, receive, send)
-
-    def _counting(self, receive: Receive) -> Receive:
-        seen = 0
-
-        async def wrapped() -> Message:
-            nonlocal seen
-            message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > self.max_body:
-                    raise _TooLarge
-            return message
-
-        return wrapped
-
-    async def _too_large(self, scope: Scope, receive: Receive, send: Send) -> None:
-        response = problem_response(413, f"the request body is larger than "
-                                         f"{self.max_body} bytes, the most this server takes")
-        await response(scope, receive, send)
-
-
-class _TooLarge(Exception):
-    pass
-
-
 def create_app(settings: Settings) -> FastAPI:
     """The RoboFlow API (and editor) over the given settings."""
     manager = SessionManager(max_sessions=settings.max_sessions,
-                             idle_timeout=settings.idle_timeout, wait=settings.wait)
+                             idle_timeout=settings.idle_timeout, wait=settings.wait,
+                             query_timeout=settings.query_timeout)
 
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -136,7 +63,8 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.store = ProgramStore(settings.programs)
     app.state.sessions = manager
     errors.install(app)
-    for r in (api_programs.router, api_library.router, api_meta.router, api_sessions.router):
+    for r in (api_programs.router, api_programs.history, api_library.router, api_meta.router,
+              api_sessions.router, api_teach.router):
         app.include_router(r)
 
     @app.websocket("/api/sessions/{sid}/events")
@@ -151,8 +79,81 @@ def create_app(settings: Settings) -> FastAPI:
         def no_editor() -> Any:
             return NO_EDITOR
 
+    # added innermost first: a request meets HostCheck, CORS, TokenAuth, BodyLimit,
+    # CatchAll, then the routes
+    app.add_middleware(CatchAll)
+    app.add_middleware(BodyLimit, max_body=settings.max_body)
+    app.add_middleware(TokenAuth, token=settings.token)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=list(settings.cors_origins),
                            allow_methods=["*"], allow_headers=["*"], expose_headers=["ETag"])
-    app.add_middleware(Guard, settings=settings)
+    app.add_middleware(HostCheck, allowed_hosts=settings.allowed_hosts,
+                       origins=settings.cors_origins)
+    app.openapi = lambda: _openapi(app)  # type: ignore[method-assign]
     return app
+
+
+COMMON_ERRORS = {400: "Bad request", 401: "The token is missing or wrong",
+                 403: "A foreign web page may not change anything",
+                 421: "The Host header does not name this server",
+                 422: "The request does not fit"}
+
+
+def _openapi(app: FastAPI) -> dict[str, Any]:
+    """The OpenAPI document as the server behaves: every error answer is a problem
+    document (application/problem+json), on every route."""
+    if app.openapi_schema is not None:
+        return app.openapi_schema
+    from fastapi.openapi.utils import get_openapi
+
+    doc = get_openapi(title=app.title, version=app.version, description=app.description,
+                      routes=app.routes)
+    schemas = doc.setdefault("components", {}).setdefault("schemas", {})
+    schemas["ProblemDocument"] = ProblemDocument.model_json_schema(
+        ref_template="#/components/schemas/{model}")
+    for name in ("HTTPValidationError", "ValidationError"):
+        schemas.pop(name, None)
+    problem = {"application/problem+json": {
+        "schema": {"$ref": "#/components/schemas/ProblemDocument"}}}
+    for path in doc.get("paths", {}).values():
+        for operation in path.values():
+            responses = operation.setdefault("responses", {})
+            for status, description in COMMON_ERRORS.items():
+                responses.setdefault(str(status), {"description": description})
+            if "requestBody" in operation:
+                responses.setdefault("413", {"description": "The body is too large"})
+            responses.setdefault("500", {"description": "A bug: please report it"})
+            for status, response in responses.items():
+                if status[0] in "45":
+                    response["content"] = problem
+                    if status == "422" and response.get("description") == \
+                            "Validation Error":
+                        response["description"] = COMMON_ERRORS[422]
+    _add_links(doc)
+    app.openapi_schema = doc
+    return doc
+
+
+def _add_links(doc: dict[str, Any]) -> None:
+    """OpenAPI links from the operations that make a resource to those that use it
+    (a session's id, a saved program's name), so clients and stateful testers can
+    follow them."""
+    operations = {(path, method): op for path, item in doc.get("paths", {}).items()
+                  for method, op in item.items()}
+
+    def link(source: tuple[str, str], status: str, param: str, value: str,
+             prefixes: tuple[str, ...]) -> None:
+        response = operations[source]["responses"].get(status)
+        if response is None:
+            return
+        links = response.setdefault("links", {})
+        for (path, _method), op in sorted(operations.items()):
+            if f"{{{param}}}" in path and path.startswith(prefixes) and op is not \
+                    operations[source]:
+                links[op["operationId"]] = {"operationId": op["operationId"],
+                                            "parameters": {param: value}}
+
+    link(("/api/sessions", "post"), "201", "sid", "$response.body#/id", ("/api/sessions/",))
+    for status in ("200", "201"):
+        link(("/api/programs/{name}", "put"), status, "name", "$request.path.name",
+             ("/api/programs/", "/api/history/"))

@@ -34,6 +34,11 @@ class LocalServer:
         self.url = f"http://127.0.0.1:{self.port}"
         self._proc: subprocess.Popen[bytes] | None = None
 
+    @property
+    def pid(self) -> int | None:
+        """The server process's id while it runs."""
+        return self._proc.pid if self._proc is not None else None
+
     def __enter__(self) -> str:
         env = {k: v for k, v in os.environ.items() if k != "ROBOFLOW_TOKEN"}
         if self.token:

@@ -1,11 +1,20 @@
 """Debugging sessions as the server keeps them: limits, one worker thread each, and
 the event streams that WebSocket clients watch.
 
-A session's commands run one at a time on its own thread, so a long ``continue``
-never blocks other requests; a command that takes longer than ``wait`` seconds
-answers "running" and finishes in the background (clients follow it on the
-event stream). Dry sessions run in the server's process; sim sessions in a
-process of their own (:class:`~roboflow.debug.RemoteSession`).
+Sessions are kept apart so that one can never stall another:
+
+- each session has its own thread, from its creation on (the simulator's start
+  too): a session's commands, however slow or stuck, wait only for that
+  thread, never for a pool the server shares;
+- a command that takes longer than ``wait`` seconds answers "running" and
+  finishes in the background (clients follow it on the event stream);
+- a session's state is answered without waiting for its thread: a dry
+  session's from memory, a sim session's from the mirror its process keeps
+  up to date (:class:`~roboflow.debug.RemoteSession`);
+- the session limit counts a session from the moment its slot is reserved,
+  before the simulator starts.
+
+Dry sessions run in the server's process; sim sessions in a process of their own.
 """
 
 from __future__ import annotations
@@ -16,83 +25,98 @@ import itertools
 import secrets
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 from roboflow.debug import RemoteSession, Session, SessionCrashed, SessionError
 
 from .errors import ApiError
+from .events import EventLog
 
-MAX_BUFFERED = 2000  # events kept for a slow WebSocket client before dropping
-
-
-@dataclass
-class Watcher:
-    """One WebSocket client's buffer of events."""
-
-    loop: asyncio.AbstractEventLoop
-    wake: asyncio.Event
-    events: deque[dict[str, Any]] = field(default_factory=lambda: deque(maxlen=MAX_BUFFERED))
-    dropped: int = 0
-
-    def push(self, event: dict[str, Any]) -> None:
-        if len(self.events) == self.events.maxlen:
-            self.dropped += 1
-        self.events.append(event)
-        self.loop.call_soon_threadsafe(self.wake.set)
+T = TypeVar("T")
 
 
-@dataclass
+def _thread() -> concurrent.futures.ThreadPoolExecutor:
+    return concurrent.futures.ThreadPoolExecutor(max_workers=1,
+                                                 thread_name_prefix="roboflow-session")
+
+
+@dataclass(eq=False)
 class Entry:
     id: str
     session: Session | RemoteSession
     world: str
     program: str
+    executor: concurrent.futures.ThreadPoolExecutor
     created: float = field(default_factory=time.time)
     last_used: float = field(default_factory=time.monotonic)
-    executor: concurrent.futures.ThreadPoolExecutor = field(
-        default_factory=lambda: concurrent.futures.ThreadPoolExecutor(max_workers=1))
     busy: concurrent.futures.Future[Any] | None = None
-    watchers: list[Watcher] = field(default_factory=list)
+    events: EventLog = field(default_factory=EventLog)
+    watchers: int = 0
     error: str | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
+    reader: concurrent.futures.ThreadPoolExecutor = field(default_factory=_thread)
+    """A second thread for reads that need a sim session's process (camera frames)
+    while a command may hold the first."""
 
     def emit(self, kind: str, data: dict[str, Any]) -> None:
-        event = {"type": kind, **({"data": data} if kind != "step" else {"record": data})}
-        for w in list(self.watchers):
-            w.push(event)
+        if kind == "error":
+            self.error = self.error or str(data.get("error"))
+        self.events.append({"type": kind, **({"data": data} if kind != "step"
+                                              else {"record": data})})
+
+    @property
+    def running(self) -> bool:
+        return self.busy is not None and not self.busy.done()
+
+    def state(self) -> dict[str, Any]:
+        """The session's state now, never waiting for its thread or process."""
+        if self.error:
+            return {"error": self.error}
+        return self.session.state()
 
 
 class SessionManager:
     """All live sessions, with the limits of the server's settings."""
 
-    def __init__(self, *, max_sessions: int, idle_timeout: float, wait: float) -> None:
+    def __init__(self, *, max_sessions: int, idle_timeout: float, wait: float,
+                 query_timeout: float = 10.0) -> None:
         self.max_sessions = max_sessions
         self.idle_timeout = idle_timeout
         self.wait = wait
+        self.query_timeout = query_timeout
         self._entries: dict[str, Entry] = {}
+        self._reserved = 0
         self._lock = threading.Lock()
         self._counter = itertools.count(1)
 
     # -- life cycle -----------------------------------------------------------------
 
-    def create(self, make: Callable[[], Session | RemoteSession], world: str,
-               program: str) -> Entry:
+    async def create(self, make: Callable[[], Session | RemoteSession], world: str,
+                     program: str) -> Entry:
+        """Reserve a slot, then build the session on a thread of its own."""
         self.expire()
         with self._lock:
-            if len(self._entries) >= self.max_sessions:
+            if len(self._entries) + self._reserved >= self.max_sessions:
                 raise ApiError(429, f"{self.max_sessions} sessions are open, the most this "
-                                    f"server allows: delete one first")
+                                    f"server allows: delete one first",
+                               headers={"Retry-After": "5"})
+            self._reserved += 1
             sid = f"s{next(self._counter)}-{secrets.token_hex(4)}"
+        executor = _thread()
         try:
-            session = make()
+            session = await asyncio.wrap_future(executor.submit(make))
         except SessionCrashed as exc:
+            executor.shutdown(wait=False)
             raise ApiError(503, f"the simulator could not start: {exc}") from None
         except SessionError as exc:
+            executor.shutdown(wait=False)
             raise ApiError(422, str(exc)) from None
-        entry = Entry(sid, session, world, program)
+        finally:
+            with self._lock:
+                self._reserved -= 1
+        entry = Entry(sid, session, world, program, executor)
         session.listeners.append(entry.emit)
         with self._lock:
             self._entries[sid] = entry
@@ -116,17 +140,25 @@ class SessionManager:
         self._close(entry)
 
     def _close(self, entry: Entry) -> None:
+        """Stop the session and let its resources go, without waiting for it: a sim
+        process still busy (or stuck) is killed."""
         entry.session.pause()
         entry.emit("closed", {})
-        entry.executor.submit(entry.session.close)
+        session = entry.session
+        if isinstance(session, RemoteSession):
+            threading.Thread(target=session.close, daemon=True,
+                             name=f"roboflow-close-{entry.id}").start()
+        else:
+            entry.executor.submit(session.close)
         entry.executor.shutdown(wait=False)
+        entry.reader.shutdown(wait=False)
 
     def expire(self) -> None:
         """Close sessions idle for longer than the timeout (and not running)."""
         now = time.monotonic()
         for entry in list(self._entries.values()):
-            running = entry.busy is not None and not entry.busy.done()
-            if not running and not entry.watchers and now - entry.last_used > self.idle_timeout:
+            if not entry.running and not entry.watchers \
+                    and now - entry.last_used > self.idle_timeout:
                 with self._lock:
                     self._entries.pop(entry.id, None)
                 self._close(entry)
@@ -144,14 +176,15 @@ class SessionManager:
             raise ApiError(409, f"the session stopped with an error: {entry.error}; "
                                 f"delete it and start another")
 
-    async def run(self, entry: Entry, fn: Callable[[], Any], *, background: bool = False) -> Any:
+    async def run(self, entry: Entry, fn: Callable[[], T], *, background: bool = False
+                  ) -> T | None:
         """Run a session command on the session's thread.
 
         A command still running after ``wait`` seconds (at once with ``background``)
         answers None, and goes on."""
         self._check(entry)
         with entry.lock:
-            if entry.busy is not None and not entry.busy.done():
+            if entry.running:
                 raise ApiError(409, "the session is running: pause it first, or wait "
                                     "for the state event that says it stopped")
             future = entry.executor.submit(self._guard, entry, fn)
@@ -159,24 +192,29 @@ class SessionManager:
         if background:
             return None
         try:
-            return await asyncio.wait_for(asyncio.wrap_future(future), self.wait)
+            return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(future)),
+                                          self.wait)
         except TimeoutError:
             return None
 
-    def _guard(self, entry: Entry, fn: Callable[[], Any]) -> Any:
+    def _guard(self, entry: Entry, fn: Callable[[], T]) -> T:
         try:
             return fn()
         except SessionCrashed as exc:
-            entry.error = str(exc)
-            entry.emit("error", {"error": entry.error})
+            entry.emit("error", {"error": str(exc)})
             raise ApiError(409, f"the session stopped with an error: {exc}") from None
         except SessionError as exc:
             raise ApiError(409, str(exc)) from None
 
-    async def query(self, entry: Entry, fn: Callable[[], Any]) -> Any:
-        """A read that may run while a command is under way (state, trace)."""
+    async def read(self, entry: Entry, fn: Callable[[], T]) -> T:
+        """A read that needs the session's process (a camera frame): on the session's
+        second thread, so it waits for nothing of another session; 503 if the
+        session does not answer within ``query_timeout``."""
         self._check(entry)
+        future = entry.reader.submit(self._guard, entry, fn)
         try:
-            return await asyncio.to_thread(self._guard, entry, fn)
-        except ApiError:
-            raise
+            return await asyncio.wait_for(asyncio.wrap_future(future), self.query_timeout)
+        except TimeoutError:
+            raise ApiError(503, f"the session did not answer within "
+                                f"{self.query_timeout:.0f} s: it is busy; try again",
+                           headers={"Retry-After": "1"}) from None

@@ -6,15 +6,17 @@ up), so no edit is ever lost and any version can be read or restored. Writes
 are atomic, a per-program lock orders concurrent saves, and each version has an
 ETag (a hash of its bytes) for optimistic concurrency (``If-Match``).
 
-Names are identifiers (a Call names a program by its name), which also means
-no name can reach outside the directory.
+Names follow the one rule of :mod:`roboflow.names` (a Call names a program by
+its name), which also means no name can reach outside the directory. A save
+that changes nothing makes no new version, and temporary files that a killed
+process left behind are removed when the store opens.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
-import re
 import threading
 from collections import defaultdict
 from dataclasses import dataclass
@@ -23,8 +25,8 @@ from typing import Any
 
 from roboflow.atomic import atomic_write_text
 from roboflow.lang import Document, parse_document
-
-NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}\Z")
+from roboflow.names import InvalidName, is_name
+from roboflow.names import check_name as _check_name
 
 
 class StoreError(Exception):
@@ -36,10 +38,10 @@ class StoreError(Exception):
 
 
 def check_name(name: str) -> str:
-    if not NAME.match(name):
-        raise StoreError(400, f"'{name[:80]}' is not a program name: use 1 to 64 letters, "
-                              f"digits and _, not starting with a digit")
-    return name
+    try:
+        return _check_name(name, "program name")
+    except InvalidName as exc:
+        raise StoreError(422, str(exc)) from None
 
 
 def etag_of(text: str) -> str:
@@ -66,6 +68,17 @@ class ProgramStore:
         self.dir.mkdir(parents=True, exist_ok=True)
         self._locks: defaultdict[str, threading.Lock] = defaultdict(threading.Lock)
         self._guard = threading.Lock()
+        self._remove_leftovers()
+
+    def _remove_leftovers(self) -> None:
+        """Remove the temporary files of writes that a killed process never finished
+        (``.NAME.json.*.tmp``): the file they were to replace is still whole."""
+        history = self.dir / ".history"
+        kept = sorted(p for p in history.iterdir() if p.is_dir()) if history.is_dir() else []
+        for folder in (self.dir, *kept):
+            for tmp in folder.glob(".*.tmp"):
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
 
     def _lock(self, name: str) -> threading.Lock:
         with self._guard:
@@ -86,39 +99,61 @@ class ProgramStore:
     # -- reading ---------------------------------------------------------------------
 
     def names(self) -> list[str]:
-        return sorted(p.stem for p in self.dir.glob("*.json") if NAME.match(p.stem))
+        return sorted(p.stem for p in self.dir.glob("*.json") if is_name(p.stem))
 
     def get(self, name: str) -> Saved:
-        path = self._path(name)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise StoreError(404, f"there is no program '{name}'") from None
-        versions = self._versions(name)
-        return Saved(name, text, etag_of(text), (versions[-1] + 1) if versions else 1)
+        with self._lock(name):  # the text and the version number of one moment
+            saved = self._current_unlocked(name)
+            if saved is None:
+                deleted = bool(self._versions(name))
+                raise StoreError(404, f"there is no program '{name}'" + (
+                    ": it was deleted, and its versions can still be read and restored "
+                    f"(GET /api/history/{name})" if deleted else ""))
+        return saved
 
     def document(self, name: str) -> Document:
         """The program as a document (raises ProgramError if the file is malformed)."""
         return parse_document(self.get(name).text, ".json", name=name)
 
     def find(self, name: str) -> Document | None:
-        """A linking finder: the saved program of that name, or None."""
-        if not NAME.match(name) or not self._path(name).is_file():
+        """A linking finder: the saved program of that name, or None (raises
+        ProgramError when it exists but is malformed)."""
+        if not is_name(name):
             return None
-        return self.document(name)
+        with self._lock(name):
+            saved = self._current_unlocked(name)
+        return None if saved is None else parse_document(saved.text, ".json", name=name)
 
     def history(self, name: str) -> list[dict[str, Any]]:
-        current = self.get(name)
-        out = []
-        for v in self._versions(name):
-            text = (self._history(name) / f"{v}.json").read_text(encoding="utf-8")
-            out.append({"version": v, "etag": etag_of(text), "current": False})
-        out.append({"version": current.version, "etag": current.etag, "current": True})
+        """Every version, oldest first; a deleted program keeps its history (with no
+        current version), so it can still be restored."""
+        with self._lock(name):
+            current = self._current_unlocked(name)
+            versions = self._versions(name)
+            if current is None and not versions:
+                raise StoreError(404, f"there is no program '{name}', and none of that "
+                                      f"name was ever deleted")
+            out = []
+            for v in versions:
+                text = (self._history(name) / f"{v}.json").read_text(encoding="utf-8")
+                out.append({"version": v, "etag": etag_of(text), "current": False})
+        if current is not None:
+            out.append({"version": current.version, "etag": current.etag, "current": True})
         return out
 
+    def _current_unlocked(self, name: str) -> Saved | None:
+        path = self._path(name)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            return None
+        versions = self._versions(name)
+        return Saved(name, text, etag_of(text), (versions[-1] + 1) if versions else 1)
+
     def version(self, name: str, version: int) -> Saved:
-        current = self.get(name)
-        if version == current.version:
+        with self._lock(name):
+            current = self._current_unlocked(name)
+        if current is not None and version == current.version:
             return current
         path = self._history(name) / f"{version}.json"
         if not path.is_file():
@@ -136,26 +171,36 @@ class ProgramStore:
         that one (412 otherwise, and nothing changes)."""
         path = self._path(name)
         data = {**data, "name": name}
-        text = json.dumps(data, indent=2, ensure_ascii=False) + "\n"
+        text = json.dumps(data, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
         with self._lock(name):
             exists = path.is_file()
+            old = path.read_text(encoding="utf-8") if exists else None
             if create_only and exists:
                 raise StoreError(409, f"a program '{name}' exists already: choose another name")
             if if_match is not None:
-                current = etag_of(path.read_text(encoding="utf-8")) if exists else None
+                current = etag_of(old) if old is not None else None
                 if if_match != "*" and current != if_match:
                     raise StoreError(412, f"program '{name}' was changed by someone else "
                                           f"since you loaded it (it is now {current}): reload "
                                           f"it, or save under another name")
             versions = self._versions(name)
-            if exists:
-                history = self._history(name)
-                history.mkdir(parents=True, exist_ok=True)
-                n = (versions[-1] + 1) if versions else 1
-                atomic_write_text(history / f"{n}.json", path.read_text(encoding="utf-8"))
-                versions.append(n)
+            if old == text:  # nothing changes: no new version
+                return Saved(name, text, etag_of(text), (versions[-1] + 1) if versions else 1)
+            if old is not None:
+                self._keep(name, versions, old)
             atomic_write_text(path, text)
         return Saved(name, text, etag_of(text), (versions[-1] + 1) if versions else 1)
+
+    def _keep(self, name: str, versions: list[int], text: str) -> None:
+        """Add ``text`` to the history as its newest version, unless it is that already
+        (a save killed after keeping the old version, before writing the new)."""
+        history = self._history(name)
+        if versions and (history / f"{versions[-1]}.json").read_text(encoding="utf-8") == text:
+            return
+        history.mkdir(parents=True, exist_ok=True)
+        n = (versions[-1] + 1) if versions else 1
+        atomic_write_text(history / f"{n}.json", text)
+        versions.append(n)
 
     def delete(self, name: str, if_match: str | None = None) -> None:
         """Remove the program; its last version is kept in its history."""
@@ -167,10 +212,7 @@ class ProgramStore:
             if if_match is not None and if_match not in ("*", etag_of(text)):
                 raise StoreError(412, f"program '{name}' was changed since you loaded it: "
                                       f"reload before deleting")
-            versions = self._versions(name)
-            history = self._history(name)
-            history.mkdir(parents=True, exist_ok=True)
-            atomic_write_text(history / f"{(versions[-1] + 1) if versions else 1}.json", text)
+            self._keep(name, self._versions(name), text)
             path.unlink()
 
     def restore(self, name: str, version: int, if_match: str | None = None) -> Saved:

@@ -94,8 +94,8 @@ export function TeachPanel({ state, actions, call, onMakeProgram, onSaved }: {
             ))}
           </div>
           <div className="row">
-            <button data-testid="gripper-open" onClick={() => void run("gripper", { open_: true })}>Open</button>
-            <button data-testid="gripper-close" onClick={() => void run("gripper", { open_: false })}>Close</button>
+            <button data-testid="gripper-open" onClick={() => void run("gripper", { open: true })}>Open</button>
+            <button data-testid="gripper-close" onClick={() => void run("gripper", { open: false })}>Close</button>
             <button data-testid="save-pose" onClick={() => void run("save_pose")}>Save pose</button>
             <button data-testid="save-action" onClick={() => named("save_action", "action")}>Save action…</button>
           </div>

@@ -29,7 +29,8 @@ class Body:
 
 
 def _quat(yaw: float) -> Sequence[float]:
-    return p.getQuaternionFromEuler((0.0, 0.0, yaw))
+    quat: Sequence[float] = p.getQuaternionFromEuler((0.0, 0.0, yaw))
+    return quat
 
 
 def _tiles(box: Box, tile: float = 1.0) -> list[Box]:
@@ -68,7 +69,7 @@ def _compound(client: int, boxes: Sequence[Box], rgba: Sequence[float], mass: fl
     if mass == 0:
         for vis in visuals[1:]:
             p.createMultiBody(0.0, -1, vis, list(position), _quat(yaw), physicsClientId=client)
-    return body
+    return int(body)
 
 
 def table(client: int, spec: Table) -> Body:

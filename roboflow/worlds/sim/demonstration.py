@@ -60,9 +60,9 @@ class Recorder:
             frame_name, rel = self.landmark_name(d), landmark_frame(base, d).actInv(tool)
         pose = ActionPose(
             frame=frame_name,
-            position=tuple(float(v) for v in rel.translation),  # type: ignore[arg-type]
-            orientation=tuple(float(v) for v in rot_to_quat(rel.rotation)),  # type: ignore[arg-type]
-            gripper=gripper,  # type: ignore[arg-type]
+            position=tuple(float(v) for v in rel.translation),
+            orientation=tuple(float(v) for v in rot_to_quat(rel.rotation)),
+            gripper=gripper,
             seed=tuple(round(float(v), 5) for v in sim.robot.arm_angles(self.side)),
         )
         self.poses.append((nearest[1].name if nearest else "base", pose))
@@ -95,9 +95,9 @@ class Recorder:
                       for body, p in self.poses)
         landmarks = tuple(
             Landmark(name=names[d.name], shape=d.shape,
-                     size=tuple(round(v, 4) for v in d.size),  # type: ignore[arg-type]
-                     color=tuple(round(min(max(v, 0.0), 1.0), 4) for v in d.color),  # type: ignore[arg-type]
+                     size=tuple(round(v, 4) for v in d.size),
+                     color=tuple(round(min(max(v, 0.0), 1.0), 4) for v in d.color),
                      inside=is_inside(d, self.detections))
             for d in used)
-        return Action(name=name, arm=self.side, description=description,  # type: ignore[arg-type]
+        return Action(name=name, arm=self.side, description=description,
                       landmarks=landmarks, poses=poses)

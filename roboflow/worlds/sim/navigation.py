@@ -15,6 +15,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pybullet as p
@@ -209,7 +210,8 @@ def along(polyline: Sequence[Sequence[float]], at: Sequence[float], distance: fl
     point = np.add(polyline[i], t * np.subtract(polyline[i + 1], polyline[i])) \
         if len(polyline) > 1 else np.asarray(polyline[0], dtype=float)
     left = distance
-    for a, b in zip([point, *polyline[i + 1:]], polyline[i + 1:], strict=False):
+    starts: list[Any] = [point, *polyline[i + 1:]]
+    for a, b in zip(starts, polyline[i + 1:], strict=False):
         step = math.dist(a, b)
         if step >= left:
             p_ = np.add(a, np.subtract(b, a) * (left / step))

@@ -345,7 +345,7 @@ def resolve(scene: Scene, seed: int) -> list[Placed]:
             single = count == 1 and isinstance(spec.count, int)
             name = spec.name if single else f"{spec.name}{i + 1}"
             placed.append(Placed(
-                name=name, shape=spec.shape, size=size, color=color,  # type: ignore[arg-type]
+                name=name, shape=spec.shape, size=size, color=color,
                 mass=spec.mass, friction=spec.friction,
                 position=(xy[0], xy[1], base_z + size[2] / 2), yaw=yaw,
                 kind=spec.kind, nests=spec.nests, appear_at=spec.appear_at,

@@ -233,9 +233,10 @@ class Simulation:
     def _link_pose(self, body: int, link: int) -> tuple[Sequence[float], Sequence[float]]:
         """A link's centre-of-mass frame in the world (a base's when ``link`` is -1),
         the frame PyBullet's constraints are relative to."""
-        if link < 0:
-            return p.getBasePositionAndOrientation(body, physicsClientId=self.client)
-        return p.getLinkState(body, link, physicsClientId=self.client)[:2]
+        pose: tuple[Sequence[float], Sequence[float]] = (
+            p.getBasePositionAndOrientation(body, physicsClientId=self.client) if link < 0
+            else p.getLinkState(body, link, physicsClientId=self.client)[:2])
+        return pose
 
     def _fix(self, parent: int, parent_link: int, child: int, child_link: int,
              max_force: float) -> tuple[int, tuple[Sequence[float], Sequence[float]]]:
@@ -343,8 +344,8 @@ class Simulation:
         cpos = self.position(container)
         opos = self.position(obj)
         sx, sy, sz = container.size
-        return (abs(opos[0] - cpos[0]) < sx / 2 and abs(opos[1] - cpos[1]) < sy / 2
-                and cpos[2] - 0.01 < opos[2] < cpos[2] + sz + 0.05)
+        return bool(abs(opos[0] - cpos[0]) < sx / 2 and abs(opos[1] - cpos[1]) < sy / 2
+                    and cpos[2] - 0.01 < opos[2] < cpos[2] + sz + 0.05)
 
     def in_drawer(self, obj: Body, drawer: Body) -> bool:
         c = self.client

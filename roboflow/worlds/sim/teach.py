@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from pydantic import BaseModel
 
 from roboflow.lang import Operation, Program
 from roboflow.procedures import REGISTRY
@@ -35,6 +36,24 @@ from . import manipulation, navigation
 from .demonstration import Recorder
 from .perception import FOV, render
 from .robot import GRIPPER_CLOSED, GRIPPER_OPEN
+from .teach_commands import (
+    COMMANDS,
+    Drive,
+    GoTo,
+    Gripper,
+    JogArm,
+    LookAtPixel,
+    MoveGripperTo,
+    Replay,
+    SaveAction,
+    SaveHeadPose,
+    SaveLocation,
+    SavePose,
+    SetRecording,
+    StartAction,
+    TeachCommand,
+    TeachState,
+)
 from .world import SimWorld
 
 JOG_SPEED = 0.3  # m/s of the base while jogging
@@ -85,7 +104,8 @@ class Teacher:
                           depth])
         point = self.sim.camera_pose().act(local)
         self.world.look_at({"target": point.tolist()})
-        return self.sim.robot.head_angles()
+        pan, tilt = self.sim.robot.head_angles()
+        return float(pan), float(tilt)
 
     def save_head_pose(self, name: str) -> HeadPose:
         pan, tilt = self.sim.robot.head_angles()
@@ -164,11 +184,11 @@ class Teacher:
         solution = self.sim.arms[rec.side].ik(target, self.sim.robot.arm_angles(rec.side))
         return solution is not None and manipulation.move_arm(self.sim, rec.side, solution.q)
 
-    def gripper(self, open_: bool) -> str | None:
+    def gripper(self, open: bool) -> str | None:  # noqa: A002 - the API's own word
         """Open or close the gripper; closing on an object grasps it. Returns what the
         hand holds."""
         rec = self._need_recorder()
-        if open_:
+        if open:
             self.sim.release(rec.side)
             self.sim.robot.command_gripper(rec.side, GRIPPER_OPEN)
         else:
@@ -226,3 +246,51 @@ def library_teacher(scene: str, seed: int, library_dir: Path) -> Teacher:
     """A teacher on a fresh world of ``scene``, saving into ``library_dir``."""
     library = Library.load(library_dir) if library_dir.is_dir() else Library()
     return Teacher(SimWorld(scene, seed, library), library_dir)
+
+
+# -- performing the commands a client sends ------------------------------------------
+
+
+__all__ = ["COMMANDS", "TeachError", "Teacher", "library_teacher", "perform"]
+
+
+def perform(teacher: Teacher, cmd: TeachCommand) -> Any:
+    """Do one teaching command; what it returns, as plain JSON."""
+    value: Any
+    match cmd:
+        case LookAtPixel():
+            value = teacher.look_at_pixel(cmd.u, cmd.v, cmd.width, cmd.height)
+        case SaveHeadPose():
+            value = teacher.save_head_pose(cmd.name)
+        case Drive():
+            value = teacher.drive(cmd.forward, cmd.left, cmd.turn, cmd.seconds)
+        case GoTo():
+            value = teacher.go_to(cmd.x, cmd.y, cmd.yaw)
+        case SaveLocation():
+            value = teacher.save_location(cmd.name)
+        case StartAction():
+            value = teacher.start_action(cmd.side)
+        case JogArm():
+            value = teacher.jog_arm(cmd.dx, cmd.dy, cmd.dz, cmd.droll, cmd.dpitch, cmd.dyaw)
+        case MoveGripperTo():
+            value = teacher.move_gripper_to(list(cmd.position), list(cmd.orientation))
+        case Gripper():
+            value = teacher.gripper(cmd.open)
+        case SavePose():
+            value = teacher.save_pose()
+        case SaveAction():
+            value = teacher.save_action(cmd.name, cmd.description, cmd.keep_holding)
+        case Replay():
+            value = teacher.replay(cmd.name, cmd.similarity)
+        case SetRecording():
+            teacher.recording = cmd.on
+            if cmd.clear:
+                teacher.run.clear()
+            value = None
+        case TeachState():
+            value = None
+        case _:
+            raise TeachError(f"no teaching command {type(cmd).__name__}")
+    if isinstance(value, BaseModel):
+        value = value.model_dump(mode="json")
+    return value

@@ -1,0 +1,56 @@
+"""Routes for teaching the simulated robot: one route per teaching command, each
+with its own typed body (:data:`roboflow.worlds.sim.teach.COMMANDS`), so the
+OpenAPI document, and the editor's generated types, say what each one takes.
+
+(No ``from __future__ import annotations`` here: the routes are made in a loop,
+and FastAPI must see each body's model itself, not its name.)
+"""
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Path
+from pydantic import BaseModel
+
+from roboflow.debug import RemoteSession
+
+from .deps import SessionsDep
+from .errors import ApiError, problem_responses
+
+router = APIRouter(prefix="/api/sessions", tags=["teaching"])
+
+SessionId = Annotated[str, Path(max_length=100, description="A session's id")]
+
+
+class TeachOut(BaseModel):
+    result: Any = None
+    state: dict[str, Any]
+
+
+def _route(command: str, model: type) -> None:
+    async def teach(sid: SessionId, manager: SessionsDep,
+                    body: Annotated[model | None, Body()] = None) -> TeachOut:  # type: ignore[valid-type]
+        entry = manager.get(sid)
+        session = entry.session
+        if not isinstance(session, RemoteSession):
+            raise ApiError(409, "only a sim session has a robot to teach")
+        args = (body or model()).model_dump(mode="json")
+        out = await manager.run(entry, lambda: session.teach(command, args))
+        if out is None:
+            raise ApiError(503, "the robot is still busy with that: try again",
+                           headers={"Retry-After": "1"})
+        return TeachOut(**out)
+
+    router.add_api_route(
+        f"/{{sid}}/teach/{command}", teach, methods=["POST"], response_model=TeachOut,
+        summary=(model.__doc__ or command).strip().splitlines()[0],
+        operation_id=f"teach_{command}", responses=problem_responses(404, 409, 422, 503))
+
+
+def _routes() -> None:
+    from roboflow.worlds.sim.teach_commands import COMMANDS
+
+    for command, model in COMMANDS.items():
+        _route(command, model)
+
+
+_routes()
