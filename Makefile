@@ -57,7 +57,8 @@ test: setup browser
 ## test-all: every test, and the sample programs over sweeps of seeds of their scenes
 test-all: setup browser
 	cd web && npx vitest run
-	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest --all-scenarios $(PYTEST_ARGS)
+	ROBOFLOW_CHROMIUM=$(CHROMIUM) ROBOFLOW_SCHEMATHESIS_EXAMPLES=200 \
+	  $(PY) -m pytest --all-scenarios $(PYTEST_ARGS)
 
 ## screenshots: re-make the screenshots in docs/screenshots from the browser tests (the
 ## tests themselves write theirs outside the tree)
@@ -78,6 +79,7 @@ bench: setup browser
 	$(PY) bench/interpreter.py
 	$(PY) bench/sim.py
 	$(PY) bench/server.py
+	$(PY) bench/hardening.py
 	$(PY) bench/eval.py
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) bench/editor.py
 

@@ -129,9 +129,9 @@ def test_document_name_comes_from_the_file(tmp_path: Path) -> None:
 
 
 def test_deeply_nested_json_is_e000_not_a_crash() -> None:
-    with pytest.raises(ProgramError, match="nested too deeply"):
+    with pytest.raises(ProgramError, match="nested more than 64 levels deep"):
         parse_document("[" * 100_000 + "]" * 100_000, ".json")
-    with pytest.raises(ProgramError, match="nested too deeply"):
+    with pytest.raises(ProgramError, match="nested more than 64 levels deep"):
         parse("main { a -> Op(LookAt(pan=" + "[" * 100_000 + "]" * 100_000 + "), [a]) }")
 
 

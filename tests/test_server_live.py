@@ -16,7 +16,7 @@ import httpx
 import pytest
 import websockets
 
-from conftest import PROGRAMS
+from conftest import PROGRAMS, ROOT
 from roboflow.server.local import LocalServer
 
 
@@ -78,32 +78,22 @@ def test_other_addresses_need_a_token() -> None:
     assert out.returncode == 2 and "ROBOFLOW_TOKEN" in out.stderr
 
 
-def test_no_route_answers_5xx_to_generated_requests(tmp_path: Path) -> None:
-    """schemathesis over /openapi.json, in process: generated requests to every route
-    get an answer below 500."""
-    import schemathesis
-    from hypothesis import HealthCheck, given, settings
-
-    from roboflow.server import Settings, create_app
-
+def test_schemathesis_finds_nothing_with_every_check(tmp_path: Path) -> None:
+    """schemathesis over /openapi.json against a server that really listens: every
+    check (server errors, status codes, content types, schemas, headers, 405s,
+    negative and positive data, use after free...), every phase including the
+    stateful one that follows the document's links from created sessions and
+    saved programs. ROBOFLOW_SCHEMATHESIS_EXAMPLES sets the examples per
+    operation (make test-all: 200)."""
     root = tmp_path / "programs"
     shutil.copytree(PROGRAMS, root)
-    app = create_app(Settings(programs=root, wait=2.0))
-    schema = schemathesis.openapi.from_asgi("/openapi.json", app)
-    failures: list[str] = []
-    operations = [result.ok() for result in schema.get_all_operations()]
-    assert len(operations) > 20
-    for op in operations:
-
-        @given(case=op.as_strategy())
-        @settings(max_examples=25, deadline=None, database=None,
-                  suppress_health_check=list(HealthCheck))
-        def check(case: schemathesis.Case) -> None:
-            response = case.call()
-            if response.status_code >= 500:
-                failures.append(f"{case.method} {case.formatted_path}: {response.status_code} "
-                                f"{response.text[:200]}")
-
-        check()
-    app.state.sessions.close_all()
-    assert failures == []
+    examples = os.environ.get("ROBOFLOW_SCHEMATHESIS_EXAMPLES", "25")
+    with LocalServer(root, "--max-sessions", "4") as url:
+        out = subprocess.run(
+            [sys.executable, "-m", "schemathesis.cli", "--config-file",
+             str(ROOT / "schemathesis.toml"), "run", f"{url}/openapi.json", "--checks", "all",
+             "--max-examples", examples, "--seed", "1", "--no-color"],
+            capture_output=True, text=True, timeout=1800, cwd=tmp_path)
+    summary = out.stdout[-3000:]
+    assert out.returncode == 0, summary
+    assert " passed" in summary and "failure" not in summary.split("SUMMARY")[-1], summary

@@ -175,10 +175,25 @@ async def create_session(body: SessionIn, settings: SettingsDep, store: StoreDep
             return RemoteSession(spec, call_timeout=settings.sim_call_timeout,
                                  stall_timeout=settings.sim_stall_timeout)
 
+    _check_breakpoints(program, body.breakpoints)
     entry = await manager.create(make, world.kind, name)
     for b in body.breakpoints:
         await manager.run(entry, functools.partial(entry.session.set_breakpoint, b.graph, b.node))
     return _out(entry)
+
+
+def _check_breakpoints(program: Program | None, breakpoints: list[NodeRef]) -> None:
+    """Breakpoints name nodes of the program (422 before any session starts)."""
+    if not breakpoints:
+        return
+    if program is None:
+        raise ApiError(422, "breakpoints: a teaching session has no program to stop in")
+    for i, b in enumerate(breakpoints):
+        try:
+            program.graph(b.graph).node(b.node)
+        except KeyError:
+            raise ApiError(422, f"breakpoints.{i}: the program has no node "
+                                f"{b.graph}.{b.node}") from None
 
 
 @router.get("", response_model=list[SessionOut], summary="Open sessions")

@@ -15,6 +15,7 @@ from roboflow.debug import RemoteSession
 
 from .deps import SessionsDep
 from .errors import ApiError, problem_responses
+from .sessions import SessionManager
 
 router = APIRouter(prefix="/api/sessions", tags=["teaching"])
 
@@ -26,19 +27,30 @@ class TeachOut(BaseModel):
     state: dict[str, Any]
 
 
-def _route(command: str, model: type) -> None:
-    async def teach(sid: SessionId, manager: SessionsDep,
-                    body: Annotated[model | None, Body()] = None) -> TeachOut:  # type: ignore[valid-type]
-        entry = manager.get(sid)
-        session = entry.session
-        if not isinstance(session, RemoteSession):
-            raise ApiError(409, "only a sim session has a robot to teach")
-        args = (body or model()).model_dump(mode="json")
-        out = await manager.run(entry, lambda: session.teach(command, args))
-        if out is None:
-            raise ApiError(503, "the robot is still busy with that: try again",
-                           headers={"Retry-After": "1"})
-        return TeachOut(**out)
+async def _teach(manager: SessionManager, sid: str, command: str,
+                 body: BaseModel) -> TeachOut:
+    entry = manager.get(sid)
+    session = entry.session
+    if not isinstance(session, RemoteSession):
+        raise ApiError(409, "only a sim session has a robot to teach")
+    args = body.model_dump(mode="json")
+    out = await manager.run(entry, lambda: session.teach(command, args))
+    if out is None:
+        raise ApiError(503, "the robot is still busy with that: try again",
+                       headers={"Retry-After": "1"})
+    return TeachOut(**out)
+
+
+def _route(command: str, model: type[BaseModel]) -> None:
+    if any(field.is_required() for field in model.model_fields.values()):
+        async def teach(sid: SessionId, manager: SessionsDep,
+                        body: Annotated[model, Body()]) -> TeachOut:  # type: ignore[valid-type]
+            return await _teach(manager, sid, command, body)
+    else:  # every field has a default: the body may be left out
+        async def teach(sid: SessionId, manager: SessionsDep,  # type: ignore[misc]
+                        body: Annotated[model | None, Body()] = None  # type: ignore[valid-type]
+                        ) -> TeachOut:
+            return await _teach(manager, sid, command, body or model())
 
     router.add_api_route(
         f"/{{sid}}/teach/{command}", teach, methods=["POST"], response_model=TeachOut,

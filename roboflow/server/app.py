@@ -57,7 +57,10 @@ def create_app(settings: Settings) -> FastAPI:
     app = FastAPI(
         title="RoboFlow", version="0.1.0", lifespan=lifespan,
         description="Programs, the procedure library, validation, and step-by-step "
-                    "debugging sessions in the dry world or on the simulated PR2.",
+                    "debugging sessions in the dry world or on the simulated PR2. Every "
+                    "error is a problem document (application/problem+json); a method "
+                    "a path does not take answers 405 with an Allow header "
+                    "(components/responses/MethodNotAllowed).",
     )
     app.state.settings = settings
     app.state.store = ProgramStore(settings.programs)
@@ -113,6 +116,12 @@ def _openapi(app: FastAPI) -> dict[str, Any]:
         ref_template="#/components/schemas/{model}")
     for name in ("HTTPValidationError", "ValidationError"):
         schemas.pop(name, None)
+    doc["components"]["responses"] = {"MethodNotAllowed": {
+        "description": "A method this path does not take (any path of the API)",
+        "headers": {"Allow": {"description": "The methods the path takes",
+                              "schema": {"type": "string", "example": "GET, PUT"}}},
+        "content": {"application/problem+json": {
+            "schema": {"$ref": "#/components/schemas/ProblemDocument"}}}}}
     problem = {"application/problem+json": {
         "schema": {"$ref": "#/components/schemas/ProblemDocument"}}}
     for path in doc.get("paths", {}).values():
@@ -157,3 +166,7 @@ def _add_links(doc: dict[str, Any]) -> None:
     for status in ("200", "201"):
         link(("/api/programs/{name}", "put"), status, "name", "$request.path.name",
              ("/api/programs/", "/api/history/"))
+    entry = operations[("/api/library/{kind}/{name}", "put")]["responses"]["200"]
+    entry["links"] = {"get_entry": {
+        "operationId": operations[("/api/library/{kind}/{name}", "get")]["operationId"],
+        "parameters": {"kind": "$request.path.kind", "name": "$request.path.name"}}}
