@@ -139,11 +139,46 @@ def _run(c: httpx.Client, sid: str) -> float:
     return time.perf_counter() - t0
 
 
+POLLER = """
+import sys, time, json, select, httpx
+url, out = sys.argv[1], []
+with httpx.Client(base_url=url, timeout=30) as c:
+    c.get("/api/health").raise_for_status()
+    print("ready", flush=True)
+    while not select.select([sys.stdin], [], [], 0)[0]:
+        t0 = time.perf_counter()
+        c.get("/api/health").raise_for_status()
+        out.append((time.perf_counter() - t0) * 1e3)
+        time.sleep(0.01)
+print(json.dumps(out))
+"""
+
+
+class HealthPoller:
+    """/api/health polled every 10 ms from a process of its own, so that the
+    watchers' work in this process does not count as the server's latency."""
+
+    def __init__(self, url: str) -> None:
+        import subprocess
+        import sys
+
+        self.proc = subprocess.Popen([sys.executable, "-c", POLLER, url],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        assert self.proc.stdout is not None
+        assert self.proc.stdout.readline().strip() == "ready"
+
+    def stop(self) -> list[float]:
+        out, _ = self.proc.communicate("stop\n", timeout=60)
+        return list(json.loads(out))
+
+
 def fan_out(root: Path, watchers: int, steps: int) -> list[Row]:
     with LocalServer(root) as url, httpx.Client(base_url=url, timeout=120) as c:
         c.put("/api/programs/loop", json=dump_document(Document(parse(LOOP), name="loop")))
         body = {"program": "loop", "world": {"kind": "dry"}, "max_steps": steps}
+        poller = HealthPoller(url)
         alone = _run(c, c.post("/api/sessions", json=body).json()["id"])
+        health_alone = poller.stop()
         sid = c.post("/api/sessions", json=body).json()["id"]
 
         async def main() -> tuple[float, list[float], list[tuple[int, int]]]:
@@ -152,25 +187,22 @@ def fan_out(root: Path, watchers: int, steps: int) -> list[Row]:
                      for _ in range(watchers)]
             while ready[0] < watchers:
                 await asyncio.sleep(0.05)
-            health: list[float] = []
-            run = asyncio.create_task(asyncio.to_thread(_run, c, sid))
-            async with httpx.AsyncClient(base_url=url) as h:
-                while not run.done():
-                    t0 = time.perf_counter()
-                    (await h.get("/api/health")).raise_for_status()
-                    health.append((time.perf_counter() - t0) * 1e3)
-                    await asyncio.sleep(0.02)
-            return await run, health, [await t for t in tasks]
+            poller = HealthPoller(url)
+            watched = await asyncio.to_thread(_run, c, sid)
+            health = poller.stop()
+            return watched, health, [await t for t in tasks]
 
         watched, health, seen = asyncio.run(main())
     complete = all(g + d == steps for g, d in seen)
     delivered = sum(g for g, _ in seen) / max(1, len(seen))
     return [
         (f"run of {steps} steps, unwatched", f"{alone:.2f} s", "baseline", None),
+        ("/api/health during it, p99", f"{p99(health_alone):.1f} ms", "baseline", None),
         (f"same run, {watchers} watchers", f"{watched:.2f} s", "<= 2x",
          watched <= 2 * alone),
         ("ratio watched / unwatched", f"{watched / alone:.2f}x", "", None),
-        ("/api/health during it, p99", f"{p99(health):.1f} ms", "< 50 ms", p99(health) < 50),
+        (f"/api/health during it, p99 ({len(health)} polls)", f"{p99(health):.1f} ms",
+         "< 50 ms", p99(health) < 50),
         ("records per watcher (rest counted)", f"{delivered:.0f} of {steps}", "all counted",
          complete),
     ]

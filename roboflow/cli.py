@@ -302,6 +302,7 @@ def cmd_fmt(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    import gc
     import os
 
     import uvicorn
@@ -337,7 +338,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except SceneError as exc:
         raise UsageError(f"--scene {exc}") from None
     print(f"roboflow: serving {programs} on http://{args.host}:{args.port}/", file=sys.stderr)
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="warning")
+    app = create_app(settings)
+    # What the server built at start lives as long as it does: freeze it out of the
+    # garbage collector's sweeps, which would otherwise walk it all, holding the
+    # event loop, every time a long run has made enough garbage (bench/hardening.py).
+    gc.collect()
+    gc.freeze()
+    # No per-message deflate on WebSockets: compressing every batch for every
+    # watcher would take the event loop from everyone else.
+    uvicorn.run(app, host=args.host, port=args.port, log_level="warning",
+                ws_per_message_deflate=False)
     return EXIT_SUCCESS
 
 

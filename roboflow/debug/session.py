@@ -40,6 +40,14 @@ Listener = Callable[[str, dict[str, Any]], None]
 
 WorldFactory = Callable[[], World]
 
+YIELD_EVERY = 64
+"""Steps between moments when a long run lets the other threads of its process run.
+A dry run is pure Python and never waits, so without them it would hold the
+interpreter for whole switch intervals while the server's event loop, which
+gives the interpreter up at every socket call, waits for it again each time:
+a request would take many intervals. Yielding costs a system call per 64
+steps."""
+
 
 class SessionError(ValueError):
     """A request the session cannot do in its state: says why and what to do."""
@@ -188,12 +196,16 @@ class Session:
         self._emit("state", {"running": True})
         try:
             first = True
+            n = 0
             while True:
                 if not first and self._at_breakpoint():
                     break
                 first = False
                 if self.machine.step() is not None or stop() or self._pause.is_set():
                     break
+                n += 1
+                if n % YIELD_EVERY == 0:
+                    time.sleep(0)  # let the process's other threads in (see YIELD_EVERY)
         finally:
             self.running = False
         state = self.state()

@@ -7,6 +7,7 @@ import asyncio
 import contextlib
 import functools
 import json
+import random
 from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
@@ -37,7 +38,9 @@ from .store import ProgramStore, StoreError
 
 router = APIRouter(prefix="/api/sessions", tags=["sessions"])
 
-BATCH_EVERY = 0.05  # s: a watcher gets at most one message batch this often
+BATCH_EVERY = 0.05  # s: a watcher gets about one message batch this often, and
+# with many watchers less often (5 ms times their number), so that the whole
+# stream costs the event loop the same however many watch
 Ident = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=200)]
 SessionId = Annotated[str, Path(max_length=100, description="A session's id")]
 
@@ -432,7 +435,10 @@ async def events(websocket: WebSocket, sid: str) -> None:
             if any(e.event["type"] == "closed" for e in batch):
                 await websocket.close()
                 return
-            await asyncio.sleep(BATCH_EVERY)
+            # spread over the interval, so that many watchers woken by one event do
+            # not all send at the same moment again and again
+            await asyncio.sleep(max(BATCH_EVERY, 0.005 * entry.watchers)
+                                * random.uniform(0.5, 1.5))
     except (WebSocketDisconnect, RuntimeError):
         pass
     finally:
