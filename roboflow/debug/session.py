@@ -187,21 +187,31 @@ class Session:
 
     # -- control ------------------------------------------------------------------------
 
-    def _advance(self, stop: Callable[[], bool]) -> dict[str, Any]:
-        """Step until ``stop()`` after a step, a breakpoint ahead, a halt or a pause."""
+    def _advance(self, stop: Callable[[], bool] | None) -> dict[str, Any]:
+        """Step until ``stop()`` after a step, a breakpoint ahead, a halt or a pause
+        (``stop`` None: only those last three)."""
         if self.machine.halted:
             raise SessionError("the run has ended: restart it or rewind to an earlier step")
         self._pause.clear()
         self.running = True
         self._emit("state", {"running": True})
+        machine = self.machine
         try:
             first = True
             n = 0
             while True:
+                if stop is None and not first and not self.breakpoints:
+                    # nothing to check between steps: YIELD_EVERY of them at once (a
+                    # breakpoint set meanwhile counts from the next batch)
+                    if machine.advance(YIELD_EVERY) is not None or self._pause.is_set():
+                        break
+                    time.sleep(0)
+                    continue
                 if not first and self._at_breakpoint():
                     break
                 first = False
-                if self.machine.step() is not None or stop() or self._pause.is_set():
+                if machine.step() is not None or (stop is not None and stop()) \
+                        or self._pause.is_set():
                     break
                 n += 1
                 if n % YIELD_EVERY == 0:
@@ -233,7 +243,7 @@ class Session:
 
     def continue_(self) -> dict[str, Any]:
         """Run until a breakpoint, the end, a limit or :meth:`pause`."""
-        return self._advance(lambda: False)
+        return self._advance(None)
 
     def pause(self) -> None:
         """Interrupt a running :meth:`continue_` (or step over/out) between steps."""

@@ -34,8 +34,14 @@ def _headers(scope: Scope) -> dict[bytes, bytes]:
     return dict(scope.get("headers") or [])
 
 
-async def _refuse_websocket(send: Send, code: int, reason: str) -> None:
-    await send({"type": "websocket.close", "code": code, "reason": reason})
+async def refuse(scope: Scope, receive: Receive, send: Send, status: int, why: str,
+                 headers: dict[str, str] | None = None) -> None:
+    """Answer with a problem document, or close a WebSocket handshake with code
+    4000 + status (WebSockets have no HTTP status to give)."""
+    if scope["type"] == "websocket":
+        await send({"type": "websocket.close", "code": 4000 + status, "reason": why[:120]})
+    else:
+        await problem_response(status, why, headers=headers)(scope, receive, send)
 
 
 def host_of(value: str) -> str:
@@ -65,23 +71,17 @@ class HostCheck:
         headers = _headers(scope)
         host = headers.get(b"host", b"").decode("latin-1")
         if self.hosts is not None and host and host_of(host) not in self.hosts:
-            why = (f"this server does not answer to the host '{host[:80]}': use one of "
-                   f"{', '.join(sorted(self.hosts))} (or start it with --allow-host)")
-            if scope["type"] == "websocket":
-                await _refuse_websocket(send, 4421, why[:120])
-            else:
-                await problem_response(421, why)(scope, receive, send)
+            await refuse(scope, receive, send, 421,
+                         f"this server does not answer to the host '{host[:80]}': use one "
+                         f"of {', '.join(sorted(self.hosts))} (or start it with --allow-host)")
             return
         origin = headers.get(b"origin", b"").decode("latin-1").rstrip("/").lower()
         changes = scope["type"] == "websocket" or scope["method"] not in SAFE_METHODS
         if origin and changes and not self._own(origin, host):
-            why = (f"requests from the web page at {origin[:80]} may not change anything "
-                   f"here: open the editor from this server, or allow that origin with "
-                   f"--cors")
-            if scope["type"] == "websocket":
-                await _refuse_websocket(send, 4403, why[:120])
-            else:
-                await problem_response(403, why)(scope, receive, send)
+            await refuse(scope, receive, send, 403,
+                         f"requests from the web page at {origin[:80]} may not change "
+                         f"anything here: open the editor from this server, or allow that "
+                         f"origin with --cors")
             return
         await self.app(scope, receive, send)
 
@@ -111,13 +111,10 @@ class TokenAuth:
         if scope["type"] not in ("http", "websocket") or self._authorized(scope):
             await self.app(scope, receive, send)
             return
-        if scope["type"] == "websocket":
-            await _refuse_websocket(send, 4401, "a valid token is required")
-            return
-        response = problem_response(
-            401, "this server needs its token: send 'Authorization: Bearer TOKEN' "
-                 "(the value of ROBOFLOW_TOKEN)", headers={"WWW-Authenticate": "Bearer"})
-        await response(scope, receive, send)
+        await refuse(scope, receive, send, 401,
+                     "this server needs its token: send 'Authorization: Bearer TOKEN' (on a "
+                     "WebSocket, ?token=TOKEN), the value of ROBOFLOW_TOKEN",
+                     headers={"WWW-Authenticate": "Bearer"})
 
 
 def _no_constant(name: str) -> Any:
