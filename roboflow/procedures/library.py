@@ -77,7 +77,10 @@ class HeadPose(_Entry):
     tilt: float
 
 
-KINDS: dict[str, type[_Entry]] = {
+Entry = Action | Location | HeadPose
+"""Any library entry."""
+
+KINDS: dict[str, type[Entry]] = {
     "actions": Action, "locations": Location, "head_poses": HeadPose,
 }
 

@@ -48,5 +48,5 @@ def put_entry(kind: Kind, name: EntryName, body: dict[str, Any], lib: LibraryDep
     except ValidationError as exc:
         raise ApiError(422, f"not a valid {kind[:-1].replace('_', ' ')}: "
                             f"{first_error(exc)}") from None
-    lib.save(settings.library_dir, entry)  # type: ignore[arg-type]
+    lib.save(settings.library_dir, entry)
     return dict(entry.model_dump(mode="json"))
