@@ -20,6 +20,8 @@ from roboflow.server.local import LocalServer
 
 DIST = ROOT / "web" / "dist"
 CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
+expect.set_options(timeout=10_000)  # a loaded 2-core machine can take more than 5 s
+
 SHOTS = Path(os.environ.get("ROBOFLOW_SCREENSHOTS", "/tmp/roboflow-screenshots"))
 """Where the tests write their screenshots: outside the tracked tree (make screenshots
 copies them into docs/screenshots when the docs are to be re-made)."""

@@ -7,9 +7,11 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from types import TracebackType
+from typing import IO
 
 import httpx
 
@@ -33,6 +35,7 @@ class LocalServer:
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self._proc: subprocess.Popen[bytes] | None = None
+        self.log: IO[bytes] | None = None
 
     @property
     def pid(self) -> int | None:
@@ -43,15 +46,19 @@ class LocalServer:
         env = {k: v for k, v in os.environ.items() if k != "ROBOFLOW_TOKEN"}
         if self.token:
             env["ROBOFLOW_TOKEN"] = self.token
+        # the server's log goes to a file, never to a pipe nobody reads (a full pipe
+        # would stop the server at its next log line)
+        self.log = tempfile.NamedTemporaryFile(  # noqa: SIM115 - closed in __exit__
+            prefix="roboflow-serve-", suffix=".log", delete=False)
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "roboflow.cli", "serve", "--port", str(self.port),
              "--programs", str(self.programs), *self.args],
-            env=env, stderr=subprocess.PIPE)
+            env=env, stderr=self.log)
         headers = {"Authorization": f"Bearer {self.token}"} if self.token else {}
         deadline = time.monotonic() + self.timeout
         while time.monotonic() < deadline:
             if self._proc.poll() is not None:
-                err = self._proc.stderr.read().decode() if self._proc.stderr else ""
+                err = Path(self.log.name).read_text(errors="replace")
                 raise RuntimeError(f"roboflow serve ended at once: {err.strip()}")
             try:
                 if httpx.get(f"{self.url}/api/health", headers=headers,
@@ -70,6 +77,9 @@ class LocalServer:
                 self._proc.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 self._proc.kill()
-            if self._proc.stderr:
-                self._proc.stderr.close()
             self._proc = None
+        if self.log is not None:
+            self.log.close()
+            if not os.environ.get("ROBOFLOW_KEEP_SERVER_LOG"):
+                Path(self.log.name).unlink(missing_ok=True)
+            self.log = None

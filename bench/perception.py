@@ -1,0 +1,195 @@
+"""Point-cloud perception (roboflow/worlds/sim/cloud.py) scored against the
+simulator's truth, and timed against the render alone in the same run.
+
+For each scene and seed the head looks at the first table (or the first
+object), one RGB-D view goes through the sensor model and the cloud pipeline,
+and every cluster is paired with the body most of its pixels show (the
+segmentation mask is used here, to score, and nowhere in perception). Figures:
+
+- precision: clusters that are an object or a container (the rest are pieces
+  of furniture or walls) over all clusters;
+- recall: objects and containers with at least MIN_VISIBLE pixels in view that
+  a cluster shows (an object standing on another is the pile's);
+- median position and size errors of single objects, and the yaw error of
+  objects whose footprint is not square;
+- the time of a perception pass: render, noise, cloud, segmentation and
+  descriptors, against the render alone.
+
+Run with `.venv/bin/python bench/perception.py [--seeds 20] [--scenes a,b]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pybullet as p
+from report import Row, print_table  # bench/report.py
+
+from roboflow.worlds.sim import cloud
+from roboflow.worlds.sim.perception import FOV, render
+from roboflow.worlds.sim.scene import list_scenes
+from roboflow.worlds.sim.sensor import SensorModel
+from roboflow.worlds.sim.world import SimWorld
+
+MIN_VISIBLE = 100  # pixels of an object in view for it to count
+
+
+@dataclass
+class Score:
+    clusters: int = 0
+    true_clusters: int = 0
+    duplicates: int = 0  # clusters of an object another cluster already shows
+    objects: int = 0
+    found: int = 0
+    position: list[float] = field(default_factory=list)
+    size: list[float] = field(default_factory=list)
+    yaw: list[float] = field(default_factory=list)
+    render_ms: list[float] = field(default_factory=list)
+    pass_ms: list[float] = field(default_factory=list)
+    missed: list[str] = field(default_factory=list)
+
+    def add(self, other: Score) -> None:
+        for name, value in vars(other).items():
+            setattr(self, name, getattr(self, name) + value)
+
+
+def _yaw(sim: Any, body: int) -> float:
+    _, quat = p.getBasePositionAndOrientation(body, physicsClientId=sim.client)
+    return float(p.getEulerFromQuaternion(quat)[2])
+
+
+def look(world: SimWorld) -> bool:
+    scene = world.scene
+    if scene.tables:
+        t = scene.tables[0]
+        target = [t.center[0], t.center[1], t.height]
+    elif world.sim.bodies:
+        objects = [b for b in world.sim.bodies.values() if b.role in ("object", "container")]
+        if not objects:
+            return False
+        target = list(world.sim.position(objects[0]))
+    else:
+        return False
+    world.look_at({"target": target})
+    return True
+
+
+def score(scene: str, seed: int, model: SensorModel) -> Score:
+    out = Score()
+    with SimWorld(scene, seed) as world:
+        if not look(world):
+            return out
+        sim = world.sim
+        rng = np.random.default_rng(seed)
+        t0 = time.perf_counter()
+        frame = render(sim)
+        t1 = time.perf_counter()
+        camera = sim.base_transform().inverse() * sim.camera_pose() * model.pointing(rng)
+        seen = cloud.perceive(frame.rgb, model.depth(frame.depth, rng), camera, FOV,
+                              model.depth_sigma)
+        t2 = time.perf_counter()
+        out.render_ms.append((t1 - t0) * 1e3)
+        out.pass_ms.append((t2 - t0) * 1e3)
+        base = sim.base_transform()
+        bodies = {b.id: b for b in sim.bodies.values()}
+        counts = np.bincount(frame.mask.ravel() + 1, minlength=max(bodies) + 2)
+        things = [b for b in bodies.values() if b.role in ("object", "container")]
+        lower: dict[int, int] = {}  # an object standing on another -> the one below
+        for a in things:
+            for b in things:
+                pa, pb = sim.position(a), sim.position(b)
+                if a is not b and a.role == b.role == "object" \
+                        and abs(pa[0] - pb[0]) < b.size[0] / 2 \
+                        and abs(pa[1] - pb[1]) < b.size[1] / 2 and pa[2] > pb[2] + 0.01:
+                    lower[a.id] = b.id
+        shown: dict[int, cloud.Cluster] = {}
+        for c in seen.clusters:
+            out.clusters += 1
+            ids = frame.mask[c.mask]
+            ids = ids[ids >= 0]
+            if not len(ids):
+                continue
+            body = int(np.bincount(ids).argmax())
+            while body in lower:
+                body = lower[body]
+            if body in bodies and bodies[body].role in ("object", "container"):
+                out.true_clusters += 1
+                out.duplicates += body in shown
+                shown.setdefault(body, c)
+        for b in things:
+            if b.id in lower or counts[b.id + 1] < MIN_VISIBLE:
+                continue
+            out.objects += 1
+            c = shown.get(b.id)
+            if c is None:
+                out.missed.append(f"{scene}/{seed}/{b.name}")
+                continue
+            out.found += 1
+            if any(v == b.id for v in lower.values()):
+                continue  # a pile: its box is the pile's, not this object's
+            centre = base.act(np.array(c.centre))
+            truth = sim.position(b)
+            out.position.append(float(np.linalg.norm(centre - truth)))
+            dims = sorted(b.size[:2], reverse=True)
+            out.size.append(float(np.mean(np.abs(np.subtract(
+                [c.size[0], c.size[1], c.size[2]], [dims[0], dims[1], b.size[2]])))))
+            if b.shape == "box" and abs(b.size[0] - b.size[1]) > 0.2 * max(b.size[:2]):
+                long = 0 if b.size[0] >= b.size[1] else 1
+                truth_yaw = _yaw(sim, b.id) + (0.0 if long == 0 else math.pi / 2)
+                seen_yaw = c.yaw + math.atan2(base.rotation[1, 0], base.rotation[0, 0])
+                d = (seen_yaw - truth_yaw + math.pi / 2) % math.pi - math.pi / 2
+                out.yaw.append(abs(math.degrees(d)))
+    return out
+
+
+def median(values: list[float]) -> float:
+    return statistics.median(values) if values else float("nan")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--scenes", default=",".join(list_scenes()))
+    parser.add_argument("--noise", default="default", help="default, none, or a factor")
+    args = parser.parse_args()
+    model = SensorModel.parse(args.noise)
+    total = Score()
+    rows: list[Row] = []
+    for scene in args.scenes.split(","):
+        s = Score()
+        for seed in range(args.seeds):
+            s.add(score(scene, seed, model))
+        total.add(s)
+        if s.objects or s.clusters:
+            rows.append((f"{scene}: found/objects, true/clusters, twice",
+                         f"{s.found}/{s.objects}, {s.true_clusters}/{s.clusters}, "
+                         f"{s.duplicates}", "", None))
+    precision = total.true_clusters / max(1, total.clusters)
+    recall = total.found / max(1, total.objects)
+    pos, size = median(total.position) * 100, median(total.size) * 100
+    rows += [
+        ("precision (all scenes)", f"{precision:.3f}", ">= 0.98", precision >= 0.98),
+        ("recall (all scenes)", f"{recall:.3f}", ">= 0.98", recall >= 0.98),
+        ("objects seen as two clusters", f"{total.duplicates}", "0", total.duplicates == 0),
+        ("median position error", f"{pos:.2f} cm", "<= 1 cm", pos <= 1.0),
+        ("median size error", f"{size:.2f} cm", "<= 1.5 cm", size <= 1.5),
+        (f"yaw error, median / max ({len(total.yaw)} oblong)",
+         f"{median(total.yaw):.1f} / {max(total.yaw, default=float('nan')):.1f} deg",
+         "<= 10 deg", (max(total.yaw) <= 10) if total.yaw else None),
+        ("render alone, median", f"{median(total.render_ms):.1f} ms", "baseline", None),
+        ("perception pass, median", f"{median(total.pass_ms):.1f} ms", "< 30 ms",
+         median(total.pass_ms) < 30),
+    ]
+    print_table(rows)
+    if total.missed:
+        print("missed:", ", ".join(total.missed[:20]))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,417 @@
+"""Tabletop perception from the head camera's RGB-D image alone, as pr2_pbd's
+segmenter does it on the PR2's Kinect: the point cloud, its supporting
+surfaces, and the clusters of points that stand on them.
+
+1. **Cloud.** Every pixel with a depth return is back-projected into the
+   robot's base frame (z up), through the camera pose the robot believes
+   (its head's joint angles; the sensor model adds the error in that belief).
+2. **Surfaces.** Supporting surfaces are horizontal planes: table tops,
+   shelves, a drawer's or a box's bottom, the floor. Hypotheses come from
+   voting on point heights (the base frame is gravity-aligned, so a supporting
+   plane is a peak of heights); each is refined by a least-squares plane fit
+   on its inliers and kept if it is level and large enough. Points of one
+   height that are not connected in the image are different surfaces.
+3. **Clusters.** The points above a surface (and below the next one up) are
+   split where they are not connected in the image or where depth jumps, as an
+   organized point cloud's connected components are; the robot's own body is
+   filtered out first, from its kinematic model and joint angles.
+4. **Descriptors.** Each cluster gets an oriented bounding box on its
+   supporting plane (the minimum-area rectangle around its points seen from
+   above: centre, dimensions, yaw), its mean colour, its pixel count, whether
+   it is open-topped (a container: its inside lies well below its rim), its
+   footprint's fill (a round footprint fills pi/4 of its box: a cylinder), and
+   the surface it stands on.
+
+Objects standing on one another touch, so they come out as one cluster (a
+pile); what stands in an open box stands on the box's bottom, a surface of its
+own. Nothing here reads the simulator's bodies or its segmentation mask.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+from scipy import ndimage
+from scipy.spatial import ConvexHull, QhullError
+
+HEIGHT_BIN = 0.01  # m: the resolution of the height vote
+MIN_SURFACE_PIXELS = 150
+MIN_SURFACE_SPAN = 0.08  # m: a supporting surface is at least this wide both ways
+MIN_SOLIDITY = 0.45  # of its hull a surface's points cover (see _solidity)
+CELL = 0.02  # m
+NORMALS_WITHIN = 2.5  # m from the camera
+WALL_BAND = 0.03  # m: what lies this far inside a box's bottom stands in the box
+WALL_REACH = 0.12  # m: a box's wall may hide this much of its bottom from view
+MAX_TILT = math.radians(6.0)
+SURFACE_TOLERANCE = 0.008  # m, plus the sensor's noise at that distance
+MIN_CLUSTER_PIXELS = 25
+MAX_OBJECT_HEIGHT = 0.55  # m above its surface: taller things are furniture or walls
+MAX_OBJECT_SPAN = 0.6  # m
+MAX_SLENDERNESS = 6.0  # height over width: taller and thinner is a leg or a post
+CLEARANCE = 0.006  # m: points this close above a surface belong to it
+NEIGHBOUR_JUMP = 0.025  # m: neighbouring pixels further apart than this are not connected
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A horizontal supporting plane: z = a x + b y + c over its footprint."""
+
+    plane: tuple[float, float, float]
+    height: float  # at its footprint's centre
+    hull: np.ndarray = field(repr=False)  # Kx2 footprint polygon (base frame xy)
+    pixels: int = 0
+
+    def z_at(self, xy: np.ndarray) -> np.ndarray:
+        a, b, c = self.plane
+        return np.asarray(a * xy[..., 0] + b * xy[..., 1] + c)
+
+    def contains(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether points (Nx2) lie over the footprint (grown by ``margin``)."""
+        inside = np.ones(len(xy), dtype=bool)
+        hull = self.hull
+        for i in range(len(hull)):
+            p0, p1 = hull[i], hull[(i + 1) % len(hull)]
+            edge = p1 - p0
+            normal = np.array([edge[1], -edge[0]]) / (np.hypot(*edge) or 1.0)
+            inside &= (xy - p0) @ normal <= margin  # counter-clockwise hull: inside <= 0
+        return inside
+
+
+@dataclass(frozen=True)
+class Cluster:
+    """One thing on a surface, as the camera's points describe it (base frame)."""
+
+    centre: tuple[float, float, float]  # of its oriented box
+    size: tuple[float, float, float]  # along its yaw axis, across it, and up
+    yaw: float  # of its longer side, in (-pi/2, pi/2]
+    color: tuple[float, float, float]
+    pixels: int
+    open_top: bool
+    fill: float  # footprint area / box footprint: about pi/4 round, 1 square
+    surface: int  # index of the surface it stands on
+    bbox: tuple[int, int, int, int]  # u0, v0, u1, v1 in the image
+    mask: np.ndarray = field(repr=False, compare=False)  # HxW bool: its pixels
+
+    @property
+    def top(self) -> float:
+        return self.centre[2] + self.size[2] / 2
+
+
+@dataclass(frozen=True)
+class Perceived:
+    """What one view shows: the supporting surfaces and the clusters on them."""
+
+    surfaces: list[Surface]
+    clusters: list[Cluster]
+
+
+def back_project(depth: np.ndarray, camera: pin.SE3, fov: float) -> np.ndarray:
+    """HxWx3 points in the frame ``camera`` is given in (NaN where no return)."""
+    h, w = depth.shape
+    f = (h / 2) / math.tan(math.radians(fov) / 2)
+    us = (np.arange(w) + 0.5 - w / 2) / f
+    vs = (np.arange(h) + 0.5 - h / 2) / f
+    local = np.stack([us[None, :] * depth, vs[:, None] * depth, depth], axis=-1)
+    return np.asarray(local @ camera.rotation.T + camera.translation)
+
+
+def _tolerance(distance: np.ndarray, sigma: float) -> np.ndarray:
+    return np.asarray(SURFACE_TOLERANCE + 3.0 * sigma * distance * distance)
+
+
+def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
+                  sigma: float) -> tuple[list[Surface], np.ndarray]:
+    """The supporting surfaces, and an HxW map of which surface each pixel lies on
+    (-1: none)."""
+    h, w = valid.shape
+    owner = np.full((h, w), -1, dtype=np.int32)
+    z = points[..., 2]
+    # normals are only trusted near: far away the noise between neighbours is
+    # larger than their distance (the height vote still finds a far floor)
+    free = valid & (_facing_up(points) | (distance > NORMALS_WITHIN))
+    surfaces: list[Surface] = []
+    for _ in range(8):
+        heights = z[free]
+        if heights.size < MIN_SURFACE_PIXELS:
+            break
+        lo = math.floor(float(heights.min()) / HEIGHT_BIN)
+        votes = np.bincount(np.floor(heights / HEIGHT_BIN).astype(np.int64) - lo)
+        votes = votes[:-1] + votes[1:] if len(votes) > 1 else votes  # 2-bin windows
+        peak = int(np.argmax(votes))
+        if votes[peak] < MIN_SURFACE_PIXELS:
+            break
+        level = (peak + lo + 1) * HEIGHT_BIN
+        near = free & (np.abs(z - level) < _tolerance(distance, sigma) + HEIGHT_BIN)
+        free &= ~near  # tried: each peak is voted on once
+        labels, n = ndimage.label(near, structure=np.ones((3, 3)))
+        for region in range(1, n + 1):
+            inliers = labels == region
+            if inliers.sum() < MIN_SURFACE_PIXELS:
+                continue
+            surface = _fit(points, inliers, distance, sigma, z)
+            if surface is None:
+                continue
+            plane, members = surface
+            xy = points[members][:, :2]
+            hull = _hull(xy)
+            if hull is None or min(np.ptp(hull, axis=0)) < MIN_SURFACE_SPAN \
+                    or _solidity(xy, hull) < MIN_SOLIDITY:
+                continue  # too small, or a rim: the top of a box's walls is no surface
+            centre = hull.mean(axis=0)
+            a, b, c = plane
+            surfaces.append(Surface(plane, float(a * centre[0] + b * centre[1] + c), hull,
+                                    int(members.sum())))
+            owner[members & (owner < 0)] = len(surfaces) - 1
+            free &= ~members
+    return surfaces, owner
+
+
+def _facing_up(points: np.ndarray) -> np.ndarray:
+    """Pixels whose surface faces up (normal within ~25 degrees of z), from the
+    organized cloud's neighbours two pixels apart: the side of a box is no
+    supporting surface, whatever heights its points share."""
+    du = np.zeros_like(points)
+    dv = np.zeros_like(points)
+    du[:, 2:-2] = points[:, 4:] - points[:, :-4]
+    dv[2:-2] = points[4:] - points[:-4]
+    normal = np.cross(du, dv)
+    length = np.linalg.norm(normal, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        up = np.abs(normal[..., 2]) / length
+    return np.asarray(up > 0.9)
+
+
+def _solidity(xy: np.ndarray, hull: np.ndarray) -> float:
+    """How much of its hull a set of points covers (in 2 cm cells): about 1 for a
+    table top, little for the ring of a box's rim."""
+    cells = np.floor(xy / CELL).astype(np.int64)
+    keys = np.unique(cells[:, 0] * 1_000_003 + cells[:, 1])
+    area = float(ConvexHull(hull).volume)
+    return len(keys) * CELL * CELL / area if area > 0 else 0.0
+
+
+def _fit(points: np.ndarray, inliers: np.ndarray, distance: np.ndarray, sigma: float,
+         z: np.ndarray) -> tuple[tuple[float, float, float], np.ndarray] | None:
+    """Least squares z = a x + b y + c on the inliers (twice, dropping outliers);
+    None if the plane is not level."""
+    members = inliers
+    plane = (0.0, 0.0, 0.0)
+    for _ in range(2):
+        p = points[members]
+        design = np.column_stack([p[:, 0], p[:, 1], np.ones(len(p))])
+        (a, b, c), *_ = np.linalg.lstsq(design, p[:, 2], rcond=None)
+        plane = (float(a), float(b), float(c))
+        residual = np.abs(z - (a * points[..., 0] + b * points[..., 1] + c))
+        members = inliers & (residual < _tolerance(distance, sigma))
+        if members.sum() < MIN_SURFACE_PIXELS:
+            return None
+    if math.atan(math.hypot(plane[0], plane[1])) > MAX_TILT:
+        return None
+    return plane, members
+
+
+def _hull(xy: np.ndarray) -> np.ndarray | None:
+    """The convex hull of points in the plane, counter-clockwise (None if flat)."""
+    if len(xy) < 3:
+        return None
+    try:
+        hull = ConvexHull(xy)
+    except QhullError:
+        return None
+    return np.asarray(xy[hull.vertices])
+
+
+def _self_mask(points: np.ndarray, boxes: Sequence[tuple[np.ndarray, np.ndarray]]
+               ) -> np.ndarray:
+    """Pixels whose points lie in one of the robot's own boxes (lo, hi corners)."""
+    mine = np.zeros(points.shape[:2], dtype=bool)
+    for lo, hi in boxes:
+        mine |= np.all((points >= lo) & (points <= hi), axis=-1)
+    return mine
+
+
+def _connected(points: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, int]:
+    """Connected components of the candidate pixels, cut where neighbouring points
+    are far apart in 3D (a depth edge between two things)."""
+    cut = candidates.copy()
+    for axis in (0, 1):
+        gap = np.linalg.norm(np.diff(points, axis=axis), axis=-1)
+        far = ~(gap < NEIGHBOUR_JUMP)  # NaN gaps are far too
+        if axis == 0:
+            cut[1:] &= ~far
+            cut[:-1] &= ~far
+        else:
+            cut[:, 1:] &= ~far
+            cut[:, :-1] &= ~far
+    labels, n = ndimage.label(cut, structure=np.ones((3, 3)))
+    # edge pixels cut above go back to the component next to them
+    if n:
+        grown = ndimage.grey_dilation(labels, size=(3, 3))
+        back = candidates & (labels == 0) & (grown > 0)
+        labels[back] = grown[back]
+    return labels, n
+
+
+def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
+                  surfaces: Sequence[Surface], owner: np.ndarray,
+                  robot_boxes: Sequence[tuple[np.ndarray, np.ndarray]] = ()) -> list[Cluster]:
+    """The clusters standing on the surfaces (see the module docstring)."""
+    h, w = valid.shape
+    xy = points[..., :2]
+    support = np.full((h, w), -1, dtype=np.int32)
+    candidates = valid & (owner < 0)
+    if robot_boxes:
+        candidates &= ~_self_mask(points, robot_boxes)
+    flat_xy = xy[candidates]
+    flat_z = points[..., 2][candidates]
+    best = np.full(len(flat_z), -1, dtype=np.int32)
+    best_gap = np.full(len(flat_z), np.inf)
+    for i, s in enumerate(surfaces):
+        gap = flat_z - s.z_at(flat_xy)
+        ok = (gap > CLEARANCE) & (gap < MAX_OBJECT_HEIGHT) & s.contains(flat_xy, 0.02) \
+            & (gap < best_gap)
+        best[ok] = i
+        best_gap[ok] = gap[ok]
+    support[candidates] = best
+    parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
+    for i in range(len(surfaces)):
+        labels, n = _connected(points, support == i)
+        for label in range(1, n + 1):
+            pixels = labels == label
+            if pixels.sum() >= MIN_CLUSTER_PIXELS:
+                parts.append((i, pixels))
+    out: list[Cluster] = []
+    walls = _containers(points, surfaces, owner, parts)
+    used = {id(px) for _, members, _ in walls for px in members}
+    for outer, members, bottom in walls:
+        pixels = np.logical_or.reduce([*members, owner == bottom])
+        cluster = _describe(points, rgb, pixels, surfaces[outer], outer, open_top=True)
+        if cluster is not None:
+            out.append(cluster)
+    for i, pixels in parts:
+        if id(pixels) in used:
+            continue
+        cluster = _describe(points, rgb, pixels, surfaces[i], i)
+        if cluster is not None and not _holds_up(cluster, surfaces):
+            out.append(cluster)
+    return out
+
+
+def _holds_up(cluster: Cluster, surfaces: Sequence[Surface]) -> bool:
+    """Whether a cluster reaches up to the underside of a higher surface it stands
+    under: a leg or the frame of a table, not a thing on the floor."""
+    xy = np.array([cluster.centre[:2]])
+    base = cluster.centre[2] - cluster.size[2] / 2
+    return any(s.height > base + 0.1 and cluster.top > s.height - 0.04
+               and bool(s.contains(xy, 0.06)[0]) for s in surfaces)
+
+
+def _containers(points: np.ndarray, surfaces: Sequence[Surface], owner: np.ndarray,
+                parts: Sequence[tuple[int, np.ndarray]]
+                ) -> list[tuple[int, list[np.ndarray], int]]:
+    """Open containers: a surface that lies over another one (a box's bottom over
+    the table) together with the clusters along its edge (the box's walls, on the
+    outer surface or the inner one). Each: (outer surface, wall pixel sets, the
+    inner surface); what stands well inside the bottom stays a thing of its own."""
+    found = []
+    for t, inner in enumerate(surfaces):
+        centre = inner.hull.mean(axis=0)[None, :]
+        below = [i for i, s in enumerate(surfaces) if i != t and s.height < inner.height
+                 and bool(s.contains(centre)[0]) and inner.height - s.height < 0.3]
+        if not below:
+            continue
+        outer = max(below, key=lambda i: surfaces[i].height)
+        members = []
+        beside = ndimage.binary_dilation(owner == t, iterations=4)
+        for i, pixels in parts:
+            if i not in (t, outer) or not (beside & pixels).any():
+                continue
+            xy = points[pixels][:, :2]
+            well_inside = inner.contains(xy, -WALL_BAND).mean()
+            close = inner.contains(xy, WALL_REACH).mean()
+            if well_inside < 0.4 and close >= 0.8:
+                members.append(pixels)
+        if members:
+            found.append((outer, members, t))
+    return found
+
+
+def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: Surface,
+              index: int, *, open_top: bool | None = None) -> Cluster | None:
+    p = points[pixels]
+    box = _min_area_box(p[:, :2])
+    if box is None:
+        return None
+    (cx, cy), (length, width), yaw, fill = box
+    base = float(surface.z_at(np.array([cx, cy])))
+    heights = p[:, 2]
+    top = float(np.percentile(heights, 98))
+    tall = top - base
+    if tall <= 0.0 or tall > MAX_OBJECT_HEIGHT - 0.02 or max(length, width) > MAX_OBJECT_SPAN \
+            or tall > MAX_SLENDERNESS * max(length, width):
+        return None  # furniture or a wall (cut at the height limit), a leg of the table
+    # open-topped: inside its rim, what is seen lies well below the rim
+    rot = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+    local = (p[:, :2] - (cx, cy)) @ rot.T
+    inner = (np.abs(local[:, 0]) < 0.3 * length) & (np.abs(local[:, 1]) < 0.3 * width)
+    if open_top is None:
+        open_top = bool(inner.sum() >= 5 and tall > 0.04
+                        and np.median(heights[inner]) < base + 0.6 * tall)
+    vs, us = np.nonzero(pixels)
+    color = rgb[pixels].mean(axis=0) / 255.0
+    return Cluster(
+        centre=(float(cx), float(cy), base + tall / 2),
+        size=(float(length), float(width), float(tall)), yaw=float(yaw),
+        color=(float(color[0]), float(color[1]), float(color[2])), pixels=int(pixels.sum()),
+        open_top=open_top, fill=float(fill), surface=index,
+        bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
+        mask=pixels)
+
+
+def _min_area_box(xy: np.ndarray) -> tuple[tuple[float, float], tuple[float, float], float,
+                                          float] | None:
+    """The minimum-area rectangle around points in the plane (rotating calipers over
+    their hull): centre, (length, width) with length the longer, the yaw of the
+    longer side in (-pi/2, pi/2], and how much of the rectangle the hull fills."""
+    hull = _hull(xy)
+    if hull is None:
+        return None
+    best: tuple[float, float, float, float, float, float] | None = None
+    for i in range(len(hull)):
+        edge = hull[(i + 1) % len(hull)] - hull[i]
+        angle = math.atan2(edge[1], edge[0])
+        c, s = math.cos(angle), math.sin(angle)
+        local = hull @ np.array([[c, -s], [s, c]])
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        area = float(np.prod(hi - lo))
+        if best is None or area < best[0]:
+            mid = (lo + hi) / 2
+            centre = np.array([[c, -s], [s, c]]) @ mid
+            best = (area, angle, float(centre[0]), float(centre[1]), float(hi[0] - lo[0]),
+                    float(hi[1] - lo[1]))
+    assert best is not None
+    area, angle, cx, cy, a, b = best
+    if b > a:
+        a, b, angle = b, a, angle + math.pi / 2
+    yaw = (angle + math.pi / 2) % math.pi - math.pi / 2
+    if yaw <= -math.pi / 2 + 1e-9:
+        yaw += math.pi
+    hull_area = float(ConvexHull(hull).volume) if len(hull) >= 3 else 0.0
+    return (cx, cy), (a, b), yaw, hull_area / area if area > 0 else 1.0
+
+
+def perceive(rgb: np.ndarray, depth: np.ndarray, camera: pin.SE3, fov: float,
+             sigma: float = 0.0,
+             robot_boxes: Sequence[tuple[np.ndarray, np.ndarray]] = ()) -> Perceived:
+    """Surfaces and clusters of one RGB-D view; ``camera`` is the camera's pose in
+    the frame the answer is wanted in (the robot's base), ``sigma`` the sensor's
+    depth noise at 1 m (how loosely a plane's points lie on it)."""
+    points = back_project(depth, camera, fov)
+    valid = np.isfinite(depth) & (depth < 7.5)
+    distance = np.where(valid, depth, 0.0)
+    surfaces, owner = find_surfaces(points, valid, distance, sigma)
+    return Perceived(surfaces, find_clusters(points, rgb, valid, surfaces, owner, robot_boxes))
