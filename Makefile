@@ -78,6 +78,7 @@ lint: setup
 bench: setup browser
 	$(PY) bench/interpreter.py
 	$(PY) bench/sim.py
+	$(PY) bench/perception.py
 	$(PY) bench/server.py
 	$(PY) bench/hardening.py
 	$(PY) bench/eval.py

@@ -53,3 +53,24 @@ def test_eval_benchmark_runs() -> None:
     )
     for row in ("wall time, 1 worker", "wall time, 2 workers", "speed-up 1 -> 2 workers"):
         assert row in out.stdout
+
+
+def test_hardening_benchmark_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "hardening.py"), "--rounds", "3", "--watchers",
+         "3", "--steps", "3000", "--kills", "2"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )
+    for row in ("other sessions, p99 with one hung", "hung worker killed", "3 watchers",
+                "/api/health during it", "acknowledged saves lost"):
+        assert row in out.stdout
+
+
+def test_perception_benchmark_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "perception.py"), "--seeds", "1", "--scenes",
+         "blocks"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )
+    for row in ("precision", "recall", "median position error", "perception pass"):
+        assert row in out.stdout
