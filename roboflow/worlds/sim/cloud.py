@@ -43,6 +43,7 @@ MIN_SURFACE_PIXELS = 150
 MIN_SURFACE_SPAN = 0.08  # m: a supporting surface is at least this wide both ways
 MIN_SOLIDITY = 0.45  # of its hull a surface's points cover (see _solidity)
 CELL = 0.02  # m
+HULL_POINTS = 3000
 NORMALS_WITHIN = 2.5  # m from the camera
 WALL_BAND = 0.03  # m: what lies this far inside a box's bottom stands in the box
 WALL_REACH = 0.12  # m: a box's wall may hide this much of its bottom from view
@@ -71,14 +72,20 @@ class Surface:
 
     def contains(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """Whether points (Nx2) lie over the footprint (grown by ``margin``)."""
-        inside = np.ones(len(xy), dtype=bool)
-        hull = self.hull
-        for i in range(len(hull)):
-            p0, p1 = hull[i], hull[(i + 1) % len(hull)]
-            edge = p1 - p0
-            normal = np.array([edge[1], -edge[0]]) / (np.hypot(*edge) or 1.0)
-            inside &= (xy - p0) @ normal <= margin  # counter-clockwise hull: inside <= 0
-        return inside
+        lo, hi = self.hull.min(axis=0) - margin, self.hull.max(axis=0) + margin
+        inside = np.all((xy >= lo) & (xy <= hi), axis=-1)
+        idx = np.nonzero(inside)[0]
+        if len(idx):
+            sub = xy[idx]
+            ok = np.ones(len(idx), dtype=bool)
+            hull = self.hull
+            edges = np.roll(hull, -1, axis=0) - hull
+            normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+            normals /= np.maximum(np.linalg.norm(normals, axis=1), 1e-12)[:, None]
+            for p0, normal in zip(hull, normals, strict=True):
+                ok &= (sub - p0) @ normal <= margin  # counter-clockwise: inside <= 0
+            inside[idx] = ok
+        return np.asarray(inside)
 
 
 @dataclass(frozen=True)
@@ -198,31 +205,46 @@ def _fit(points: np.ndarray, inliers: np.ndarray, distance: np.ndarray, sigma: f
          z: np.ndarray) -> tuple[tuple[float, float, float], np.ndarray] | None:
     """Least squares z = a x + b y + c on the inliers (twice, dropping outliers);
     None if the plane is not level."""
-    members = inliers
+    where = np.nonzero(inliers)
+    p = points[where]
+    tolerance = _tolerance(distance[where], sigma)
+    keep = np.ones(len(p), dtype=bool)
     plane = (0.0, 0.0, 0.0)
     for _ in range(2):
-        p = points[members]
-        design = np.column_stack([p[:, 0], p[:, 1], np.ones(len(p))])
-        (a, b, c), *_ = np.linalg.lstsq(design, p[:, 2], rcond=None)
+        q = p[keep]
+        design = np.column_stack([q[:, 0], q[:, 1], np.ones(len(q))])
+        (a, b, c), *_ = np.linalg.lstsq(design, q[:, 2], rcond=None)
         plane = (float(a), float(b), float(c))
-        residual = np.abs(z - (a * points[..., 0] + b * points[..., 1] + c))
-        members = inliers & (residual < _tolerance(distance, sigma))
-        if members.sum() < MIN_SURFACE_PIXELS:
+        keep = np.abs(p[:, 2] - (a * p[:, 0] + b * p[:, 1] + c)) < tolerance
+        if keep.sum() < MIN_SURFACE_PIXELS:
             return None
     if math.atan(math.hypot(plane[0], plane[1])) > MAX_TILT:
         return None
+    members = np.zeros_like(inliers)
+    members[where[0][keep], where[1][keep]] = True
     return plane, members
 
 
 def _hull(xy: np.ndarray) -> np.ndarray | None:
-    """The convex hull of points in the plane, counter-clockwise (None if flat)."""
+    """The convex hull of points in the plane, counter-clockwise (None if flat); of
+    at most HULL_POINTS of them (the rest add nothing a centimetre can see), with
+    vertices on a straight edge dropped."""
+    if len(xy) > HULL_POINTS:
+        xy = xy[:: len(xy) // HULL_POINTS + 1]
     if len(xy) < 3:
         return None
     try:
-        hull = ConvexHull(xy)
+        hull = np.asarray(xy[ConvexHull(xy).vertices])
     except QhullError:
         return None
-    return np.asarray(xy[hull.vertices])
+    if len(hull) > 8:  # drop vertices where the boundary barely turns
+        before, after = np.roll(hull, 1, axis=0), np.roll(hull, -1, axis=0)
+        a, b = hull - before, after - hull
+        turn = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+        keep = turn > 1e-3 * np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
+        if keep.sum() >= 3:
+            hull = hull[keep]
+    return hull
 
 
 def _self_mask(points: np.ndarray, boxes: Sequence[tuple[np.ndarray, np.ndarray]]
@@ -234,19 +256,26 @@ def _self_mask(points: np.ndarray, boxes: Sequence[tuple[np.ndarray, np.ndarray]
     return mine
 
 
-def _connected(points: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, int]:
+def _edges(points: np.ndarray) -> np.ndarray:
+    """Pixels next to a neighbour further than NEIGHBOUR_JUMP away in 3D (or with no
+    return): where one thing ends and another begins."""
+    edge = np.zeros(points.shape[:2], dtype=bool)
+    for axis in (0, 1):
+        step = np.diff(points, axis=axis)
+        far = ~(np.einsum("...i,...i->...", step, step) < NEIGHBOUR_JUMP ** 2)
+        if axis == 0:
+            edge[1:] |= far
+            edge[:-1] |= far
+        else:
+            edge[:, 1:] |= far
+            edge[:, :-1] |= far
+    return edge
+
+
+def _connected(edge: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, int]:
     """Connected components of the candidate pixels, cut where neighbouring points
     are far apart in 3D (a depth edge between two things)."""
-    cut = candidates.copy()
-    for axis in (0, 1):
-        gap = np.linalg.norm(np.diff(points, axis=axis), axis=-1)
-        far = ~(gap < NEIGHBOUR_JUMP)  # NaN gaps are far too
-        if axis == 0:
-            cut[1:] &= ~far
-            cut[:-1] &= ~far
-        else:
-            cut[:, 1:] &= ~far
-            cut[:, :-1] &= ~far
+    cut = candidates & ~edge
     labels, n = ndimage.label(cut, structure=np.ones((3, 3)))
     # edge pixels cut above go back to the component next to them
     if n:
@@ -278,8 +307,9 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
         best_gap[ok] = gap[ok]
     support[candidates] = best
     parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
+    edge = _edges(points)
     for i in range(len(surfaces)):
-        labels, n = _connected(points, support == i)
+        labels, n = _connected(edge, support == i)
         for label in range(1, n + 1):
             pixels = labels == label
             if pixels.sum() >= MIN_CLUSTER_PIXELS:
