@@ -60,6 +60,13 @@ def page(browser: Browser) -> Iterator[Page]:
     assert errors == []
 
 
+def open_program(page: Page, server: str, name: str) -> None:
+    """Open a saved program and wait until the editor has checked it (its .rf text is
+    shown): a click while the first check's answer re-draws the boxes can be lost."""
+    page.goto(f"{server}/?program={name}")
+    expect(page.get_by_test_id("rf-text")).to_contain_text("main {")
+
+
 def drop(page: Page, testid: str, x: float, y: float) -> None:
     """Drag a palette item onto the canvas at (x, y) relative to the canvas."""
     canvas = page.get_by_test_id("canvas")
@@ -163,7 +170,7 @@ def test_build_fig8a_save_reload_and_debug(page: Page, server: str) -> None:
 
 
 def test_undo_redo_copy_paste_and_help(page: Page, server: str) -> None:
-    page.goto(f"{server}/?program=blocks_into_box")
+    open_program(page, server, "blocks_into_box")
     expect(page.get_by_test_id("box-find")).to_be_visible()
     page.get_by_test_id("box-find").click()
     page.keyboard.press("Control+c")
@@ -182,7 +189,7 @@ def test_undo_redo_copy_paste_and_help(page: Page, server: str) -> None:
 
 
 def test_unsaved_changes_survive_a_reload(page: Page, server: str) -> None:
-    page.goto(f"{server}/?program=blocks_into_box")
+    open_program(page, server, "blocks_into_box")
     expect(page.get_by_test_id("box-find")).to_be_visible()
     drop(page, "palette-Success", 700, 600)
     expect(page.get_by_test_id("save")).to_have_text("Save*")
@@ -194,7 +201,7 @@ def test_unsaved_changes_survive_a_reload(page: Page, server: str) -> None:
 
 
 def test_a_save_conflict_is_shown_not_overwritten(page: Page, server: str) -> None:
-    page.goto(f"{server}/?program=blocks_into_box")
+    open_program(page, server, "blocks_into_box")
     expect(page.get_by_test_id("box-find")).to_be_visible()
     theirs = httpx.get(f"{server}/api/programs/blocks_into_box").json()["program"]
     theirs["metadata"] = {"description": "changed elsewhere"}
@@ -209,7 +216,7 @@ def test_a_save_conflict_is_shown_not_overwritten(page: Page, server: str) -> No
 
 
 def test_run_on_the_simulated_robot_and_watch_the_camera(page: Page, server: str) -> None:
-    page.goto(f"{server}/?program=blocks_into_box")
+    open_program(page, server, "blocks_into_box")
     expect(page.get_by_test_id("box-find")).to_be_visible()
     page.get_by_test_id("world").select_option("sim")
     expect(page.get_by_test_id("scene")).to_have_value("blocks")
@@ -240,7 +247,7 @@ def test_a_500_box_program_opens_and_a_box_can_be_dragged(page: Page, server: st
     from editor import big_program  # the benchmark's generator (bench/editor.py)
 
     assert httpx.put(f"{server}/api/programs/big", json=big_program(500)).status_code == 201
-    page.goto(f"{server}/?program=big")
+    open_program(page, server, "big")
     page.wait_for_function("() => document.querySelectorAll('.react-flow__node').length >= 501",
                            timeout=60_000)
     expect(page.get_by_test_id("problems")).to_have_text("No problems.", timeout=30_000)
@@ -260,7 +267,7 @@ def test_a_500_box_program_opens_and_a_box_can_be_dragged(page: Page, server: st
 
 
 def test_teach_a_look_at_by_clicking_and_a_location_by_driving(page: Page, server: str) -> None:
-    page.goto(f"{server}/?program=blocks_into_box")
+    open_program(page, server, "blocks_into_box")
     expect(page.get_by_test_id("box-find")).to_be_visible()
     page.get_by_test_id("world").select_option("sim")
     expect(page.get_by_test_id("scene")).to_have_value("blocks")
@@ -302,7 +309,7 @@ def test_open_a_call_box_and_come_back_by_the_breadcrumb(page: Page, server: str
     """
     doc = dump_document(Document(parse(text), name="calls"))
     assert httpx.put(f"{server}/api/programs/calls", json=doc).status_code == 201
-    page.goto(f"{server}/?program=calls")
+    open_program(page, server, "calls")
     expect(page.get_by_test_id("box-go")).to_be_visible()
     page.get_by_test_id("box-go").dblclick()
     expect(page.get_by_test_id("box-look")).to_be_visible()
