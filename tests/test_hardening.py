@@ -390,6 +390,21 @@ def test_an_unchanged_save_makes_no_version_and_leftovers_are_removed(tmp_path: 
     assert list(tmp_path.rglob("*.tmp")) == []
 
 
+def test_a_save_killed_after_keeping_the_old_version_leaves_no_twin(tmp_path: Path) -> None:
+    """Killed between keeping the old version and writing the new one, the store has
+    the current text twice (newest kept and current); reopened, it keeps it once."""
+    store = ProgramStore(tmp_path)
+    store.put("p", doc(LOOP))
+    store.put("p", {**doc(LOOP), "metadata": {"v": 2}})
+    current = (tmp_path / "p.json").read_text()
+    (tmp_path / ".history" / "p" / "2.json").write_text(current)  # the half-done save
+    assert len(store.history("p")) == 3
+    reopened = ProgramStore(tmp_path)
+    texts = [reopened.version("p", v["version"]).text for v in reopened.history("p")]
+    assert len(texts) == 2 and texts[-1] == current and texts[0] != texts[1]
+    assert reopened.get("p").version == 2
+
+
 def test_a_deleted_program_s_history_stays_readable_and_restorable(client: TestClient) -> None:
     client.put("/api/programs/gone", json=doc(LOOP))
     client.put("/api/programs/gone", json={**doc(LOOP), "metadata": {"v": 2}})

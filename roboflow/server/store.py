@@ -8,8 +8,11 @@ ETag (a hash of its bytes) for optimistic concurrency (``If-Match``).
 
 Names follow the one rule of :mod:`roboflow.names` (a Call names a program by
 its name), which also means no name can reach outside the directory. A save
-that changes nothing makes no new version, and temporary files that a killed
-process left behind are removed when the store opens.
+that changes nothing makes no new version. When the store opens it finishes
+what a killed process left half done: temporary files are removed, and a kept
+copy of the current version that was never replaced (killed between keeping
+the old version and writing the new) is dropped, so no two adjacent versions
+are ever the same.
 """
 
 from __future__ import annotations
@@ -68,17 +71,31 @@ class ProgramStore:
         self.dir.mkdir(parents=True, exist_ok=True)
         self._locks: defaultdict[str, threading.Lock] = defaultdict(threading.Lock)
         self._guard = threading.Lock()
-        self._remove_leftovers()
+        self._repair()
 
-    def _remove_leftovers(self) -> None:
-        """Remove the temporary files of writes that a killed process never finished
-        (``.NAME.json.*.tmp``): the file they were to replace is still whole."""
+    def _repair(self) -> None:
+        """Undo what a killed process left half done (see the module docstring).
+
+        Temporary files (``.NAME.json.*.tmp``) go: the file they were to replace is
+        still whole. A newest kept version equal to the current one goes too: the
+        save (or delete) that kept it never happened, and the text is still current."""
         history = self.dir / ".history"
         kept = sorted(p for p in history.iterdir() if p.is_dir()) if history.is_dir() else []
         for folder in (self.dir, *kept):
             for tmp in folder.glob(".*.tmp"):
                 with contextlib.suppress(OSError):
                     tmp.unlink()
+        for folder in kept:
+            if not is_name(folder.name):
+                continue
+            versions = self._versions(folder.name)
+            current = self._path(folder.name)
+            if not versions or not current.is_file():
+                continue
+            newest = folder / f"{versions[-1]}.json"
+            with contextlib.suppress(OSError):
+                if newest.read_bytes() == current.read_bytes():
+                    newest.unlink()
 
     def _lock(self, name: str) -> threading.Lock:
         with self._guard:
