@@ -32,7 +32,7 @@ import pybullet as p
 from report import Row, print_table  # bench/report.py
 
 from roboflow.worlds.sim import cloud
-from roboflow.worlds.sim.perception import FOV, render
+from roboflow.worlds.sim.perception import FOV, render, robot_boxes
 from roboflow.worlds.sim.scene import list_scenes
 from roboflow.worlds.sim.sensor import SensorModel
 from roboflow.worlds.sim.world import SimWorld
@@ -92,7 +92,7 @@ def score(scene: str, seed: int, model: SensorModel) -> Score:
         t1 = time.perf_counter()
         camera = sim.base_transform().inverse() * sim.camera_pose() * model.pointing(rng)
         seen = cloud.perceive(frame.rgb, model.depth(frame.depth, rng), camera, FOV,
-                              model.depth_sigma)
+                              model.depth_sigma, robot_boxes(sim))
         t2 = time.perf_counter()
         out.render_ms.append((t1 - t0) * 1e3)
         out.pass_ms.append((t2 - t0) * 1e3)

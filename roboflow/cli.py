@@ -89,6 +89,23 @@ def _probability(text: str) -> float:
     return value
 
 
+def _perception_noise(text: str) -> str:
+    """``default``, ``none`` or a factor of the default sensor noise (checked here,
+    so a bad one is a usage error before anything runs)."""
+    from roboflow.worlds.sim.sensor import SensorModel
+
+    try:
+        SensorModel.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+NOISE_HELP = ("sim world: the head camera's sensor model: default (a Kinect-class "
+              "sensor's noise, quantization, missing edge returns and pointing error), "
+              "none (perfect depth), or a factor of the default (0.5: half as noisy)")
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     checked = check_file(Path(args.program), REGISTRY)
     if args.library is not None:
@@ -125,8 +142,9 @@ def _open_world(args: argparse.Namespace, library: Library) -> Any:
     """The world of ``--world``; the sim world is imported only when asked for."""
     if args.world == "dry":
         if args.scene is not None or args.seed is not None or args.gui \
-                or args.grasp_slip is not None:
-            raise UsageError("--scene, --seed, --gui and --grasp-slip are for --world sim")
+                or args.grasp_slip is not None or args.perception_noise is not None:
+            raise UsageError("--scene, --seed, --gui, --grasp-slip and --perception-noise "
+                             "are for --world sim")
         return None
     if args.outcomes is not None:
         raise UsageError("--outcomes is for --world dry")
@@ -140,7 +158,8 @@ def _open_world(args: argparse.Namespace, library: Library) -> Any:
         scene = load_scene(args.scene)
     except SceneError as exc:
         raise UsageError(f"--scene {exc}") from None
-    return SimWorld(scene, args.seed or 0, library, gui=args.gui, grasp_slip=args.grasp_slip)
+    return SimWorld(scene, args.seed or 0, library, gui=args.gui, grasp_slip=args.grasp_slip,
+                    perception_noise=args.perception_noise or "default")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -252,7 +271,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
                       file=sys.stderr, flush=True)
 
         report = evaluate(program, scenarios, library, workers=args.workers,
-                          backend=args.backend, address=args.address, progress=progress)
+                          backend=args.backend, address=args.address, progress=progress,
+                          perception_noise=args.perception_noise)
         for flag, write in (("--json", write_json), ("--html", write_html)):
             if flag in outputs:  # the files first: the terminal may be gone
                 write(report, outputs[flag])
@@ -420,6 +440,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grasp-slip", type=_probability, metavar="P",
                    help="sim world: fault injection, the probability that a grasp slips "
                         "(overrides the scene's)")
+    p.add_argument("--perception-noise", type=_perception_noise, metavar="NOISE",
+                   help=NOISE_HELP + " (default: default)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(
@@ -446,6 +468,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the procedure library (default: library/ beside PROGRAM)")
     p.add_argument("--json", metavar="FILE", help="write the JSON report to FILE (- stdout)")
     p.add_argument("--html", metavar="FILE", help="write the HTML report to FILE (- stdout)")
+    p.add_argument("--perception-noise", type=_perception_noise, default="default",
+                   metavar="NOISE", help=NOISE_HELP + " (default: default)")
     p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser(

@@ -45,6 +45,7 @@ DRAWER_PULL = 0.2  # m the drawer is opened by
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
+ANY = "*"  # what a demonstration grasps: anything (perception names no bodies)
 Step = tuple[object, str | None]  # where the gripper goes (None: stays), then close/open
 
 
@@ -66,7 +67,7 @@ def demonstrate(t: Teacher, side: str, orientation: list[float], steps: list[Ste
                 grasps: str | None = None, end_raised: bool = True) -> None:
     """Guide the arm as a demonstrator does, saving a pose at each step: from the
     raised hand, through ``steps``, and back to the raised hand. Closing must
-    grasp ``grasps`` (when given)."""
+    grasp ``grasps`` (when given: the body's name, or ANY for something)."""
     assert move_arm(t.sim, side, raised(side)), "the arm could not be raised"
     t.save_pose()  # far from every object: relative to the base
     for target, grip in steps:
@@ -74,7 +75,8 @@ def demonstrate(t: Teacher, side: str, orientation: list[float], steps: list[Ste
             assert t.move_gripper_to(list(target), orientation), f"cannot reach {target}"
         if grip == "close":
             held = t.gripper(open=False)
-            assert grasps is None or held == grasps, f"{grasps} was not grasped"
+            assert grasps is None or held == grasps or (grasps == ANY and held), \
+                f"{grasps} was not grasped"
         elif grip == "open":
             t.gripper(open=True)
         t.save_pose()
@@ -113,7 +115,7 @@ def demonstrate_pick(t: Teacher, name: str, description: str) -> None:
     obj = nearest(t.start_action("r"), t.sim.robot.base_pose())
     o = np.array(obj["position"])
     demonstrate(t, "r", DOWN, [(o + [0, 0, 0.15], None), (o, "close"),
-                               (o + [0, 0, 0.2], None)], grasps=obj["name"])
+                               (o + [0, 0, 0.2], None)], grasps=ANY)
     t.save_action(name, description, keep_holding=True)
 
 
@@ -125,7 +127,7 @@ def demonstrate_side_grasp(t: Teacher, side: str, name: str, description: str) -
     o = np.array(obj["position"])
     demonstrate(t, side, LEVEL, [(o + [-0.14, 0, 0.02], None), (o + [-0.01, 0, 0.0], "close"),
                                  (o + [-0.01, 0, 0.15], None)],
-                grasps=obj["name"], end_raised=False)
+                grasps=ANY, end_raised=False)
     t.save_action(name, description, keep_holding=True)
 
 
@@ -161,7 +163,7 @@ def demonstrate_stack(t: Teacher, name: str, description: str) -> None:
         (a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (a, "close"),
         (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
         (b_top + [0, 0, half + 0.06], None), (b_top + [0, 0, half + 0.01], "open"),
-        (b_top + [0, 0, half + 0.25], None)], grasps=first["name"])
+        (b_top + [0, 0, half + 0.25], None)], grasps=ANY)
     t.save_action(name, description)
 
 
@@ -247,8 +249,11 @@ def demonstrate_pile_into_box(t: Teacher) -> None:
     in short steps, the hand level, and let it down into the box."""
     seen = t.start_action("r")
     box = np.array(next(d for d in seen if d["role"] == "container")["position"])
-    pile = next(d for d in seen if d["role"] == "object")
-    lowest = t.sim.bodies[pile["name"]]  # a pile is named after its lowest object
+    pile = np.array(next(d for d in seen if d["role"] == "object")["position"])
+    # the demonstrator takes the lowest cup of the pile
+    lowest = min((b for b in t.sim.bodies.values() if b.role == "object"
+                  and float(np.hypot(*(t.sim.position(b) - pile)[:2])) < 0.05),
+                 key=lambda b: float(t.sim.position(b)[2]))
     o = t.sim.position(lowest)
     lift = o + [-0.01, 0, 0.15]
     over = box + [0, 0, 0.25]
@@ -257,7 +262,7 @@ def demonstrate_pile_into_box(t: Teacher) -> None:
     demonstrate(t, "r", LEVEL, [(o + [-0.14, 0, 0], None), (o + [-0.075, 0, 0], None),
                                 (o + [-0.01, 0, 0], "close"), (lift, None), *carry,
                                 (box + [0, 0, 0.15], "open"), (over, None)],
-                grasps=pile["name"])
+                grasps=ANY)
     t.save_action("pile_into_box", "Take a pile of cups by its lowest cup and put it "
                   "into the box.")
 

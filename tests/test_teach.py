@@ -17,7 +17,6 @@ from roboflow.procedures.bottom_up import default_program
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim.kinematics import rot_to_quat
 from roboflow.worlds.sim.manipulation import move_arm
-from roboflow.worlds.sim.perception import detect
 from roboflow.worlds.sim.teach import Teacher, TeachError, library_teacher
 from roboflow.worlds.sim.world import SimWorld
 
@@ -93,7 +92,7 @@ def test_look_at_a_clicked_pixel_centres_it(tmp_path: Path) -> None:
     t = library_teacher("blocks", 2, tmp_path)
     try:
         t.world.look_at({"pan": 0.35, "tilt": 0.45})
-        box = next(d for d in detect(t.sim) if d.name == "box")
+        box = max(t.world.camera.look(), key=lambda d: d.pixels)  # the box, part in view
         u, v = (box.bbox[0] + box.bbox[2]) / 2, (box.bbox[1] + box.bbox[3]) / 2
         f = 120 / math.tan(math.radians(FOV) / 2)
         z = float(render(t.sim).depth[int(v), int(u)])
@@ -150,7 +149,8 @@ def test_the_shipped_library_was_taught_by_the_script() -> None:
 
 
 def test_two_landmarks_of_one_kind_get_names_of_their_own(tmp_path: Path) -> None:
-    """A cup to pick up and a cup to put it on are two landmarks, cup and cup2."""
+    """A cup to pick up and a cup to put it on are two landmarks, named by what the
+    camera sees (a round thing): cylinder and cylinder2."""
     t = library_teacher("stack_cups", 1, tmp_path)
     try:
         t.world.look_at({"pan": 0.0, "tilt": 0.6})
@@ -162,5 +162,5 @@ def test_two_landmarks_of_one_kind_get_names_of_their_own(tmp_path: Path) -> Non
         action = t.save_action("two_cups")
     finally:
         t.world.close()
-    assert [lm.name for lm in action.landmarks] == ["cup", "cup2"]
-    assert [p.frame for p in action.poses] == ["cup", "cup2"]
+    assert [lm.name for lm in action.landmarks] == ["cylinder", "cylinder2"]
+    assert [p.frame for p in action.poses] == ["cylinder", "cylinder2"]

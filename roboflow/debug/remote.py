@@ -56,6 +56,7 @@ class SimSpec:
     max_steps: int
     max_depth: int
     grasp_slip: float | None = None
+    perception_noise: str = "default"
 
 
 class _Pipe:
@@ -95,7 +96,8 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
     library = Library.load(library_dir) if library_dir else Library()
 
     def make_world() -> SimWorld:
-        return SimWorld(spec.scene, spec.seed, library, grasp_slip=spec.grasp_slip)
+        return SimWorld(spec.scene, spec.seed, library, grasp_slip=spec.grasp_slip,
+                        perception_noise=spec.perception_noise)
 
     last_frame = [0.0]
     pending: list[Any] = []

@@ -20,10 +20,12 @@ Progress = Callable[[int, int, RunRecord], None]
 
 def evaluate(program: Path, scenarios: Sequence[Scenario], library: Path, *,
              workers: int = 1, backend: Literal["local", "ray"] = "local",
-             address: str | None = None, progress: Progress | None = None) -> dict[str, Any]:
+             address: str | None = None, progress: Progress | None = None,
+             perception_noise: str = "default") -> dict[str, Any]:
     """Run ``program`` once per scenario and return the report (see
     :func:`roboflow.evaluation.report.build_report`). ``progress`` is called with
-    (runs done, runs in all, the record) as each run ends."""
+    (runs done, runs in all, the record) as each run ends; ``perception_noise`` is
+    the head camera's sensor model (``default``, ``none`` or a factor)."""
     checked = check_file(program, REGISTRY)
     if not checked.valid:
         first = next(p for p in checked.problems if p.is_error)
@@ -31,8 +33,8 @@ def evaluate(program: Path, scenarios: Sequence[Scenario], library: Path, *,
     if not library.is_dir():
         raise ScenarioError(f"library {library}: no such directory")
     check_scenarios(checked.program, list(scenarios))
-    jobs = [Job(i, str(program.resolve()), str(library.resolve()), s.model_dump())
-            for i, s in enumerate(scenarios)]
+    jobs = [Job(i, str(program.resolve()), str(library.resolve()), s.model_dump(),
+                perception_noise) for i, s in enumerate(scenarios)]
     t0 = time.perf_counter()
     stream = (run_local(jobs, workers) if backend == "local"
               else run_ray(jobs, workers, address))

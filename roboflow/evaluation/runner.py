@@ -34,6 +34,7 @@ class Job:
     program: str  # path of the program file
     library: str  # path of the library directory
     scenario: dict[str, Any]  # Scenario.model_dump()
+    perception_noise: str = "default"  # the head camera's sensor model (SensorModel.parse)
 
 
 class Coverage:
@@ -113,7 +114,8 @@ def _run(job: Job, scenario: Scenario) -> dict[str, Any]:
         raise ScenarioError(f"scene {exc}") from None
     library = Library.load(Path(job.library))
     coverage = Coverage()
-    with SimWorld(scene, scenario.seed, library, grasp_slip=scenario.grasp_slip) as world:
+    with SimWorld(scene, scenario.seed, library, grasp_slip=scenario.grasp_slip,
+                  perception_noise=job.perception_noise) as world:
         missing = check_library(program, world.library, job.library)
         if missing:
             raise ScenarioError(str(missing[0]))

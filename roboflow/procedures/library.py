@@ -44,6 +44,9 @@ class Landmark(_Entry):
     size: Vec3
     color: tuple[Unit, Unit, Unit]
     inside: bool = Field(False, description="it stood inside a container")
+    yaw: float | None = Field(None, description=(
+        "rad: the yaw of the landmark's frame relative to the robot when demonstrated "
+        "(null: the robot's own orientation)"))
 
 
 class ActionPose(_Entry):

@@ -15,7 +15,11 @@ surfaces, and the clusters of points that stand on them.
    split where they are not connected in the image or where depth jumps, as an
    organized point cloud's connected components are; the robot's own body is
    filtered out first, from its kinematic model and joint angles.
-4. **Descriptors.** Each cluster gets an oriented bounding box on its
+4. **Handles.** A handle stands out a few centimetres from a vertical face
+   (a drawer's front): the faces are found by a vote on the direction and
+   offset of the pixels' horizontal normals, and what lies just in front of a
+   face, within its extent, is a handle if it is handle-sized.
+5. **Descriptors.** Each cluster gets an oriented bounding box on its
    supporting plane (the minimum-area rectangle around its points seen from
    above: centre, dimensions, yaw), its mean colour, its pixel count, whether
    it is open-topped (a container: its inside lies well below its rim), its
@@ -52,6 +56,7 @@ SURFACE_TOLERANCE = 0.008  # m, plus the sensor's noise at that distance
 MIN_CLUSTER_PIXELS = 25
 MAX_OBJECT_HEIGHT = 0.55  # m above its surface: taller things are furniture or walls
 MAX_OBJECT_SPAN = 0.6  # m
+MIN_OBJECT_WIDTH = 0.008  # m: what is thinner is no thing to take hold of
 MAX_SLENDERNESS = 6.0  # height over width: taller and thinner is a leg or a post
 CLEARANCE = 0.006  # m: points this close above a surface belong to it
 NEIGHBOUR_JUMP = 0.025  # m: neighbouring pixels further apart than this are not connected
@@ -102,6 +107,12 @@ class Cluster:
     surface: int  # index of the surface it stands on
     bbox: tuple[int, int, int, int]  # u0, v0, u1, v1 in the image
     mask: np.ndarray = field(repr=False, compare=False)  # HxW bool: its pixels
+    handle: bool = False  # a handle on a vertical face (surface is then -1)
+
+    @property
+    def role(self) -> str:
+        """``object``, ``container`` (open-topped) or ``handle``."""
+        return "handle" if self.handle else "container" if self.open_top else "object"
 
     @property
     def top(self) -> float:
@@ -131,7 +142,8 @@ def _tolerance(distance: np.ndarray, sigma: float) -> np.ndarray:
 
 
 def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
-                  sigma: float) -> tuple[list[Surface], np.ndarray]:
+                  sigma: float, normal: np.ndarray | None = None
+                  ) -> tuple[list[Surface], np.ndarray]:
     """The supporting surfaces, and an HxW map of which surface each pixel lies on
     (-1: none)."""
     h, w = valid.shape
@@ -139,7 +151,8 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
     z = points[..., 2]
     # normals are only trusted near: far away the noise between neighbours is
     # larger than their distance (the height vote still finds a far floor)
-    free = valid & (_facing_up(points) | (distance > NORMALS_WITHIN))
+    normal = normals(points) if normal is None else normal
+    free = valid & (_facing_up(normal) | (distance > NORMALS_WITHIN))
     surfaces: list[Surface] = []
     for _ in range(8):
         heights = z[free]
@@ -177,19 +190,25 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
     return surfaces, owner
 
 
-def _facing_up(points: np.ndarray) -> np.ndarray:
-    """Pixels whose surface faces up (normal within ~25 degrees of z), from the
-    organized cloud's neighbours two pixels apart: the side of a box is no
-    supporting surface, whatever heights its points share."""
+def normals(points: np.ndarray) -> np.ndarray:
+    """HxWx3 unit surface normals of an organized cloud, from each pixel's
+    neighbours two pixels away (NaN where a neighbour has no return), pointing
+    towards the camera or away from it (the sign is not fixed)."""
     du = np.zeros_like(points)
     dv = np.zeros_like(points)
     du[:, 2:-2] = points[:, 4:] - points[:, :-4]
     dv[2:-2] = points[4:] - points[:-4]
     normal = np.cross(du, dv)
-    length = np.linalg.norm(normal, axis=-1)
+    length = np.linalg.norm(normal, axis=-1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
-        up = np.abs(normal[..., 2]) / length
-    return np.asarray(up > 0.9)
+        return np.asarray(normal / length)
+
+
+def _facing_up(normal: np.ndarray) -> np.ndarray:
+    """Pixels whose surface faces up (normal within ~25 degrees of z): the side of
+    a box is no supporting surface, whatever heights its points share."""
+    with np.errstate(invalid="ignore"):
+        return np.asarray(np.abs(normal[..., 2]) > 0.9)
 
 
 def _solidity(xy: np.ndarray, hull: np.ndarray) -> float:
@@ -247,12 +266,33 @@ def _hull(xy: np.ndarray) -> np.ndarray | None:
     return hull
 
 
-def _self_mask(points: np.ndarray, boxes: Sequence[tuple[np.ndarray, np.ndarray]]
-               ) -> np.ndarray:
-    """Pixels whose points lie in one of the robot's own boxes (lo, hi corners)."""
+@dataclass(frozen=True)
+class Box:
+    """An oriented box in the cloud's frame: points p with lo <= R^T (p - t) <= hi
+    (the robot's links, from its kinematic model and joint angles)."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+def self_mask(points: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+    """Pixels whose points lie in one of the robot's own boxes."""
     mine = np.zeros(points.shape[:2], dtype=bool)
-    for lo, hi in boxes:
-        mine |= np.all((points >= lo) & (points <= hi), axis=-1)
+    if not boxes:
+        return mine
+    flat = points.reshape(-1, 3)
+    for box in boxes:
+        radius = float(np.linalg.norm(np.maximum(np.abs(box.lo), np.abs(box.hi))))
+        with np.errstate(invalid="ignore"):
+            near = np.nonzero(np.einsum("ij,ij->i", flat - box.translation,
+                                        flat - box.translation) < radius * radius)[0]
+        if not len(near):
+            continue
+        local = (flat[near] - box.translation) @ box.rotation
+        inside = np.all((local >= box.lo) & (local <= box.hi), axis=1)
+        mine.reshape(-1)[near[inside]] = True
     return mine
 
 
@@ -287,14 +327,15 @@ def _connected(edge: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, in
 
 def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
                   surfaces: Sequence[Surface], owner: np.ndarray,
-                  robot_boxes: Sequence[tuple[np.ndarray, np.ndarray]] = ()) -> list[Cluster]:
-    """The clusters standing on the surfaces (see the module docstring)."""
+                  mine: np.ndarray | None = None) -> list[Cluster]:
+    """The clusters standing on the surfaces (see the module docstring); ``mine``
+    is the robot's own pixels (:func:`self_mask`)."""
     h, w = valid.shape
     xy = points[..., :2]
     support = np.full((h, w), -1, dtype=np.int32)
     candidates = valid & (owner < 0)
-    if robot_boxes:
-        candidates &= ~_self_mask(points, robot_boxes)
+    if mine is not None:
+        candidates &= ~mine
     flat_xy = xy[candidates]
     flat_z = points[..., 2][candidates]
     best = np.full(len(flat_z), -1, dtype=np.int32)
@@ -318,7 +359,7 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     walls = _containers(points, surfaces, owner, parts)
     used = {id(px) for _, members, _ in walls for px in members}
     for outer, members, bottom in walls:
-        pixels = np.logical_or.reduce([*members, owner == bottom])
+        pixels = np.logical_or.reduce([*members, np.isin(owner, bottom)])
         cluster = _describe(points, rgb, pixels, surfaces[outer], outer, open_top=True)
         if cluster is not None:
             out.append(cluster)
@@ -326,9 +367,25 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
         if id(pixels) in used:
             continue
         cluster = _describe(points, rgb, pixels, surfaces[i], i)
-        if cluster is not None and not _holds_up(cluster, surfaces):
+        if cluster is not None and not _holds_up(cluster, surfaces) \
+                and not any(_wall_of(cluster, c) for c in out if c.open_top):
             out.append(cluster)
     return out
+
+
+WALL_THICKNESS = 0.025  # m: a piece thinner than this at a box's rim is one of its walls
+
+
+def _wall_of(piece: Cluster, box: Cluster) -> bool:
+    """Whether a thin piece is a wall of an open box that came apart from it (its
+    far wall seen over the bottom, cut off by missing returns): as tall as the box,
+    along its rim."""
+    if piece.size[1] > WALL_THICKNESS or abs(piece.top - box.top) > 0.02:
+        return False
+    dx, dy = piece.centre[0] - box.centre[0], piece.centre[1] - box.centre[1]
+    c, s = math.cos(box.yaw), math.sin(box.yaw)
+    along, across = dx * c + dy * s, -dx * s + dy * c
+    return abs(along) < box.size[0] / 2 + 0.03 and abs(across) < box.size[1] / 2 + 0.03
 
 
 def _holds_up(cluster: Cluster, surfaces: Sequence[Surface]) -> bool:
@@ -342,32 +399,55 @@ def _holds_up(cluster: Cluster, surfaces: Sequence[Surface]) -> bool:
 
 def _containers(points: np.ndarray, surfaces: Sequence[Surface], owner: np.ndarray,
                 parts: Sequence[tuple[int, np.ndarray]]
-                ) -> list[tuple[int, list[np.ndarray], int]]:
+                ) -> list[tuple[int, list[np.ndarray], list[int]]]:
     """Open containers: a surface that lies over another one (a box's bottom over
     the table) together with the clusters along its edge (the box's walls, on the
     outer surface or the inner one). Each: (outer surface, wall pixel sets, the
-    inner surface); what stands well inside the bottom stays a thing of its own."""
-    found = []
+    inner surfaces); what stands well inside the bottom stays a thing of its own.
+    Pieces of one bottom (split in view by what stands on it) are one container."""
+    inner_of: dict[int, int] = {}  # inner surface -> outer surface
     for t, inner in enumerate(surfaces):
         centre = inner.hull.mean(axis=0)[None, :]
         below = [i for i, s in enumerate(surfaces) if i != t and s.height < inner.height
                  and bool(s.contains(centre)[0]) and inner.height - s.height < 0.3]
-        if not below:
-            continue
-        outer = max(below, key=lambda i: surfaces[i].height)
+        if below:
+            inner_of[t] = max(below, key=lambda i: surfaces[i].height)
+    groups: list[list[int]] = []
+    for t in inner_of:
+        for group in groups:
+            u = group[0]
+            if inner_of[u] == inner_of[t] and abs(surfaces[u].height - surfaces[t].height) < 0.01 \
+                    and _hulls_near(surfaces[u], surfaces[t], WALL_REACH):
+                group.append(t)
+                break
+        else:
+            groups.append([t])
+    found = []
+    for group in groups:
+        outer = inner_of[group[0]]
+        bottom = np.isin(owner, group)
+        beside = ndimage.binary_dilation(bottom, iterations=4)
         members = []
-        beside = ndimage.binary_dilation(owner == t, iterations=4)
         for i, pixels in parts:
-            if i not in (t, outer) or not (beside & pixels).any():
+            if (i not in group and i != outer) or not (beside & pixels).any():
                 continue
             xy = points[pixels][:, :2]
-            well_inside = inner.contains(xy, -WALL_BAND).mean()
-            close = inner.contains(xy, WALL_REACH).mean()
+            well_inside = np.logical_or.reduce(
+                [surfaces[t].contains(xy, -WALL_BAND) for t in group]).mean()
+            close = np.logical_or.reduce(
+                [surfaces[t].contains(xy, WALL_REACH) for t in group]).mean()
             if well_inside < 0.4 and close >= 0.8:
                 members.append(pixels)
         if members:
-            found.append((outer, members, t))
+            found.append((outer, members, group))
     return found
+
+
+def _hulls_near(a: Surface, b: Surface, gap: float) -> bool:
+    """Whether two footprints' boxes come within ``gap`` of each other."""
+    alo, ahi = a.hull.min(axis=0), a.hull.max(axis=0)
+    blo, bhi = b.hull.min(axis=0), b.hull.max(axis=0)
+    return bool(np.all(alo - gap <= bhi) and np.all(blo - gap <= ahi))
 
 
 def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: Surface,
@@ -382,8 +462,9 @@ def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: 
     top = float(np.percentile(heights, 98))
     tall = top - base
     if tall <= 0.0 or tall > MAX_OBJECT_HEIGHT - 0.02 or max(length, width) > MAX_OBJECT_SPAN \
-            or tall > MAX_SLENDERNESS * max(length, width):
-        return None  # furniture or a wall (cut at the height limit), a leg of the table
+            or tall > MAX_SLENDERNESS * max(length, width) or width < MIN_OBJECT_WIDTH:
+        return None  # furniture or a wall (cut at the height limit), a leg of the
+        # table, or a sliver of something seen edge-on (a box's wall cut off)
     # open-topped: inside its rim, what is seen lies well below the rim
     rot = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
     local = (p[:, :2] - (cx, cy)) @ rot.T
@@ -434,14 +515,106 @@ def _min_area_box(xy: np.ndarray) -> tuple[tuple[float, float], tuple[float, flo
     return (cx, cy), (a, b), yaw, hull_area / area if area > 0 else 1.0
 
 
+FACE_MIN_PIXELS = 400  # a vertical face a handle is on
+FACE_OFFSET_BIN = 0.01  # m
+FACE_ANGLE_BIN = math.radians(5.0)
+HANDLE_OUT = (0.012, 0.09)  # m in front of its face: what a hand can close around
+HANDLE_SPAN = (0.04, 0.3)  # m: the length of a handle
+HANDLE_HEIGHT = 0.15  # m at most
+
+
+def find_handles(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
+                 distance: np.ndarray, normal: np.ndarray, eye: np.ndarray,
+                 taken: np.ndarray, surfaces: Sequence[Surface] = ()) -> list[Cluster]:
+    """Handles on the vertical faces in view (see the module docstring); ``eye`` is
+    the camera's position, ``taken`` the pixels already explained (surfaces and
+    the things on them). What rests on a surface is no handle, whatever face it
+    stands in front of."""
+    with np.errstate(invalid="ignore"):
+        vertical = valid & ~taken & (distance < NORMALS_WITHIN) & (np.abs(normal[..., 2]) < 0.3)
+    if vertical.sum() < FACE_MIN_PIXELS:
+        return []
+    n = normal[..., :2][vertical]
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    p = points[vertical]
+    towards = np.einsum("ij,ij->i", eye[:2] - p[:, :2], n) < 0
+    n[towards] *= -1  # every normal faces the camera
+    angle = np.arctan2(n[:, 1], n[:, 0])
+    offset = np.einsum("ij,ij->i", p[:, :2], n)
+    a_bin = np.floor(angle / FACE_ANGLE_BIN).astype(np.int64)
+    o_bin = np.floor(offset / FACE_OFFSET_BIN).astype(np.int64)
+    o_bin -= o_bin.min()  # from 0, so that a key decodes into its two bins
+    keys, votes = np.unique(a_bin * 100_003 + o_bin, return_counts=True)
+    out: list[Cluster] = []
+    edge = _edges(points)
+    tried = np.zeros(len(p), dtype=bool)
+    for key in keys[np.argsort(-votes)][:4]:
+        a0, o0 = divmod(int(key), 100_003)
+        near = ~tried & (np.abs(a_bin - a0) <= 1) & (np.abs(o_bin - o0) <= 1)
+        if near.sum() < FACE_MIN_PIXELS:
+            continue
+        tried |= near
+        # the face's plane: its mean normal, through its points
+        direction = n[near].mean(axis=0)
+        direction /= np.linalg.norm(direction)
+        d0 = float(np.median(p[near][:, :2] @ direction))
+        along = np.array([-direction[1], direction[0]])
+        s = p[near][:, :2] @ along
+        z = p[near][:, 2]
+        s_lo, s_hi = np.percentile(s, [1, 99])
+        z_lo, z_hi = np.percentile(z, [1, 99])
+        out_of = points[..., :2] @ direction - d0
+        ss = points[..., :2] @ along
+        with np.errstate(invalid="ignore"):
+            front = valid & ~taken & (out_of > HANDLE_OUT[0]) & (out_of < HANDLE_OUT[1]) \
+                & (ss > s_lo) & (ss < s_hi) & (points[..., 2] > z_lo) \
+                & (points[..., 2] < z_hi)
+        labels, count = _connected(edge, front)
+        for label in range(1, count + 1):
+            pixels = labels == label
+            if pixels.sum() < MIN_CLUSTER_PIXELS:
+                continue
+            q = points[pixels]
+            qs, qo, qz = q[:, :2] @ along, q[:, :2] @ direction - d0, q[:, 2]
+            span = float(np.ptp(qs))
+            if not HANDLE_SPAN[0] <= span <= HANDLE_SPAN[1] or np.ptp(qz) > HANDLE_HEIGHT:
+                continue
+            sm, zm = (qs.min() + qs.max()) / 2, (qz.min() + qz.max()) / 2
+            depth = float(qo.max())  # from the face out to the handle's front
+            centre = along * sm + direction * (d0 + depth / 2)
+            if any(bool(s.contains(centre[None, :], 0.01)[0])
+                   and -0.01 < float(qz.min() - s.z_at(centre)) < 0.03 for s in surfaces):
+                continue
+            yaw = (math.atan2(along[1], along[0]) + math.pi / 2) % math.pi - math.pi / 2
+            vs, us = np.nonzero(pixels)
+            color = rgb[pixels].mean(axis=0) / 255.0
+            out.append(Cluster(
+                centre=(float(centre[0]), float(centre[1]), float(zm)),
+                size=(span, depth, float(np.ptp(qz))), yaw=float(yaw),
+                color=(float(color[0]), float(color[1]), float(color[2])),
+                pixels=int(pixels.sum()), open_top=False, fill=1.0, surface=-1,
+                bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
+                mask=pixels, handle=True))
+            taken = taken | pixels
+    return out
+
+
 def perceive(rgb: np.ndarray, depth: np.ndarray, camera: pin.SE3, fov: float,
              sigma: float = 0.0,
-             robot_boxes: Sequence[tuple[np.ndarray, np.ndarray]] = ()) -> Perceived:
+             robot: Sequence[Box] = ()) -> Perceived:
     """Surfaces and clusters of one RGB-D view; ``camera`` is the camera's pose in
     the frame the answer is wanted in (the robot's base), ``sigma`` the sensor's
     depth noise at 1 m (how loosely a plane's points lie on it)."""
     points = back_project(depth, camera, fov)
     valid = np.isfinite(depth) & (depth < 7.5)
     distance = np.where(valid, depth, 0.0)
-    surfaces, owner = find_surfaces(points, valid, distance, sigma)
-    return Perceived(surfaces, find_clusters(points, rgb, valid, surfaces, owner, robot_boxes))
+    normal = normals(points)
+    surfaces, owner = find_surfaces(points, valid, distance, sigma, normal)
+    mine = self_mask(points, robot)
+    clusters = find_clusters(points, rgb, valid, surfaces, owner, mine)
+    taken = (owner >= 0) | mine
+    for c in clusters:
+        taken |= c.mask
+    handles = find_handles(points, rgb, valid, distance, normal, camera.translation, taken,
+                           surfaces)
+    return Perceived(surfaces, clusters + handles)

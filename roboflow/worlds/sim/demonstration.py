@@ -4,13 +4,16 @@ A demonstration starts by perceiving the scene: the detected objects are the
 candidate landmarks, described as perception measured them. Each time the
 demonstrator saves a pose, the tool frame is stored relative to the nearest
 landmark within ``LANDMARK_RADIUS`` (the pr2_pbd rule the paper builds on;
-the landmark's frame is its top centre, see ``manipulation.landmark_frame``),
-otherwise relative to the robot base, with the gripper state and the arm's
-joint values as the IK seed. Only landmarks some pose is relative to are kept.
+the landmark's frame is its top centre, turned by its yaw, see
+``manipulation.landmark_frame``), otherwise relative to the robot base, with the
+gripper state and the arm's joint values as the IK seed. Only landmarks some
+pose is relative to are kept, each with the yaw of its frame relative to the
+robot, so that a replay turns the frame the same way on the object it matches.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,8 +22,8 @@ import pinocchio as pin
 from roboflow.procedures.library import Action, ActionPose, Landmark
 
 from .kinematics import rot_to_quat
-from .manipulation import is_inside, landmark_frame, move_arm
-from .perception import Detection, detect
+from .manipulation import frame_yaw, is_inside, landmark_frame, move_arm
+from .perception import Camera, Detection
 from .simulation import Simulation
 
 LANDMARK_RADIUS = 0.3  # m
@@ -31,14 +34,20 @@ class Recorder:
     """Records one action's key poses on one arm."""
 
     sim: Simulation
+    camera: Camera
     side: str = "r"
     detections: list[Detection] = field(default_factory=list)
     poses: list[tuple[str, ActionPose]] = field(default_factory=list)
 
     def perceive(self) -> list[Detection]:
         """Look with the head camera; what is seen becomes the candidate landmarks."""
-        self.detections = detect(self.sim)
+        self.detections = self.camera.look()
         return self.detections
+
+    def _yaw(self, d: Detection) -> float:
+        """The yaw of a detection's frame relative to the robot base now."""
+        rot = self.sim.base_transform().rotation
+        return frame_yaw(d, math.atan2(rot[1, 0], rot[0, 0]), None)
 
     def landmark_name(self, d: Detection) -> str:
         return d.name.rstrip("0123456789") or d.name
@@ -57,7 +66,8 @@ class Recorder:
             frame_name, rel = "base", base.actInv(tool)
         else:
             d = nearest[1]
-            frame_name, rel = self.landmark_name(d), landmark_frame(base, d).actInv(tool)
+            frame = landmark_frame(base, d, self._yaw(d))
+            frame_name, rel = self.landmark_name(d), frame.actInv(tool)
         pose = ActionPose(
             frame=frame_name,
             position=tuple(float(v) for v in rel.translation),
@@ -97,7 +107,8 @@ class Recorder:
             Landmark(name=names[d.name], shape=d.shape,
                      size=tuple(round(v, 4) for v in d.size),
                      color=tuple(round(min(max(v, 0.0), 1.0), 4) for v in d.color),
-                     inside=is_inside(d, self.detections))
+                     inside=is_inside(d, self.detections),
+                     yaw=round(self._yaw(d), 5))
             for d in used)
         return Action(name=name, arm=self.side, description=description,
                       landmarks=landmarks, poses=poses)

@@ -11,20 +11,24 @@ The paper's conditions, in order (Sec. III-B):
    to where it started;
 4. the motion finished unblocked and every grasp held, else ``failed``.
 
-Landmark frames are the top centre of the object as it is seen, with the
-orientation of the robot base, so a pose demonstrated relative to a block
-follows the block, and one on top of a cup goes on top of a pile of cups.
+Landmark frames are the top centre of the object as it is seen, turned by the
+object's yaw, so a pose demonstrated relative to a block follows the block as it
+lies, and one on top of a cup goes on top of a pile of cups. A square block
+looks the same turned by a quarter, an oblong one by a half, a round one by any
+angle: of the yaws the object may have, the frame takes the one nearest the
+yaw demonstrated (relative to the robot), and a round object's frame keeps the
+demonstrated one.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.optimize import linear_sum_assignment
 
 from roboflow.procedures.library import Action, Landmark
 
@@ -54,48 +58,104 @@ def similarity(landmark: Landmark, seen: Detection) -> float:
 
 
 def is_inside(seen: Detection, detections: Sequence[Detection]) -> bool:
-    """Whether a detection stands inside a detected container."""
-    return any(
-        c.role == "container" and c is not seen
-        and abs(seen.position[0] - c.position[0]) < c.size[0] / 2
-        and abs(seen.position[1] - c.position[1]) < c.size[1] / 2
-        and seen.position[2] < c.position[2] + c.size[2] / 2
-        for c in detections)
-
-
-def match(landmarks: Sequence[Landmark], detections: Sequence[Detection],
-          threshold: float) -> list[Detection] | None:
-    """A one-to-one assignment of detections to landmarks with every pair at least
-    ``threshold`` alike, or None. Landmarks are served in the order the action uses
-    them: the first gets the most alike object that leaves a match for the others,
-    and so on (the cup to pick up is a single cup; the pile is what it goes on).
-    Ties go to the object nearest the robot."""
-    candidates = []
-    for lm in landmarks:
-        fits = [(similarity(lm, d), d) for d in detections
-                if is_inside(d, detections) == lm.inside]
-        fits = [(s, d) for s, d in fits if s >= threshold]
-        fits.sort(key=lambda sd: (-sd[0], math.hypot(sd[1].position[0], sd[1].position[1])))
-        if not fits:
-            return None
-        candidates.append(fits[:6])
-    best: tuple[tuple[float, ...], list[Detection]] | None = None
-    for combo in itertools.product(*candidates):
-        ids = [d.body for _, d in combo]
-        if len(set(ids)) != len(ids):
+    """Whether a detection stands inside a detected container (within its walls,
+    below its rim)."""
+    for c in detections:
+        if c.role != "container" or c is seen:
             continue
-        key = tuple(s for s, _ in combo)  # in the order the action uses its landmarks
-        if best is None or key > best[0]:
-            best = (key, [d for _, d in combo])
-    return None if best is None else best[1]
+        dx, dy = seen.position[0] - c.position[0], seen.position[1] - c.position[1]
+        along = dx * math.cos(c.yaw) + dy * math.sin(c.yaw)
+        across = -dx * math.sin(c.yaw) + dy * math.cos(c.yaw)
+        if abs(along) < c.size[0] / 2 and abs(across) < c.size[1] / 2 \
+                and seen.position[2] < c.position[2] + c.size[2] / 2:
+            return True
+    return False
 
 
-def landmark_frame(base: pin.SE3, seen: Detection) -> pin.SE3:
-    """The frame a pose is relative to: the top centre of what was seen, with the
-    orientation of the robot base. The top, so that what was put on a cup is put
-    on top of a pile of them, and what was dropped into a box clears its rim."""
+PRIORITY = 10.0  # how much more each landmark's similarity weighs than the next one's
+NEAR_WEIGHT = 1e-4  # of similarity per metre from the robot: ties go to the nearer object
+
+
+@dataclass(frozen=True)
+class Match:
+    """The objects matched to an action's landmarks (None where it failed), and
+    each landmark's best similarity, to say why a match failed."""
+
+    matched: list[Detection] | None
+    best: list[float]
+
+    def reason(self, landmarks: Sequence[Landmark], threshold: float) -> str:
+        short = [f"{lm.name}: best match {b:.2f} < {threshold:.2f}"
+                 for lm, b in zip(landmarks, self.best, strict=True) if b < threshold]
+        return "; ".join(short) or "no one-to-one match of the landmarks to what is seen"
+
+
+def match(landmarks: Sequence[Landmark], detections: Sequence[Detection], threshold: float,
+          robot: Sequence[float] = (0.0, 0.0)) -> Match:
+    """A one-to-one assignment of detections to landmarks, every pair at least
+    ``threshold`` alike (pr2_pbd's descriptor comparison), found for all the
+    action's landmarks at once by an optimal assignment (Hungarian method), so a
+    landmark never takes the only object another one could have.
+
+    Among the assignments that match every landmark, the landmarks the action uses
+    first get the more alike objects (each landmark's similarity weighs PRIORITY
+    times the next one's): the cup to pick up is a single cup, and the pile is
+    what it goes on. Ties go to the objects nearest the robot (at ``robot``, x y)."""
+    n, m = len(landmarks), len(detections)
+    if n == 0:
+        return Match([], [])
+    alike = np.zeros((n, m))
+    for i, lm in enumerate(landmarks):
+        for j, d in enumerate(detections):
+            if is_inside(d, detections) == lm.inside:
+                alike[i, j] = similarity(lm, d)
+    best = [float(row.max()) if m else 0.0 for row in alike]
+    allowed = alike >= threshold
+    if m < n or not bool(allowed.any(axis=1).all()):
+        return Match(None, best)
+    near = np.array([math.hypot(d.position[0] - robot[0], d.position[1] - robot[1])
+                     for d in detections])
+    weight = PRIORITY ** np.arange(n - 1, -1, -1, dtype=float)[:, None]
+    gain = np.where(allowed, (alike - NEAR_WEIGHT * near[None, :]) * weight, -1e6 * weight[0])
+    rows, cols = linear_sum_assignment(gain, maximize=True)
+    if not all(allowed[r, c] for r, c in zip(rows, cols, strict=True)):
+        return Match(None, best)
+    chosen = dict(zip(rows.tolist(), cols.tolist(), strict=True))
+    return Match([detections[chosen[i]] for i in range(n)], best)
+
+
+def _wrap(angle: float, period: float = 2 * math.pi) -> float:
+    """``angle`` in [-period/2, period/2)."""
+    return (angle + period / 2) % period - period / 2
+
+
+def frame_yaw(seen: Detection, base_yaw: float, demonstrated: float | None) -> float:
+    """The yaw of a landmark's frame relative to the robot base (see the module
+    docstring); ``demonstrated`` None: the one the demonstration records."""
+    period = seen.symmetry
+    if period is None:
+        return demonstrated or 0.0
+    seen_yaw = _wrap(seen.yaw - base_yaw, period)
+    if demonstrated is None:
+        return seen_yaw
+    return demonstrated + _wrap(seen_yaw - demonstrated, period)
+
+
+def landmark_frame(base: pin.SE3, seen: Detection, yaw: float | None = 0.0) -> pin.SE3:
+    """The frame a pose is relative to: the top centre of what was seen, turned by
+    ``yaw`` relative to the robot base. The top, so that what was put on a cup is
+    put on top of a pile of them, and what was dropped into a box clears its rim."""
     top = np.array(seen.position) + [0.0, 0.0, seen.size[2] / 2]
-    return pin.SE3(base.rotation, top)
+    return pin.SE3(base.rotation @ pin.utils.rpyToMatrix(0.0, 0.0, yaw or 0.0), top)
+
+
+def action_frame(base: pin.SE3, landmark: Landmark, seen: Detection) -> pin.SE3:
+    """A landmark's frame on the object matched to it. A landmark recorded with no
+    yaw (by an older RoboFlow) keeps the base's orientation, as it was taught."""
+    if landmark.yaw is None:
+        return landmark_frame(base, seen, 0.0)
+    base_yaw = math.atan2(base.rotation[1, 0], base.rotation[0, 0])
+    return landmark_frame(base, seen, frame_yaw(seen, base_yaw, landmark.yaw))
 
 
 @dataclass
@@ -111,7 +171,7 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan 
     """IK for every pose placed on the matched objects; None if one is unreachable."""
     base = sim.base_transform()
     base_inv = base.inverse()
-    frames = {lm.name: landmark_frame(base, d)
+    frames = {lm.name: action_frame(base, lm, d)
               for lm, d in zip(action.landmarks, matched, strict=True)}
     arm = sim.arms[action.arm]
     targets: list[np.ndarray] = []

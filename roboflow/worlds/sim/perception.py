@@ -1,26 +1,32 @@
-"""Perception with the head camera: render, segment, and describe what is seen.
+"""Perception with the head camera: what the robot sees, from its sensor alone.
 
-The camera image is rendered by PyBullet's TinyRenderer with a segmentation
-mask. An object is detected only when enough of its pixels are visible in the
-current view, so where the head looks matters. Its descriptor is measured from
-the pixels, not read from the scene: colour is the mean colour of its pixels,
-size and position come from its pixels' depths back-projected into the world
-(the centre of their bounding box). The shape is the recognizer's category,
-the one thing taken from the body itself. Objects standing on one another are
-seen as one pile (:func:`piles`).
+Each look renders the head camera's RGB-D image (PyBullet's TinyRenderer), puts
+it through the sensor model (:mod:`.sensor`: a Kinect-class sensor's noise,
+quantization, missing returns and pointing error) and segments the point
+cloud (:mod:`.cloud`): supporting surfaces, the clusters that stand on them and
+the handles on vertical faces. A detection is a cluster described as pr2_pbd
+describes one: an oriented box on its surface (centre, dimensions, yaw), mean
+colour, pixel count, and its kind: an ``object``, an open-topped ``container``
+or a ``handle``. Its shape is what the footprint says: round (a cylinder) or
+square (a box). Nothing here reads the simulator's bodies, their names, roles
+or shapes, or the segmentation mask; the robot filters its own arms out of the
+cloud with its kinematic model and joint angles, as a real robot does.
+Objects standing on one another touch, so they are seen as one pile.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 import pybullet as p
 
-from .bodies import HANDLE_LINK
+from . import cloud
+from .kinematics import quat_to_rot
 from .quiet import quiet_stdout  # noqa: F401,I001  (must come before pybullet)
+from .sensor import SensorModel
 from .simulation import Simulation
 
 WIDTH, HEIGHT = 320, 240
@@ -29,25 +35,47 @@ NEAR, FAR = 0.05, 8.0
 MIN_PIXELS = 25
 
 
+ROUND_FILL = 0.86  # a footprint filling less of its box than this is round (pi/4: a disc)
+SQUARE = 0.15  # a footprint whose sides differ by less than this fraction is square
+LABELS = {("object", "box"): "block", ("object", "cylinder"): "cylinder",
+          ("container", "box"): "box", ("container", "cylinder"): "bin",
+          ("handle", "box"): "handle"}
+"""What a detection is called, by its kind and shape (numbered in a view)."""
+
+
 @dataclass(frozen=True)
 class Detection:
-    """One object seen by the camera."""
+    """One thing seen by the camera, in the world frame."""
 
-    body: int  # the simulator's id of what was seen (for tests and the debugger)
-    name: str
-    shape: str
-    size: tuple[float, float, float]
+    name: str  # its label and number in this view, nearest the robot first: block1
+    shape: str  # "box" or "cylinder" (containers: "open_box" or "open_cylinder")
+    size: tuple[float, float, float]  # along its yaw, across, and up
     color: tuple[float, float, float]
-    position: tuple[float, float, float]  # world frame
+    position: tuple[float, float, float]  # the centre of its oriented box
     pixels: int
-    role: str  # "object", "container" or "handle" (of a drawer)
+    role: str  # "object", "container" or "handle"
     bbox: tuple[int, int, int, int] = (0, 0, 0, 0)  # pixels u0, v0, u1, v1 in the image
+    yaw: float = 0.0  # of its longer side in the world, in (-pi/2, pi/2]
+    fill: float = 1.0  # of its footprint's box its footprint covers
+
+    @property
+    def round(self) -> bool:
+        return self.fill < ROUND_FILL and self.role != "handle"
+
+    @property
+    def symmetry(self) -> float | None:
+        """The turn that maps it onto itself seen from above: pi/2 for a square
+        footprint, pi for an oblong one, None for a round one (any turn)."""
+        if self.round:
+            return None
+        length, width = self.size[0], self.size[1]
+        return math.pi / 2 if length - width < SQUARE * length else math.pi
 
     def to_json(self) -> dict[str, object]:
         return {"name": self.name, "shape": self.shape, "size": list(self.size),
                 "color": list(self.color), "position": list(self.position),
-                "pixels": self.pixels, "role": self.role, "bbox": list(self.bbox),
-                "image": [WIDTH, HEIGHT]}
+                "yaw": self.yaw, "pixels": self.pixels, "role": self.role,
+                "bbox": list(self.bbox), "image": [WIDTH, HEIGHT]}
 
 
 @dataclass
@@ -103,94 +131,77 @@ def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
     return Frame(rgb, depth, mask, link)
 
 
-def detect(sim: Simulation, frame: Frame | None = None, noise: float = 0.0) -> list[Detection]:
-    """What the camera sees now: objects and containers with enough visible pixels.
+SELF_MARGIN = 0.015  # m around the robot's links: their points are the robot's own
 
-    The floor is left out of the render: it can hide nothing, and it covers much
-    of the image (a pass takes about 12 ms instead of 20)."""
-    frame = frame or render(sim, floor=False)
-    h, w = frame.mask.shape
-    f = (h / 2) / math.tan(math.radians(FOV) / 2)
-    cam = sim.camera_pose()
-    counts = np.bincount(frame.mask.ravel() + 1)  # pixels of each body id; -1 is none
+
+def _link_extents(sim: Simulation) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """Each arm and gripper link's extent in its own (centre of mass) frame, from
+    the vertices of its collision mesh: the robot's model of its own body."""
+    cached: list[tuple[int, np.ndarray, np.ndarray]] | None = getattr(sim, "_link_extents", None)
+    if cached is not None:
+        return cached
     out = []
-    for body in sorted(sim.bodies.values(), key=lambda b: b.id):
-        if body.role not in ("object", "container", "drawer"):
+    robot = sim.robot
+    for name, link in sorted(robot.link.items(), key=lambda kv: kv[1]):
+        if not name.startswith(("r_", "l_")):
             continue
-        if body.id + 1 >= len(counts) or counts[body.id + 1] < MIN_PIXELS:
-            continue
-        seen = frame.mask == body.id
-        name, shape, role = body.name, body.shape, body.role
-        if body.role == "drawer":  # what is seen of a cabinet is its handle
-            if frame.link is None:
-                continue
-            seen &= frame.link == HANDLE_LINK
-            name, shape, role = f"{body.name}_handle", "box", "handle"
-        vs, us = np.nonzero(seen)
-        if len(vs) < MIN_PIXELS:
-            continue
-        z = frame.depth[vs, us]
-        local = np.stack([(us + 0.5 - w / 2) / f * z, (vs + 0.5 - h / 2) / f * z, z])
-        world = cam.rotation @ local + cam.translation[:, None]
-        lo, hi = world.min(axis=1), world.max(axis=1)
-        centre = (lo + hi) / 2
-        if noise > 0:
-            centre = centre + sim.rng.normal(0.0, noise, 3)
-        color = frame.rgb[vs, us].mean(axis=0) / 255.0
-        out.append(Detection(
-            body=body.id, name=name, shape=shape,
-            size=tuple(float(v) for v in hi - lo),  # type: ignore[arg-type]
-            color=tuple(float(v) for v in color),  # type: ignore[arg-type]
-            position=tuple(float(v) for v in centre),  # type: ignore[arg-type]
-            pixels=len(vs), role=role,
-            bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
-        ))
-    return piles(out)
-
-
-PILE_GAP = 0.03  # m: an object whose bottom is this close to another's top stands on it
-
-
-def piles(detections: list[Detection]) -> list[Detection]:
-    """Objects standing on one another seen as one pile, as a tabletop segmenter
-    sees them: the pile takes the name, body and shape of its lowest object, and
-    its size and colour from all of them. So a pile of cups is not a cup to pick
-    up, and the loop that stacks cups ends with one pile."""
-    out = list(detections)
-    merged = True
-    while merged:
-        merged = False
-        for a, b in itertools.permutations([d for d in out if d.role == "object"], 2):
-            if _stands_on(a, b):
-                out[out.index(b)] = _pile(b, a)
-                out.remove(a)
-                merged = True
-                break
+        count, vertices = p.getMeshData(robot.id, link, physicsClientId=sim.client)[:2]
+        if count:
+            v = np.asarray(vertices, dtype=float)
+            out.append((link, v.min(axis=0) - SELF_MARGIN, v.max(axis=0) + SELF_MARGIN))
+    sim._link_extents = out  # type: ignore[attr-defined]
     return out
 
 
-def _extent(d: Detection) -> tuple[np.ndarray, np.ndarray]:
-    c, h = np.array(d.position), np.array(d.size) / 2
-    return c - h, c + h
+def robot_boxes(sim: Simulation) -> list[cloud.Box]:
+    """Oriented boxes (base frame) around the robot's arms and grippers where its
+    joint angles put them: the points inside are the robot itself."""
+    base_inv = sim.base_transform().inverse()
+    robot = sim.robot
+    out = []
+    for link, lo, hi in _link_extents(sim):
+        position, quat = p.getLinkState(robot.id, link, physicsClientId=sim.client)[:2]
+        pose = base_inv * pin.SE3(quat_to_rot(np.array(quat)), np.array(position))
+        out.append(cloud.Box(pose.rotation, pose.translation, lo, hi))
+    return out
 
 
-def _stands_on(upper: Detection, lower: Detection) -> bool:
-    (ulo, uhi), (llo, lhi) = _extent(upper), _extent(lower)
-    overlap = [max(0.0, min(uhi[i], lhi[i]) - max(ulo[i], llo[i])) for i in (0, 1)]
-    smaller = min(upper.size[0] * upper.size[1], lower.size[0] * lower.size[1]) or 1e-9
-    return bool(overlap[0] * overlap[1] >= 0.3 * smaller and abs(ulo[2] - lhi[2]) <= PILE_GAP)
+class Camera:
+    """The head camera as the robot uses it: a seeded sensor model, so that the
+    same seed sees the same noise."""
+
+    def __init__(self, sim: Simulation, sensor: SensorModel | None = None, seed: int = 0) -> None:
+        self.sim = sim
+        self.sensor = sensor or SensorModel()
+        self.rng = np.random.default_rng([seed, 0x5E45])
+
+    def look(self) -> list[Detection]:
+        """What the camera sees now (see the module docstring)."""
+        sim = self.sim
+        frame = render(sim)
+        base = sim.base_transform()
+        camera = base.inverse() * sim.camera_pose() * self.sensor.pointing(self.rng)
+        seen = cloud.perceive(frame.rgb, self.sensor.depth(frame.depth, self.rng), camera,
+                              FOV, self.sensor.depth_sigma, robot_boxes(sim))
+        return describe(seen.clusters, base)
 
 
-def _pile(lower: Detection, upper: Detection) -> Detection:
-    (ulo, uhi), (llo, lhi) = _extent(upper), _extent(lower)
-    lo, hi = np.minimum(ulo, llo), np.maximum(uhi, lhi)
-    n = lower.pixels + upper.pixels
-    color = (np.array(lower.color) * lower.pixels + np.array(upper.color) * upper.pixels) / n
-    return Detection(
-        body=lower.body, name=lower.name, shape=lower.shape,
-        size=tuple(float(v) for v in hi - lo),  # type: ignore[arg-type]
-        color=tuple(float(v) for v in color),  # type: ignore[arg-type]
-        position=tuple(float(v) for v in (lo + hi) / 2),  # type: ignore[arg-type]
-        pixels=n, role=lower.role,
-        bbox=(min(lower.bbox[0], upper.bbox[0]), min(lower.bbox[1], upper.bbox[1]),
-              max(lower.bbox[2], upper.bbox[2]), max(lower.bbox[3], upper.bbox[3])))
+def describe(clusters: list[cloud.Cluster], base: pin.SE3) -> list[Detection]:
+    """Clusters (in the base frame) as detections in the world, named by kind and
+    shape and numbered nearest the robot first."""
+    base_yaw = math.atan2(base.rotation[1, 0], base.rotation[0, 0])
+    order = sorted(clusters, key=lambda c: (math.hypot(c.centre[0], c.centre[1]), c.centre))
+    counts: dict[str, int] = {}
+    out = []
+    for c in order:
+        shape = "cylinder" if c.fill < ROUND_FILL and not c.handle else "box"
+        label = LABELS[(c.role, shape)]
+        counts[label] = counts.get(label, 0) + 1
+        yaw = (c.yaw + base_yaw + math.pi / 2) % math.pi - math.pi / 2
+        out.append(Detection(
+            name=f"{label}{counts[label]}",
+            shape=f"open_{shape}" if c.role == "container" else shape,
+            size=c.size, color=c.color,
+            position=tuple(float(v) for v in base.act(np.array(c.centre))),  # type: ignore[arg-type]
+            pixels=c.pixels, role=c.role, bbox=c.bbox, yaw=yaw, fill=c.fill))
+    return out

@@ -151,7 +151,7 @@ class Teacher:
             raise TeachError("side is r (right arm) or l (left arm)")
         if manipulation.is_tucked(self.sim, side):
             manipulation.untuck(self.sim, side)
-        self.recorder = Recorder(self.sim, side)
+        self.recorder = Recorder(self.sim, self.world.camera, side)
         return [d.to_json() for d in self.recorder.perceive()]
 
     def _need_recorder(self) -> Recorder:

@@ -17,9 +17,10 @@ from roboflow.lang import OpSite, WorldFault
 from roboflow.procedures.library import Library, Location
 
 from . import manipulation, navigation
-from .perception import Detection, detect, render
+from .perception import Camera, Detection, render
 from .png import encode_png
 from .scene import Faults, Scene, load_scene
+from .sensor import SensorModel
 from .simulation import Simulation
 
 
@@ -27,16 +28,18 @@ class SimWorld:
     """A world whose operations the simulated PR2 really performs."""
 
     def __init__(self, scene: Scene | str, seed: int = 0, library: Library | None = None,
-                 *, gui: bool = False, perception_noise: float = 0.0,
+                 *, gui: bool = False, perception_noise: str | float = "default",
                  grasp_slip: float | None = None) -> None:
-        """``grasp_slip`` overrides the scene's fault injection (a run option)."""
+        """``perception_noise`` is the head camera's sensor model (see
+        :meth:`SensorModel.parse`); ``grasp_slip`` overrides the scene's fault
+        injection (a run option)."""
         self.scene = load_scene(scene) if isinstance(scene, str) else scene
         if grasp_slip is not None:
             self.scene = self.scene.model_copy(update={"faults": Faults(grasp_slip=grasp_slip)})
         self.seed = seed
         self.library = add_scene_locations(library or Library(), self.scene)
         self.sim = Simulation(self.scene, seed, gui=gui)
-        self.noise = perception_noise
+        self.camera = Camera(self.sim, SensorModel.parse(perception_noise), seed)
         self.last_detections: list[Detection] = []
         self.last_match: dict[str, str] = {}  # landmark -> the object it was matched to
         self._wall_start = time.perf_counter()
@@ -103,8 +106,10 @@ class SimWorld:
         if action is None:
             raise WorldFault(f"the library has no action '{params['action']}'")
         threshold = float(params.get("similarity", 0.8))
-        self.last_detections = detect(self.sim, noise=self.noise)
-        matched = manipulation.match(action.landmarks, self.last_detections, threshold)
+        self.last_detections = self.camera.look()
+        x, y, _ = self.sim.robot.base_pose()
+        found = manipulation.match(action.landmarks, self.last_detections, threshold, (x, y))
+        matched = found.matched
         self.last_match = {} if matched is None else {
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
         if matched is None:
