@@ -33,7 +33,7 @@ from report import Row, print_table  # bench/report.py
 
 from roboflow.worlds.sim import cloud
 from roboflow.worlds.sim.perception import FOV, render, robot_boxes
-from roboflow.worlds.sim.scene import list_scenes
+from roboflow.worlds.sim.scene import Scene, list_scenes
 from roboflow.worlds.sim.sensor import SensorModel
 from roboflow.worlds.sim.world import SimWorld
 
@@ -80,7 +80,7 @@ def look(world: SimWorld) -> bool:
     return True
 
 
-def score(scene: str, seed: int, model: SensorModel) -> Score:
+def score(scene: str | Scene, seed: int, model: SensorModel) -> Score:
     out = Score()
     with SimWorld(scene, seed) as world:
         if not look(world):
@@ -128,7 +128,7 @@ def score(scene: str, seed: int, model: SensorModel) -> Score:
             out.objects += 1
             c = shown.get(b.id)
             if c is None:
-                out.missed.append(f"{scene}/{seed}/{b.name}")
+                out.missed.append(f"{getattr(scene, 'name', scene)}/{seed}/{b.name}")
                 continue
             out.found += 1
             if any(v == b.id for v in lower.values()):

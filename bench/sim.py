@@ -5,7 +5,8 @@
 - That run's wall time divided by the wall time of bare stepSimulation for the
   same number of physics steps in the same scene, measured in the same run (how
   close we are to the physics limit). Goal <= 1.2.
-- One perception pass (render 320x240 without the floor + detection). Goal < 30 ms.
+- One perception pass (render 320x240, sensor noise, point cloud, segmentation,
+  descriptors), against the render alone in the same run. Goal < 30 ms.
 - IK median and 95th percentile, seeded as demonstrations seed it and unseeded.
 
 Run with `make bench` or `.venv/bin/python bench/sim.py [--seeds 1 2 3]`.
@@ -27,7 +28,7 @@ from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim import quiet_stdout  # noqa: F401  (before pybullet)
 from roboflow.worlds.sim.kinematics import ArmKinematics
-from roboflow.worlds.sim.perception import detect
+from roboflow.worlds.sim.perception import render
 from roboflow.worlds.sim.world import SimWorld
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -72,15 +73,20 @@ def bare_stepping(seed: int, steps: int) -> float:
     return time.perf_counter() - t0
 
 
-def perception_ms(repeats: int) -> list[float]:
+def perception_ms(repeats: int) -> tuple[list[float], list[float]]:
+    """The times of whole perception passes and of the render alone, interleaved."""
     with SimWorld("blocks", seed=1) as world:
         world.look_at({"pan": 0.0, "tilt": 0.6})
-        out = []
+        passes, renders = [], []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            detect(world.sim)
-            out.append((time.perf_counter() - t0) * 1e3)
-    return out
+            world.camera.look()
+            t1 = time.perf_counter()
+            render(world.sim)
+            t2 = time.perf_counter()
+            passes.append((t1 - t0) * 1e3)
+            renders.append((t2 - t1) * 1e3)
+    return passes, renders
 
 
 def ik_ms(n: int, seeded: bool) -> list[float]:
@@ -123,7 +129,7 @@ def main() -> None:
         print(f"seed {seed}: {sim_time:.1f} s simulated in {wall:.2f} s wall ({steps} physics "
               f"steps, {inside:.2f} s of them inside stepSimulation; bare stepping of the "
               f"resting scene {bare:.2f} s), goal {goal}")
-    percep = perception_ms(20)
+    percep, renders = perception_ms(20)
     seeded, unseeded = ik_ms(args.ik, True), ik_ms(args.ik // 5, False)
 
     def pct(xs: list[float], q: float) -> float:
@@ -136,8 +142,13 @@ def main() -> None:
          statistics.median(ratios) <= 1.2),
         ("wall / the run's own stepSimulation time", f"{statistics.median(overheads):.2f}", "",
          None),
+        ("render alone 320x240 (median)", f"{statistics.median(renders):.1f} ms", "baseline",
+         None),
         ("perception pass 320x240 (median)", f"{statistics.median(percep):.1f} ms", "< 30 ms",
          statistics.median(percep) < 30),
+        ("perception pass / render",
+         f"{statistics.median(percep) / statistics.median(renders):.2f}",
+         "", None),
         ("IK seeded: median / p95", f"{pct(seeded, 50):.3f} / {pct(seeded, 95):.3f} ms",
          "median < 1 ms", pct(seeded, 50) < 1),
         ("IK unseeded: median / p95", f"{pct(unseeded, 50):.3f} / {pct(unseeded, 95):.3f} ms",

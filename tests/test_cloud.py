@@ -1,9 +1,11 @@
-"""Point-cloud perception (issue 13, first step): the RGB-D pipeline scored against
-the simulator's truth in real PyBullet scenes with the default sensor noise, and
-shown to depend on the image alone."""
+"""Point-cloud perception: the robot's RGB-D pipeline scored against the
+simulator's truth (the segmentation mask, used here and in bench/perception.py
+only) in real PyBullet scenes with the default sensor noise, and shown to depend
+on the image alone."""
 
 from __future__ import annotations
 
+import math
 import statistics
 import sys
 
@@ -14,6 +16,7 @@ import pytest
 from conftest import ROOT
 from roboflow.worlds.sim import cloud
 from roboflow.worlds.sim.perception import FOV, render
+from roboflow.worlds.sim.scene import list_scenes, load_scene, vary_scene
 from roboflow.worlds.sim.sensor import SensorModel
 from roboflow.worlds.sim.world import SimWorld
 
@@ -21,21 +24,32 @@ sys.path.insert(0, str(ROOT / "bench"))
 import perception as scoring  # noqa: E402  (bench/perception.py scores against the truth)
 
 
-@pytest.mark.parametrize("scene", [
-    "blocks", "stack_cups_box", "cup_grasp", "stack_cups",
-    pytest.param("drawer", marks=pytest.mark.xfail(strict=True, reason=(
-        "known gap: the small box beside the drawer (15 cm) is seen as its front wall "
-        "only, about 5 cm from its centre"))),
-])
-def test_clusters_are_the_objects_where_they_are(scene: str) -> None:
+def test_clusters_are_the_objects_where_they_are_in_every_scene() -> None:
+    """Every shipped scene, seeds 0 to 19, default noise: of the objects and
+    containers at least half in view (MIN_VISIBLE pixels), precision and recall
+    at least 0.98, median position error at most 1 cm and size error 1.5 cm."""
     total = scoring.Score()
-    for seed in range(5):
-        total.add(scoring.score(scene, seed, SensorModel()))
-    assert total.objects >= 5
+    for scene in list_scenes():
+        for seed in range(20):
+            total.add(scoring.score(scene, seed, SensorModel()))
+    assert total.objects >= 200
     assert total.found / total.objects >= 0.98, total.missed
     assert total.true_clusters / total.clusters >= 0.98
     assert statistics.median(total.position) <= 0.01
     assert statistics.median(total.size) <= 0.015
+
+
+def test_the_yaw_of_oblong_blocks_is_seen_within_10_degrees() -> None:
+    """An oblong block (12 x 4 cm) turned at random beside the box, 30 seeds: its yaw
+    is seen within 10 degrees of the truth (modulo its half-turn symmetry)."""
+    oblong = vary_scene(load_scene("blocks"), {"objects.0.size": [0.12, 0.04, 0.05],
+                                               "objects.0.count": 1,
+                                               "objects.0.jitter.yaw": math.pi})
+    total = scoring.Score()
+    for seed in range(30):
+        total.add(scoring.score(oblong, seed, SensorModel()))
+    assert total.found == total.objects and len(total.yaw) >= 25, total.missed
+    assert max(total.yaw) <= 10.0, sorted(total.yaw)[-5:]
 
 
 def test_a_box_is_one_open_container_and_blocks_stand_beside_it() -> None:
@@ -54,24 +68,21 @@ def test_a_box_is_one_open_container_and_blocks_stand_beside_it() -> None:
 
 
 def test_perception_reads_the_image_not_the_bodies() -> None:
-    """Scramble every body's name, role and shape: the clusters are the same."""
-    model = SensorModel()
+    """Scramble every body's name, role and shape: the robot's detections (its
+    camera with the default noise, as Manipulate sees) are the same."""
 
-    def clusters(scramble: bool) -> list[tuple[float, ...]]:
-        with SimWorld("stack_cups_box", 3) as world:
+    def detections(scene: str, scramble: bool) -> list[dict[str, object]]:
+        with SimWorld(scene, 3) as world:
             scoring.look(world)
-            sim = world.sim
             if scramble:
-                for body in sim.bodies.values():
+                for body in world.sim.bodies.values():
                     body.name, body.role, body.shape = "x", "wall", "sphere"
-            rng = np.random.default_rng(3)
-            frame = render(sim)
-            camera = sim.base_transform().inverse() * sim.camera_pose() * model.pointing(rng)
-            seen = cloud.perceive(frame.rgb, model.depth(frame.depth, rng), camera, FOV,
-                                  model.depth_sigma)
-            return sorted((*c.centre, *c.size, c.pixels, c.open_top) for c in seen.clusters)
+            return [d.to_json() for d in world.camera.look()]
 
-    assert clusters(False) == clusters(True)
+    for scene in ("stack_cups_box", "drawer"):
+        seen = detections(scene, False)
+        assert len(seen) >= 2
+        assert seen == detections(scene, True)
 
 
 def test_the_sensor_model_is_seeded_and_grows_with_distance() -> None:

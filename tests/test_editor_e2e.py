@@ -239,6 +239,10 @@ def test_run_on_the_simulated_robot_and_watch_the_camera(page: Page, server: str
     expect(page.get_by_test_id("trace-2")).to_contain_text("success")
     page.wait_for_timeout(500)
     page.screenshot(path=str(SHOTS / "simulator.png"))
+    # to the end: the loop stops when no block is left, and the trace says why
+    page.get_by_test_id("continue").click()
+    reason = page.locator("[data-testid^=reason-]").last
+    expect(reason).to_contain_text("perception: block: best match", timeout=120_000)
     page.get_by_test_id("stop").click()
 
 

@@ -47,13 +47,7 @@ def _library_with_scene_locations() -> Library:
     return library
 
 
-KNOWN_MISSES = {
-    ("stack_cups_into_box", "two cups, other places"):
-        "issue 14: the arm's straight joint-space motion to the pile is blocked",
-    ("stack_cups_into_box", "three cups"):
-        "issue 13: a cup at the image's edge is seen in part, and the pile it ends in "
-        "is not matched (best 0.76 < 0.80)",
-}
+KNOWN_MISSES: dict[tuple[str, str], str] = {}
 """Scenarios whose expectation is right and which the robot does not meet yet, with
 why: the test fails when one of them starts to pass (take it off the list) or
 another one misses."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -17,7 +18,15 @@ import pybullet
 import pytest
 
 from conftest import PROGRAMS
-from roboflow.lang import Machine, Op, OpSite, TraceRecorder, parse, read_document
+from roboflow.lang import (
+    JsonLinesTrace,
+    Machine,
+    Op,
+    OpSite,
+    TraceRecorder,
+    parse,
+    read_document,
+)
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim.bodies import DRAWER_LINK, HANDLE_LINK, HANDLE_OUT
@@ -43,7 +52,14 @@ def perform(world: SimWorld, text: str) -> str:
     site = OpSite("main", "a", op.operation, REGISTRY[op.operation.type].outcomes, "main.a")
     _, outcome = world.perform(site, None)
     assert outcome in site.outcomes
+    world.last_outcome = outcome  # type: ignore[attr-defined]
     return outcome
+
+
+def why(world: SimWorld) -> tuple[str | None, str | None]:
+    """The cause and detail the world gave for the last outcome :func:`perform` got."""
+    outcome = world.last_outcome  # type: ignore[attr-defined]
+    return getattr(outcome, "cause", None), getattr(outcome, "detail", None)
 
 
 MANIP = 'Op(Manipulate(action="block_into_box"), [s, f, f, f])'
@@ -196,6 +212,28 @@ def test_manipulate_not_found_when_no_block_is_in_view() -> None:
     with SimWorld("blocks", seed=1, library=LIBRARY) as world:
         world.look_at({"pan": -2.0, "tilt": 0.6})
         assert perform(world, MANIP) == "not_found"
+        assert why(world) == ("perception", "block: best match 0.00 < 0.80; "
+                                            "box: best match 0.00 < 0.80")
+
+
+def test_the_trace_says_why_an_op_did_not_succeed() -> None:
+    """Op records of outcomes other than success carry the world's detail and cause,
+    in the JSON Lines trace as in the recorder; success records have neither."""
+    import io
+
+    program = parse('main { look -> Op(LookAt(pan=-2.0, tilt=0.6), [find]) '
+                    'find -> Op(Manipulate(action="block_into_box"), [ok, no, no, no]) '
+                    'ok -> Success no -> Failure }')
+    stream, recorder = io.StringIO(), TraceRecorder()
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        Machine(program, REGISTRY, world, observers=[JsonLinesTrace(stream), recorder]).run()
+    lines = [json.loads(line) for line in stream.getvalue().splitlines()]
+    assert lines[:-1] == recorder.records()[:-1]
+    assert "detail" not in lines[0]
+    assert lines[1]["outcome"] == "not_found" and lines[1]["cause"] == "perception"
+    assert lines[1]["detail"].startswith("block: best match 0.00 < 0.80")
+    assert list(lines[1]) == ["step", "graph", "node", "rule", "outcome", "detail", "cause",
+                              "depth"]
 
 
 def test_similarity_threshold_decides_what_matches() -> None:
@@ -203,6 +241,9 @@ def test_similarity_threshold_decides_what_matches() -> None:
     with SimWorld(green, seed=1, library=LIBRARY) as world:
         world.look_at({"pose": "table"})
         assert perform(world, MANIP) == "not_found"
+        cause, detail = why(world)
+        assert cause == "perception"
+        assert re.fullmatch(r"block: best match 0\.[67]\d < 0\.80", detail or ""), detail
         assert perform(world, 'Op(Manipulate(action="block_into_box", similarity=0.6), '
                               '[s, f, f, f])') == "success"
 
@@ -213,6 +254,10 @@ def test_manipulate_unreachable_when_the_block_is_too_far() -> None:
     with SimWorld(far, seed=1, library=LIBRARY) as world:
         world.look_at({"target": [0.95, 0.1, 0.72]})
         assert perform(world, MANIP) == "unreachable"
+        cause, detail = why(world)
+        assert cause == "reach"
+        assert re.fullmatch(r"pose \d of block_into_box \(relative to block\): no IK solution",
+                            detail or ""), detail
 
 
 def test_manipulate_failed_when_an_obstacle_blocks_the_arm() -> None:
@@ -223,6 +268,8 @@ def test_manipulate_failed_when_an_obstacle_blocks_the_arm() -> None:
     with SimWorld(post, seed=1, library=LIBRARY) as world:
         world.look_at({"pose": "table"})
         assert perform(world, MANIP) == "failed"
+        cause, detail = why(world)
+        assert cause == "motion" and "blocked" in (detail or ""), detail
 
 
 def test_manipulate_failed_when_the_grasp_slips() -> None:
@@ -231,6 +278,8 @@ def test_manipulate_failed_when_the_grasp_slips() -> None:
         world.look_at({"pose": "table"})
         assert perform(world, MANIP) == "failed"
         assert world.sim.held("r") is None
+        cause, detail = why(world)
+        assert cause == "grasp" and "slipped" in (detail or ""), detail
 
 
 # -- Navigate ----------------------------------------------------------------------------
@@ -253,6 +302,8 @@ def test_navigate_fails_when_a_wall_closes_the_way() -> None:
         t0 = world.sim.time
         assert perform(world, NAV) == "failed"
         assert world.sim.time - t0 < 1.0  # no path: it does not even start
+        cause, detail = why(world)
+        assert cause == "navigation" and (detail or "").startswith("no path from"), detail
 
 
 def test_navigate_replans_around_an_unknown_blockage() -> None:
@@ -267,6 +318,8 @@ def test_navigate_fails_when_the_way_stays_blocked() -> None:
     blocked["obstacles"] = [*blocked["obstacles"], crate]
     with SimWorld(Scene.model_validate(blocked), seed=0) as world:
         assert perform(world, NAV) == "failed"
+        cause, detail = why(world)
+        assert cause == "navigation" and detail is not None, detail
 
 
 def test_objects_appear_during_the_run() -> None:

@@ -8,7 +8,7 @@ import json
 from collections.abc import Sequence
 from typing import IO, Any
 
-from roboflow.lang import CALL_OUTCOMES, Call, Op, Program, Registry
+from roboflow.lang import CALL_OUTCOMES, CAUSES, Call, Op, Program, Registry
 
 from .runner import RunRecord
 
@@ -44,6 +44,7 @@ def build_report(program_name: str, program: Program, registry: Registry,
     taken = sum(1 for by in coverage.values() for n in by.values() if n)
     total = sum(len(by) for by in coverage.values())
     return {
+        **_causes(runs),
         "program": program_name, "backend": backend, "workers": workers,
         "runs": runs,
         "goal_rate": (sum(1 for r in with_goal if r["goal"]) / len(with_goal)
@@ -56,6 +57,23 @@ def build_report(program_name: str, program: Program, registry: Registry,
         "run_wall_time": round(sum(r["wall_time"] for r in runs), 3),
         "wall_time": round(wall_time, 3),
     }
+
+
+def _causes(runs: Sequence[RunRecord]) -> dict[str, Any]:
+    """``causes``: how many Ops did not succeed, by the class of the world's reason
+    (perception, reach, motion, grasp, effect, navigation; ``other`` when the world
+    gave none), over all runs."""
+    causes = dict.fromkeys(CAUSES, 0)
+    for r in runs:
+        for reason in r.get("reasons", []):
+            key = reason.get("cause") or "other"
+            causes[key] = causes.get(key, 0) + 1
+    return {"causes": causes}
+
+
+def _reason_text(reason: dict[str, Any]) -> str:
+    return f"{reason['node']} {reason['outcome']} ({reason.get('cause') or 'other'}): " \
+           f"{reason['detail']}"
 
 
 def _goal(g: bool | None) -> str:
@@ -79,6 +97,9 @@ def print_table(report: dict[str, Any], out: IO[str]) -> None:
               file=out)
         if r["error"]:
             print(f"{'':{width}}  error: {r['error']}", file=out)
+        elif not r["met"]:  # why: the world's reasons, last first
+            for reason in list(reversed(r.get("reasons", [])))[:3]:
+                print(f"{'':{width}}  {_reason_text(reason)}", file=out)
     res = report["results"]
     rate = report["goal_rate"]
     taken, total = report["branches_taken"]
@@ -91,6 +112,10 @@ def print_table(report: dict[str, Any], out: IO[str]) -> None:
     never = [f"{k}.{o}" for k, by in report["coverage"].items() for o, n in by.items() if not n]
     print(f"branches taken: {taken} of {total}"
           + (f"; never: {', '.join(never)}" if never else ""), file=out)
+    causes = {k: n for k, n in report.get("causes", {}).items() if n}
+    if causes:
+        print("outcomes other than success, by cause: "
+              + ", ".join(f"{k} {n}" for k, n in causes.items()), file=out)
 
 
 def write_json(report: dict[str, Any], out: IO[str]) -> None:
@@ -138,7 +163,11 @@ def write_html(report: dict[str, Any], out: IO[str]) -> None:
         f"<td>{r['result']}</td><td>{_goal(r['goal'])}</td><td class=num>{r['steps']}</td>"
         f"<td class=num>{r['sim_time']:.1f}</td><td class=num>{r['wall_time']:.1f}</td>"
         f"<td class={'ok' if r['met'] else 'bad'}>{'met' if r['met'] else 'not met'}</td>"
-        f"<td>{e(r['error'] or '')}</td></tr>" for r in runs)
+        f"<td>{e(r['error'] or '')}"
+        + "".join(f"<div>{e(_reason_text(x))}</div>" for x in r.get("reasons", [])[-3:])
+        + "</td></tr>" for r in runs)
+    cause_rows = "".join(f"<tr><td>{e(k)}</td><td class=num>{n}</td></tr>"
+                         for k, n in report.get("causes", {}).items())
     cov_rows = "".join(
         f"<tr><td>{e(key)}</td>" + "".join(
             f"<td class='num{' zero' if not n else ''}'>{e(o)}: {n}</td>" for o, n in by.items())
@@ -155,6 +184,7 @@ def write_html(report: dict[str, Any], out: IO[str]) -> None:
         f"<h2>Simulated time per run</h2>{_chart(runs)}"
         f"<h2>Runs</h2><table><tr><th>scenario</th><th>scene</th><th>seed</th><th>result</th>"
         f"<th>goal</th><th>steps</th><th>sim s</th><th>wall s</th><th>expected</th>"
-        f"<th>error</th></tr>{run_rows}</table>"
+        f"<th>error, or the last reasons</th></tr>{run_rows}</table>"
+        f"<h2>Outcomes other than success, by cause</h2><table>{cause_rows}</table>"
         f"<h2>Branch coverage</h2><p>Outcomes never taken are marked.</p>"
         f"<table>{cov_rows}</table></html>\n")

@@ -23,7 +23,8 @@ from .scenarios import Scenario, ScenarioError, apply_settings
 
 RunRecord = dict[str, Any]
 """name, scene, seed, result, goal, steps, sim_time, wall_time, error, coverage
-(``graph.node`` -> outcome -> count), expect and met."""
+(``graph.node`` -> outcome -> count), reasons (the world's reason for each Op
+that did not succeed: step, node, outcome, cause, detail), expect and met."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,9 @@ class Job:
     perception_noise: str = "default"  # the head camera's sensor model (SensorModel.parse)
 
 
+MAX_REASONS = 200  # kept per run: a loop that fails on and on says the same thing
+
+
 class Coverage:
     """An observer counting the outcome each Op and Call node took.
 
@@ -45,6 +49,7 @@ class Coverage:
 
     def __init__(self) -> None:
         self.counts: dict[str, dict[str, int]] = {}
+        self.reasons: list[dict[str, Any]] = []  # why Ops did not succeed, in order
         self._calls: list[str] = []
 
     def _count(self, key: str, outcome: str) -> None:
@@ -54,6 +59,11 @@ class Coverage:
     def on_step(self, event: StepEvent) -> None:
         if event.rule == "op" and event.outcome is not None:
             self._count(f"{event.graph}.{event.node}", event.outcome)
+            if event.detail is not None and len(self.reasons) < MAX_REASONS:
+                self.reasons.append({"step": event.step, "node": f"{event.graph}.{event.node}",
+                                     "outcome": str(event.outcome),
+                                     "cause": getattr(event.outcome, "cause", None),
+                                     "detail": event.detail})
         elif event.rule == "call":
             self._calls.append(f"{event.graph}.{event.node}")
         elif self._calls:  # success or failure returning to a caller
@@ -79,7 +89,7 @@ def run_job(job: Job) -> RunRecord:
     record: RunRecord = {
         "index": job.index, "name": scenario.name, "scene": scenario.scene,
         "seed": scenario.seed, "result": "error", "goal": None, "steps": 0,
-        "sim_time": 0.0, "wall_time": 0.0, "error": None, "coverage": {},
+        "sim_time": 0.0, "wall_time": 0.0, "error": None, "coverage": {}, "reasons": [],
         "expect": scenario.expect.model_dump(exclude_none=True), "met": False,
     }
     t0 = time.perf_counter()
@@ -123,4 +133,4 @@ def _run(job: Job, scenario: Scenario) -> dict[str, Any]:
                          observers=[coverage], final_fields=world.final_fields).run()
     return {"result": result.result, "goal": result.extra.get("goal"), "steps": result.steps,
             "sim_time": result.extra.get("sim_time", 0.0), "error": result.error,
-            "coverage": coverage.counts}
+            "coverage": coverage.counts, "reasons": coverage.reasons}

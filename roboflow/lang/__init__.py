@@ -30,13 +30,13 @@ from .semantics import (
 from .syntax import format_node, parse, print_program
 from .validate import validate
 from .values import Params, freeze, thaw
-from .world import Configuration, OpSite, World, WorldFault
+from .world import CAUSES, Configuration, OpSite, Outcome, World, WorldFault
 
 __all__ = [
-    "BOTTOM", "CALL_OUTCOMES", "CODES", "DEFAULT_MAX_DEPTH", "DEFAULT_MAX_STEPS",
+    "BOTTOM", "CALL_OUTCOMES", "CAUSES", "CODES", "DEFAULT_MAX_DEPTH", "DEFAULT_MAX_STEPS",
     "FORMAT_VERSION", "TOP", "Call", "Checked", "Configuration", "Document", "Failure",
     "FileError", "Finder", "Frame", "Graph", "JsonLinesTrace", "Machine", "Node", "Observer",
-    "Op", "OpSite", "Operation", "OperationType", "Params", "Problem", "Program",
+    "Op", "OpSite", "Operation", "Outcome", "OperationType", "Params", "Problem", "Program",
     "ProgramError", "Registry", "RunResult", "State", "StepEvent", "Success", "TraceRecorder",
     "World", "WorldFault", "check_document", "check_file", "dump_document", "format_document",
     "format_node", "freeze", "has_errors", "is_ident", "json_schema", "link", "load_document",

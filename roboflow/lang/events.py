@@ -32,13 +32,25 @@ class StepEvent:
         self.outcome = outcome
         self.depth = depth
 
+    @property
+    def detail(self) -> str | None:
+        """The world's reason for the outcome, if it gave one (see ``Outcome``)."""
+        return getattr(self.outcome, "detail", None)
+
     def to_json(self) -> dict[str, Any]:
-        """The trace record of spec section 6."""
+        """The trace record of spec section 6; an op record whose world said why
+        also has ``detail`` and ``cause``."""
         out: dict[str, Any] = {
             "step": self.step, "graph": self.graph, "node": self.node, "rule": self.rule,
         }
         if self.outcome is not None:
-            out["outcome"] = self.outcome
+            out["outcome"] = str(self.outcome)
+            detail = self.detail
+            if detail is not None:
+                out["detail"] = detail
+                cause = getattr(self.outcome, "cause", None)
+                if cause is not None:
+                    out["cause"] = cause
         out["depth"] = self.depth
         return out
 
@@ -113,6 +125,9 @@ class JsonLinesTrace:
         self._fixed: dict[tuple[str, str, str, str | None], str] = {}
 
     def on_step(self, event: StepEvent) -> None:
+        if event.detail is not None:  # a reason: not the cached fixed part
+            self._write(json.dumps(event.to_json()) + "\n")
+            return
         key = (event.graph, event.node, event.rule, event.outcome)
         fixed = self._fixed.get(key)
         if fixed is None:

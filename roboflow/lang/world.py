@@ -31,12 +31,35 @@ class OpSite:
     key: str
 
 
+CAUSES = ("perception", "reach", "motion", "grasp", "effect", "navigation")
+"""The classes of reasons a world gives for an outcome other than success."""
+
+
+class Outcome(str):
+    """An outcome name with the world's reason for it: what a world may answer in
+    place of the bare name. It *is* the name (a ``str``, so the interpreter maps it
+    to a successor as any name), and carries ``detail``, a short reason such as
+    ``block: best match 0.74 < 0.80``, and ``cause``, its class (one of
+    :data:`CAUSES`), for traces and reports."""
+
+    detail: str | None
+    cause: str | None
+
+    def __new__(cls, name: str, detail: str | None = None, cause: str | None = None
+                ) -> Outcome:
+        self = super().__new__(cls, name)
+        self.detail = detail
+        self.cause = cause
+        return self
+
+
 class World(Protocol):
     """The denotation of operations."""
 
     def perform(self, site: OpSite, config: Configuration) -> tuple[Configuration, str]:
         """Perform ``site.operation`` in ``config``; return the new configuration and
-        the outcome that happened (one of ``site.outcomes``)."""
+        the outcome that happened (one of ``site.outcomes``, as a name or an
+        :class:`Outcome` that says why)."""
         ...
 
 

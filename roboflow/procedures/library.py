@@ -59,12 +59,26 @@ class ActionPose(_Entry):
     seed: tuple[float, ...] = Field(description="the arm's 7 joint values when demonstrated")
 
 
+class Effect(_Entry):
+    """What the action did to a landmark when it was demonstrated: after acting, the
+    robot looks again and expects the same (a post-condition)."""
+
+    landmark: str = Field(description="the landmark the hand took and let go")
+    frame: str = Field(description="the landmark in whose frame the hand let it go")
+    top: Vec3 = Field(description="m: the top centre of what stood there after, in that frame")
+    inside: bool = Field(False, description="it ended inside a container")
+
+
 class Action(_Entry):
     name: Name
     arm: Literal["r", "l"] = "r"
     description: str = ""
     landmarks: tuple[Landmark, ...] = ()
     poses: tuple[ActionPose, ...]
+    effects: tuple[Effect, ...] = Field((), description=(
+        "where the landmarks it moved ended when demonstrated (none: nothing checked)"))
+    holding: bool | None = Field(None, description=(
+        "whether the hand ended holding something (null: not checked)"))
 
 
 class Location(_Entry):

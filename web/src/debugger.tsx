@@ -104,7 +104,7 @@ export function Trace({ records }: { records: TraceRecord[] }) {
   const [filter, setFilter] = useState("");
   const shown = useMemo(() => {
     const f = filter.trim();
-    const list = f ? records.filter((r) => `${r.graph}.${r.node} ${r.rule} ${r.outcome ?? ""}`.includes(f)) : records;
+    const list = f ? records.filter((r) => `${r.graph}.${r.node} ${r.rule} ${r.outcome ?? ""} ${r.cause ?? ""} ${r.detail ?? ""}`.includes(f)) : records;
     return list.slice(-300);
   }, [records, filter]);
   const ops = records.filter((r) => r.rule === "op");
@@ -112,17 +112,20 @@ export function Trace({ records }: { records: TraceRecord[] }) {
     <div className="trace">
       <div className="timeline" data-testid="timeline" title="operations in order, coloured by outcome">
         {ops.slice(-200).map((r) => (
-          <span key={r.step} style={{ background: OUTCOME_COLOR[r.outcome ?? ""] ?? "#888" }} title={`${r.step}: ${r.node} → ${r.outcome}`} />
+          <span key={r.step} style={{ background: OUTCOME_COLOR[r.outcome ?? ""] ?? "#888" }} title={`${r.step}: ${r.node} → ${r.outcome}${r.detail ? ` (${r.detail})` : ""}`} />
         ))}
       </div>
-      <input placeholder="filter the trace (node, rule, outcome)" value={filter} data-testid="trace-filter" onChange={(e) => setFilter(e.target.value)} />
+      <input placeholder="filter the trace (node, rule, outcome, reason)" value={filter} data-testid="trace-filter" onChange={(e) => setFilter(e.target.value)} />
       <table data-testid="trace">
         <thead><tr><th>step</th><th>node</th><th>rule</th><th>outcome</th><th>sim s</th></tr></thead>
         <tbody>
           {shown.map((r) => (
             <tr key={r.step} data-testid={`trace-${r.step}`}>
               <td>{r.step}</td><td><code>{r.graph}.{r.node}</code></td><td>{r.rule}</td>
-              <td style={{ color: OUTCOME_COLOR[r.outcome ?? ""] }}>{r.outcome ?? ""}{r.forced ? " (forced)" : ""}</td>
+              <td style={{ color: OUTCOME_COLOR[r.outcome ?? ""] }}>
+                {r.outcome ?? ""}{r.forced ? " (forced)" : ""}
+                {r.detail && <div className="reason" data-testid={`reason-${r.step}`}>{r.cause ? `${r.cause}: ` : ""}{r.detail}</div>}
+              </td>
               <td>{r.sim_time !== undefined ? r.sim_time.toFixed(1) : ""}</td>
             </tr>
           ))}

@@ -71,6 +71,9 @@ export type TraceRecord = {
   wall_time?: number;
   sim_time?: number;
   forced?: boolean;
+  /** the world's reason for an outcome other than success, and its class */
+  detail?: string;
+  cause?: string;
 };
 export type Detection = {
   name: string;

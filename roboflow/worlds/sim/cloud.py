@@ -60,6 +60,8 @@ MIN_OBJECT_WIDTH = 0.008  # m: what is thinner is no thing to take hold of
 MAX_SLENDERNESS = 6.0  # height over width: taller and thinner is a leg or a post
 CLEARANCE = 0.006  # m: points this close above a surface belong to it
 NEIGHBOUR_JUMP = 0.025  # m: neighbouring pixels further apart than this are not connected
+HUE_JUMP = 0.12  # chromaticity (r, g, b over their sum) between two things' colours
+DARK = 60  # r + g + b (of 765) below which a pixel's hue is too noisy to tell
 
 
 @dataclass(frozen=True)
@@ -277,32 +279,64 @@ class Box:
     hi: np.ndarray
 
 
-def self_mask(points: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
-    """Pixels whose points lie in one of the robot's own boxes."""
-    mine = np.zeros(points.shape[:2], dtype=bool)
+def self_mask(points: np.ndarray, boxes: Sequence[Box], camera: pin.SE3, fov: float
+              ) -> np.ndarray:
+    """Pixels whose points lie in one of the robot's own boxes. Only the pixels of
+    the image rectangle a box projects into are tested (most of the robot is out of
+    view: a tucked arm is below the camera)."""
+    h, w = points.shape[:2]
+    mine = np.zeros((h, w), dtype=bool)
     if not boxes:
         return mine
-    flat = points.reshape(-1, 3)
+    f = (h / 2) / math.tan(math.radians(fov) / 2)
+    to_camera = camera.inverse()
+    with np.errstate(invalid="ignore"):
+        ahead = (points - camera.translation) @ camera.rotation[:, 2]  # depth along the axis
     for box in boxes:
-        radius = float(np.linalg.norm(np.maximum(np.abs(box.lo), np.abs(box.hi))))
+        corners = np.array([[x, y, z] for x in (box.lo[0], box.hi[0])
+                            for y in (box.lo[1], box.hi[1]) for z in (box.lo[2], box.hi[2])])
+        local = (corners @ box.rotation.T + box.translation) @ to_camera.rotation.T \
+            + to_camera.translation
+        if np.all(local[:, 2] <= 0.01):
+            continue  # behind the camera
+        if np.any(local[:, 2] <= 0.01):  # across the image plane: it may cover any pixel
+            u0, v0, u1, v1 = 0, 0, w, h
+        else:
+            u, v = f * local[:, 0] / local[:, 2] + w / 2, f * local[:, 1] / local[:, 2] + h / 2
+            u0, u1 = max(0, int(u.min())), min(w, int(math.ceil(u.max())) + 1)
+            v0, v1 = max(0, int(v.min())), min(h, int(math.ceil(v.max())) + 1)
+            if u0 >= u1 or v0 >= v1:
+                continue  # out of view
         with np.errstate(invalid="ignore"):
-            near = np.nonzero(np.einsum("ij,ij->i", flat - box.translation,
-                                        flat - box.translation) < radius * radius)[0]
-        if not len(near):
-            continue
-        local = (flat[near] - box.translation) @ box.rotation
-        inside = np.all((local >= box.lo) & (local <= box.hi), axis=1)
-        mine.reshape(-1)[near[inside]] = True
+            vs, us = np.nonzero(ahead[v0:v1, u0:u1] <= float(local[:, 2].max()))
+        if not len(vs):
+            continue  # everything in its window is further away than the box
+        vs, us = vs + v0, us + u0
+        inside = (points[vs, us] - box.translation) @ box.rotation
+        hit = np.all((inside >= box.lo) & (inside <= box.hi), axis=-1)
+        mine[vs[hit], us[hit]] = True
     return mine
 
 
-def _edges(points: np.ndarray) -> np.ndarray:
+def edges(points: np.ndarray, rgb: np.ndarray | None = None) -> np.ndarray:
     """Pixels next to a neighbour further than NEIGHBOUR_JUMP away in 3D (or with no
-    return): where one thing ends and another begins."""
+    return), or, given the colour image, of another hue (chromaticity further than
+    HUE_JUMP: shading changes brightness, not hue): where one thing ends and
+    another begins. A red block against the blue wall of the box it stands in
+    touches it, but is not part of it."""
     edge = np.zeros(points.shape[:2], dtype=bool)
+    chroma = lit = None
+    if rgb is not None:
+        total = rgb.astype(np.float32).sum(axis=-1, keepdims=True)
+        chroma = rgb / np.maximum(total, 1.0)
+        lit = total[..., 0] > DARK
     for axis in (0, 1):
         step = np.diff(points, axis=axis)
         far = ~(np.einsum("...i,...i->...", step, step) < NEIGHBOUR_JUMP ** 2)
+        if chroma is not None and lit is not None:
+            hue = np.diff(chroma, axis=axis)
+            both = lit[1:] & lit[:-1] if axis == 0 else lit[:, 1:] & lit[:, :-1]
+            far |= both & (np.einsum("...i,...i->...", hue, hue) > HUE_JUMP ** 2)
         if axis == 0:
             edge[1:] |= far
             edge[:-1] |= far
@@ -327,7 +361,8 @@ def _connected(edge: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, in
 
 def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
                   surfaces: Sequence[Surface], owner: np.ndarray,
-                  mine: np.ndarray | None = None) -> list[Cluster]:
+                  mine: np.ndarray | None = None, edge: np.ndarray | None = None
+                  ) -> list[Cluster]:
     """The clusters standing on the surfaces (see the module docstring); ``mine``
     is the robot's own pixels (:func:`self_mask`)."""
     h, w = valid.shape
@@ -348,7 +383,7 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
         best_gap[ok] = gap[ok]
     support[candidates] = best
     parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
-    edge = _edges(points)
+    edge = edges(points, rgb) if edge is None else edge
     for i in range(len(surfaces)):
         labels, n = _connected(edge, support == i)
         for label in range(1, n + 1):
@@ -356,7 +391,7 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
             if pixels.sum() >= MIN_CLUSTER_PIXELS:
                 parts.append((i, pixels))
     out: list[Cluster] = []
-    walls = _containers(points, surfaces, owner, parts)
+    walls = _containers(points, rgb, surfaces, owner, parts)
     used = {id(px) for _, members, _ in walls for px in members}
     for outer, members, bottom in walls:
         pixels = np.logical_or.reduce([*members, np.isin(owner, bottom)])
@@ -367,10 +402,73 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
         if id(pixels) in used:
             continue
         cluster = _describe(points, rgb, pixels, surfaces[i], i)
-        if cluster is not None and not _holds_up(cluster, surfaces) \
-                and not any(_wall_of(cluster, c) for c in out if c.open_top):
+        if cluster is None or _holds_up(cluster, surfaces):
+            continue
+        if cluster.open_top:  # a container whose bottom is no surface in this view
+            out.extend(_split_container(points, rgb, edge, cluster, surfaces[i], i))
+        else:
             out.append(cluster)
-    return out
+    boxes = [c for c in out if c.open_top]
+    return [c for c in out if c.open_top or not any(
+        _wall_of(c, box) or _bottom_of(c, box) for box in boxes)]
+
+
+def _in_footprint(c: Cluster, box: Cluster, margin: float) -> bool:
+    dx, dy = c.centre[0] - box.centre[0], c.centre[1] - box.centre[1]
+    cos, sin = math.cos(box.yaw), math.sin(box.yaw)
+    along, across = dx * cos + dy * sin, -dx * sin + dy * cos
+    return abs(along) < box.size[0] / 2 + margin and abs(across) < box.size[1] / 2 + margin
+
+
+def _bottom_of(piece: Cluster, box: Cluster) -> bool:
+    """Whether a flat piece is part of an open box's bottom (seen between the walls
+    and what stands in it, too small to be a surface of its own)."""
+    base = box.centre[2] - box.size[2] / 2
+    return piece.top < base + BOTTOM_THICKNESS and _in_footprint(piece, box, 0.0)
+
+
+BOTTOM_THICKNESS = 0.025  # m: what reaches no higher above a box's base is its bottom
+CONTENT_CLEARANCE = 0.012  # m above a box's bottom: what stands in it
+
+
+def _split_container(points: np.ndarray, rgb: np.ndarray, edge: np.ndarray, box: Cluster,
+                     surface: Surface, index: int) -> list[Cluster]:
+    """An open box seen as one cluster (its bottom split by what stands in it into
+    pieces too small to be surfaces): the things standing on its bottom, inside its
+    walls, apart from it; then the box, without them."""
+    pixels = box.mask
+    where = np.nonzero(pixels)
+    p = points[where]
+    cx, cy = box.centre[0], box.centre[1]
+    rot = np.array([[math.cos(box.yaw), math.sin(box.yaw)],
+                    [-math.sin(box.yaw), math.cos(box.yaw)]])
+    local = (p[:, :2] - (cx, cy)) @ rot.T
+    interior = (np.abs(local[:, 0]) < box.size[0] / 2 - WALL_BAND) \
+        & (np.abs(local[:, 1]) < box.size[1] / 2 - WALL_BAND)
+    if interior.sum() < MIN_CLUSTER_PIXELS:
+        return [box]
+    floor = float(np.percentile(p[interior, 2], 5))
+    content = np.zeros_like(pixels)
+    raised = interior & (p[:, 2] > floor + CONTENT_CLEARANCE) \
+        & (p[:, 2] < box.top - CONTENT_CLEARANCE / 2)
+    content[where[0][raised], where[1][raised]] = True
+    labels, n = _connected(edge, content)
+    half = np.array([box.size[0] / 2 - WALL_BAND, box.size[1] / 2 - WALL_BAND])
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
+    bottom = Surface((0.0, 0.0, floor), floor, corners @ rot + (cx, cy), int(interior.sum()))
+    out, taken = [], np.zeros_like(pixels)
+    for label in range(1, n + 1):
+        part = labels == label
+        if part.sum() < MIN_CLUSTER_PIXELS:
+            continue
+        thing = _describe(points, rgb, part, bottom, index, open_top=False)
+        if thing is not None:
+            out.append(thing)
+            taken |= part
+    if not out:
+        return [box]
+    rest = _describe(points, rgb, pixels & ~taken, surface, index, open_top=True)
+    return [rest or box, *out]
 
 
 WALL_THICKNESS = 0.025  # m: a piece thinner than this at a box's rim is one of its walls
@@ -397,14 +495,21 @@ def _holds_up(cluster: Cluster, surfaces: Sequence[Surface]) -> bool:
                and bool(s.contains(xy, 0.06)[0]) for s in surfaces)
 
 
-def _containers(points: np.ndarray, surfaces: Sequence[Surface], owner: np.ndarray,
-                parts: Sequence[tuple[int, np.ndarray]]
+def _hue(rgb: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+    """The mean chromaticity of some pixels (their colour with the brightness out)."""
+    c = rgb[pixels].astype(np.float64)
+    return np.asarray((c / np.maximum(c.sum(axis=1, keepdims=True), 1.0)).mean(axis=0))
+
+
+def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface],
+                owner: np.ndarray, parts: Sequence[tuple[int, np.ndarray]]
                 ) -> list[tuple[int, list[np.ndarray], list[int]]]:
     """Open containers: a surface that lies over another one (a box's bottom over
     the table) together with the clusters along its edge (the box's walls, on the
     outer surface or the inner one). Each: (outer surface, wall pixel sets, the
     inner surfaces); what stands well inside the bottom stays a thing of its own.
-    Pieces of one bottom (split in view by what stands on it) are one container."""
+    Pieces of one bottom (split in view by what stands on it) are one container.
+    A box is of one colour: what differs in hue from its bottom stands in it."""
     inner_of: dict[int, int] = {}  # inner surface -> outer surface
     for t, inner in enumerate(surfaces):
         centre = inner.hull.mean(axis=0)[None, :]
@@ -427,9 +532,12 @@ def _containers(points: np.ndarray, surfaces: Sequence[Surface], owner: np.ndarr
         outer = inner_of[group[0]]
         bottom = np.isin(owner, group)
         beside = ndimage.binary_dilation(bottom, iterations=4)
+        hue = _hue(rgb, bottom)
         members = []
         for i, pixels in parts:
             if (i not in group and i != outer) or not (beside & pixels).any():
+                continue
+            if float(np.linalg.norm(_hue(rgb, pixels) - hue)) > HUE_JUMP:
                 continue
             xy = points[pixels][:, :2]
             well_inside = np.logical_or.reduce(
@@ -438,9 +546,17 @@ def _containers(points: np.ndarray, surfaces: Sequence[Surface], owner: np.ndarr
                 [surfaces[t].contains(xy, WALL_REACH) for t in group]).mean()
             if well_inside < 0.4 and close >= 0.8:
                 members.append(pixels)
+        # walls reach up to the rim; what stands lower is a thing in the box (near
+        # a wall, or in a part of the bottom that is hidden from view)
+        tops = [float(np.percentile(points[m][:, 2], 98)) for m in members]
+        rim = max(tops, default=0.0)
+        members = [m for m, top in zip(members, tops, strict=True) if top >= rim - RIM_BAND]
         if members:
             found.append((outer, members, group))
     return found
+
+
+RIM_BAND = 0.025  # m: a box's walls all reach this close to its rim
 
 
 def _hulls_near(a: Surface, b: Surface, gap: float) -> bool:
@@ -525,7 +641,8 @@ HANDLE_HEIGHT = 0.15  # m at most
 
 def find_handles(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
                  distance: np.ndarray, normal: np.ndarray, eye: np.ndarray,
-                 taken: np.ndarray, surfaces: Sequence[Surface] = ()) -> list[Cluster]:
+                 taken: np.ndarray, surfaces: Sequence[Surface] = (),
+                 edge: np.ndarray | None = None) -> list[Cluster]:
     """Handles on the vertical faces in view (see the module docstring); ``eye`` is
     the camera's position, ``taken`` the pixels already explained (surfaces and
     the things on them). What rests on a surface is no handle, whatever face it
@@ -546,7 +663,7 @@ def find_handles(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     o_bin -= o_bin.min()  # from 0, so that a key decodes into its two bins
     keys, votes = np.unique(a_bin * 100_003 + o_bin, return_counts=True)
     out: list[Cluster] = []
-    edge = _edges(points)
+    edge = edges(points, rgb) if edge is None else edge
     tried = np.zeros(len(p), dtype=bool)
     for key in keys[np.argsort(-votes)][:4]:
         a0, o0 = divmod(int(key), 100_003)
@@ -610,11 +727,12 @@ def perceive(rgb: np.ndarray, depth: np.ndarray, camera: pin.SE3, fov: float,
     distance = np.where(valid, depth, 0.0)
     normal = normals(points)
     surfaces, owner = find_surfaces(points, valid, distance, sigma, normal)
-    mine = self_mask(points, robot)
-    clusters = find_clusters(points, rgb, valid, surfaces, owner, mine)
+    mine = self_mask(points, robot, camera, fov)
+    edge = edges(points, rgb)
+    clusters = find_clusters(points, rgb, valid, surfaces, owner, mine, edge)
     taken = (owner >= 0) | mine
     for c in clusters:
         taken |= c.mask
     handles = find_handles(points, rgb, valid, distance, normal, camera.translation, taken,
-                           surfaces)
+                           surfaces, edge)
     return Perceived(surfaces, clusters + handles)

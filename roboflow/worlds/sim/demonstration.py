@@ -9,6 +9,12 @@ the landmark's frame is its top centre, turned by its yaw, see
 gripper state and the arm's joint values as the IK seed. Only landmarks some
 pose is relative to are kept, each with the yaw of its frame relative to the
 robot, so that a replay turns the frame the same way on the object it matches.
+
+The action also records its effect, for the robot to check by looking again
+after a replay (post-conditions): for each landmark the hand took and let go,
+where the top of what stood under the hand ended, in the frame of the landmark
+it was let go at, and whether that was inside a container; and whether the
+hand ended holding something.
 """
 
 from __future__ import annotations
@@ -19,14 +25,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from roboflow.procedures.library import Action, ActionPose, Landmark
+from roboflow.procedures.library import Action, ActionPose, Effect, Landmark
 
 from .kinematics import rot_to_quat
-from .manipulation import frame_yaw, is_inside, landmark_frame, move_arm
+from .manipulation import frame_yaw, is_inside, landmark_frame, move_arm, unchanged
 from .perception import Camera, Detection
 from .simulation import Simulation
 
 LANDMARK_RADIUS = 0.3  # m
+DROP_RADIUS = 0.12  # m: what the hand let go lies this close below where it opened
 
 
 @dataclass
@@ -38,6 +45,7 @@ class Recorder:
     side: str = "r"
     detections: list[Detection] = field(default_factory=list)
     poses: list[tuple[str, ActionPose]] = field(default_factory=list)
+    tools: list[np.ndarray] = field(default_factory=list)  # the hand at each pose (world)
 
     def perceive(self) -> list[Detection]:
         """Look with the head camera; what is seen becomes the candidate landmarks."""
@@ -62,6 +70,7 @@ class Recorder:
             if dist <= LANDMARK_RADIUS and (nearest is None or dist < nearest[0]):
                 nearest = (dist, d)
         base = sim.base_transform()
+        self.tools.append(np.array(tool.translation))
         if nearest is None:
             frame_name, rel = "base", base.actInv(tool)
         else:
@@ -86,10 +95,40 @@ class Recorder:
                                                else self.sim.robot.arm_angles(self.side))
         return solution is not None and move_arm(self.sim, self.side, solution.q)
 
-    def action(self, name: str, description: str = "") -> Action:
+    def effects(self, after: list[Detection], names: dict[str, str]) -> tuple[Effect, ...]:
+        """What the demonstration did (see the module docstring), from ``after``, a
+        look once it is over; ``names`` maps detections to landmark names."""
+        out = []
+        base = self.sim.base_transform()
+        taken: str | None = None
+        previous = "open"
+        for (body, pose), tool in zip(self.poses, self.tools, strict=True):
+            if pose.gripper == "closed" and previous == "open":
+                taken = body
+            elif pose.gripper == "open" and previous == "closed" and taken not in (None, "base") \
+                    and body != "base":
+                near = [d for d in after if math.dist(d.position[:2], tool[:2]) <= DROP_RADIUS
+                        and not unchanged(d, self.detections)]
+                at = next(d for d in self.detections if d.name == body)
+                if near:
+                    ended = min(near, key=lambda d: (d.role != "object",
+                                                     math.dist(d.position[:2], tool[:2])))
+                    top = np.array(ended.position) + [0.0, 0.0, ended.size[2] / 2]
+                    rel = landmark_frame(base, at, self._yaw(at)).actInv(top)
+                    out.append(Effect(landmark=names[str(taken)], frame=names[body],
+                                      top=tuple(round(float(v), 4) for v in rel),
+                                      inside=is_inside(ended, after)))
+                taken = None
+            previous = pose.gripper
+        return tuple(out)
+
+    def action(self, name: str, description: str = "", after: list[Detection] | None = None,
+               holding: bool | None = None) -> Action:
         """The recorded action, with the landmarks its poses refer to. Two landmarks
         of one kind (a cup to pick up, a cup to put it on) are told apart by a
-        number: ``cup`` and ``cup2``."""
+        number: ``cylinder`` and ``cylinder2``. With ``after`` (a look once the
+        demonstration is over) it records its effects, and ``holding`` whether the
+        hand ended holding something."""
         used = []
         for body_name, _ in self.poses:
             d = next((d for d in self.detections if d.name == body_name), None)
@@ -110,5 +149,6 @@ class Recorder:
                      inside=is_inside(d, self.detections),
                      yaw=round(self._yaw(d), 5))
             for d in used)
+        effects = self.effects(after, names) if after is not None else ()
         return Action(name=name, arm=self.side, description=description,
-                      landmarks=landmarks, poses=poses)
+                      landmarks=landmarks, poses=poses, effects=effects, holding=holding)

@@ -9,7 +9,10 @@ The paper's conditions, in order (Sec. III-B):
 3. the arm moves through the poses under physics (joint-space motion at
    realistic speed), opening and closing the gripper as demonstrated, then back
    to where it started;
-4. the motion finished unblocked and every grasp held, else ``failed``.
+4. the motion finished unblocked and every grasp held, else ``failed``;
+5. looking again, the robot sees what the demonstration did (each moved landmark
+   where it ended then, relative to the landmark it was let go at; the hand
+   holding something or not), else ``failed`` (post-conditions).
 
 Landmark frames are the top centre of the object as it is seen, turned by the
 object's yaw, so a pose demonstrated relative to a block follows the block as it
@@ -24,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -34,7 +37,7 @@ from roboflow.procedures.library import Action, Landmark
 
 from .kinematics import quat_to_rot
 from .perception import Detection
-from .robot import ARM_SPEED, GRIPPER_CLOSED, GRIPPER_OPEN, TUCKED, UNTUCK_VIA
+from .robot import ARM_SPEED, GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, TUCKED, UNTUCK_VIA
 from .simulation import TIME_STEP, Simulation
 
 GRIP_TIME = 0.5  # s to open or close the gripper
@@ -59,9 +62,10 @@ def similarity(landmark: Landmark, seen: Detection) -> float:
 
 def is_inside(seen: Detection, detections: Sequence[Detection]) -> bool:
     """Whether a detection stands inside a detected container (within its walls,
-    below its rim)."""
+    below its rim, and smaller than it)."""
     for c in detections:
-        if c.role != "container" or c is seen:
+        if c.role != "container" or c is seen or c.size[0] <= seen.size[0] \
+                or c.size[1] <= seen.size[1]:
             continue
         dx, dy = seen.position[0] - c.position[0], seen.position[1] - c.position[1]
         along = dx * math.cos(c.yaw) + dy * math.sin(c.yaw)
@@ -165,10 +169,12 @@ class Plan:
     side: str
     targets: list[np.ndarray]
     grippers: list[str]
+    frames: dict[str, pin.SE3] = field(default_factory=dict)  # landmark -> its frame (world)
+    sizes: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # as matched
 
 
-def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan | None:
-    """IK for every pose placed on the matched objects; None if one is unreachable."""
+def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan | str:
+    """IK for every pose placed on the matched objects; if one is unreachable, why."""
     base = sim.base_transform()
     base_inv = base.inverse()
     frames = {lm.name: action_frame(base, lm, d)
@@ -176,7 +182,7 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan 
     arm = sim.arms[action.arm]
     targets: list[np.ndarray] = []
     previous: np.ndarray | None = None
-    for pose in action.poses:
+    for k, pose in enumerate(action.poses, start=1):
         rel = pin.SE3(quat_to_rot(np.array(pose.orientation)), np.array(pose.position))
         target = rel if pose.frame == "base" else base_inv * frames[pose.frame] * rel
         seed = np.array(pose.seed) if len(pose.seed) == 7 else previous
@@ -184,10 +190,12 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan 
         if solution is None and previous is not None:
             solution = arm.ik(target, previous)
         if solution is None:
-            return None
+            where = "the base" if pose.frame == "base" else pose.frame
+            return f"pose {k} of {action.name} (relative to {where}): no IK solution"
         targets.append(solution.q)
         previous = solution.q
-    return Plan(action.arm, targets, [p.gripper for p in action.poses])
+    return Plan(action.arm, targets, [p.gripper for p in action.poses], frames,
+                {lm.name: d.size for lm, d in zip(action.landmarks, matched, strict=True)})
 
 
 @dataclass(frozen=True)
@@ -259,8 +267,13 @@ def tuck(sim: Simulation, side: str) -> bool:
                for q in (*reversed(UNTUCK_VIA[side]), TUCKED[side]))
 
 
-def execute(sim: Simulation, p: Plan) -> bool:
-    """Run the motion; True when it finished unblocked and every grasp held.
+Failure = tuple[str, str]
+"""Why an action failed: its cause (one of roboflow.lang.CAUSES) and a short detail."""
+
+
+def execute(sim: Simulation, p: Plan) -> Failure | None:
+    """Run the motion; None when it finished unblocked and every grasp held, else
+    why not.
 
     An arm that starts tucked is untucked first and tucked again at the end; any
     other arm goes back to where it started."""
@@ -269,23 +282,23 @@ def execute(sim: Simulation, p: Plan) -> bool:
     was_tucked = is_tucked(sim, side)
     if was_tucked and not untuck(sim, side):
         tuck(sim, side)
-        return False
-    ok = True
+        return ("motion", "the arm was blocked untucking")
+    failure: Failure | None = None
     holding = sim.held(side) is not None
-    for target, gripper in zip(p.targets, p.grippers, strict=True):
+    for k, (target, gripper) in enumerate(zip(p.targets, p.grippers, strict=True), start=1):
         if not move_arm(sim, side, target):
-            ok = False  # blocked
+            failure = ("motion", f"the arm was blocked on its way to pose {k}")
             break
         if holding and sim.held(side) is None:
-            ok = False  # slipped on the way
+            failure = ("grasp", f"what the hand held slipped on the way to pose {k}")
             break
         if gripper == "closed" and not holding:
             if sim.grasp(side) is None:
-                ok = False  # nothing between the fingers
+                failure = ("grasp", f"nothing between the fingers at pose {k}")
                 sim.robot.command_gripper(side, GRIPPER_CLOSED)
                 sim.settle(GRIP_TIME)
                 break
-            sim.robot.command_gripper(side, 0.15)
+            sim.robot.command_gripper(side, GRIPPER_HOLDING)
             sim.settle(GRIP_TIME)
             holding = True
         elif gripper == "open" and holding:
@@ -293,9 +306,58 @@ def execute(sim: Simulation, p: Plan) -> bool:
             sim.robot.command_gripper(side, GRIPPER_OPEN)
             sim.settle(GRIP_TIME)
             holding = False
-    if not ok and sim.held(side) is not None:
+    if failure is not None and sim.held(side) is not None:
         sim.release(side)
     if sim.held(side) is None:  # an action may end holding what it picked up
         sim.robot.command_gripper(side, GRIPPER_OPEN)
     returned = tuck(sim, side) if was_tucked else move_arm(sim, side, start)
-    return ok and returned
+    if failure is None and not returned:
+        failure = ("motion", "the arm was blocked on its way back")
+    return failure
+
+
+EFFECT_HEIGHT = 0.03  # m: how far the top of what was moved may end from where it did
+EFFECT_NEAR = 0.04  # m, at least: how far across; or half the target's narrower side
+SAME = 0.015  # m: a detection this close in place and size to one before acting is unmoved
+
+
+def unchanged(d: Detection, before: Sequence[Detection]) -> bool:
+    """Whether a detection was there before, in the same place and of the same size."""
+    return any(math.dist(d.position, b.position) < SAME
+               and max(abs(x - y) for x, y in zip(d.size, b.size, strict=True)) < SAME
+               for b in before)
+
+
+def check_effects(action: Action, p: Plan, before: Sequence[Detection],
+                  after: Sequence[Detection], holding: bool) -> Failure | None:
+    """Whether what the robot sees after acting is what the demonstration did (the
+    action's post-conditions); None if so, else why not. ``holding``: whether the
+    hand feels something between its fingers now.
+
+    A moved landmark must be seen where it ended when demonstrated: something new
+    (not there before acting) whose top is within EFFECT_HEIGHT of the place and
+    within EFFECT_NEAR across, or half the target's narrower side. What ended
+    inside a container must be seen inside one, over the same place, at any height
+    (a block dropped into a box may land on another)."""
+    if action.holding is True and not holding:
+        return ("grasp", "the hand holds nothing at the end (it did when demonstrated)")
+    for e in action.effects:
+        frame = p.frames.get(e.frame)
+        if frame is None:
+            continue
+        expected = frame.act(np.array(e.top))
+        near = max(EFFECT_NEAR, min(p.sizes[e.frame][:2]) / 2)
+        best = math.inf
+        for d in after:
+            if unchanged(d, before) or (e.inside and not is_inside(d, after)):
+                continue
+            top = np.array(d.position) + [0.0, 0.0, d.size[2] / 2]
+            off = float(np.linalg.norm((top - expected)[:2]))
+            if e.inside or abs(top[2] - expected[2]) <= EFFECT_HEIGHT:
+                best = min(best, off)
+        if best > near:
+            where = "inside a container " if e.inside else ""
+            seen = "nothing new there" if best == math.inf else f"the nearest {best:.2f} m off"
+            return ("effect", f"{e.landmark} did not end {where}where the demonstration left "
+                              f"it (relative to {e.frame}): {seen}")
+    return None

@@ -221,16 +221,18 @@ def along(polyline: Sequence[Sequence[float]], at: Sequence[float], distance: fl
     return float(end[0]), float(end[1])
 
 
-def navigate(sim: Simulation, x: float, y: float, yaw: float) -> bool:
-    """Plan and drive to (x, y, yaw); one replan after a blockage."""
+def navigate(sim: Simulation, x: float, y: float, yaw: float) -> str | None:
+    """Plan and drive to (x, y, yaw), with one replan after a blockage; None when
+    there, else why not."""
     grid = Grid(sim)
-    for _attempt in range(2):
+    for attempt in range(2):
         bx, by, _ = sim.robot.base_pose()
         path = plan_path(grid, (bx, by), (x, y))
         if path is None:
-            return False
+            return (f"no path from ({bx:.2f}, {by:.2f}) to ({x:.2f}, {y:.2f})"
+                    + (" around what blocked the way" if attempt else ""))
         if _drive(sim, path, yaw):
-            return True
+            return None
         # Mark what stopped us, 0.55 m further along the path, on this map and on
         # the map's memory for later plans.
         cx, cy, _ = sim.robot.base_pose()
@@ -238,4 +240,5 @@ def navigate(sim: Simulation, x: float, y: float, yaw: float) -> bool:
         grid.mark_disc(blocked, BLOCKAGE_RADIUS)
         sim.blockages.append(blocked)
         sim.robot.command_base(cx, cy, sim.robot.base_yaw_unwrapped())
-    return False
+    cx, cy, _ = sim.robot.base_pose()
+    return f"blocked at ({cx:.2f}, {cy:.2f}) on the way to ({x:.2f}, {y:.2f}), twice"

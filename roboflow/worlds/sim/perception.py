@@ -35,7 +35,8 @@ NEAR, FAR = 0.05, 8.0
 MIN_PIXELS = 25
 
 
-ROUND_FILL = 0.86  # a footprint filling less of its box than this is round (pi/4: a disc)
+ROUND_FILL = 0.86  # an object whose footprint fills less of its box is round (a disc: pi/4)
+ROUND_CONTAINER_FILL = 0.7  # a container's: walls seen at a slant cut its corners off
 SQUARE = 0.15  # a footprint whose sides differ by less than this fraction is square
 LABELS = {("object", "box"): "block", ("object", "cylinder"): "cylinder",
           ("container", "box"): "box", ("container", "cylinder"): "bin",
@@ -60,7 +61,9 @@ class Detection:
 
     @property
     def round(self) -> bool:
-        return self.fill < ROUND_FILL and self.role != "handle"
+        if self.role == "handle":
+            return False
+        return self.fill < (ROUND_CONTAINER_FILL if self.role == "container" else ROUND_FILL)
 
     @property
     def symmetry(self) -> float | None:
@@ -174,6 +177,7 @@ class Camera:
         self.sim = sim
         self.sensor = sensor or SensorModel()
         self.rng = np.random.default_rng([seed, 0x5E45])
+        self.last: cloud.Perceived | None = None  # the last look's surfaces and clusters
 
     def look(self) -> list[Detection]:
         """What the camera sees now (see the module docstring)."""
@@ -183,6 +187,7 @@ class Camera:
         camera = base.inverse() * sim.camera_pose() * self.sensor.pointing(self.rng)
         seen = cloud.perceive(frame.rgb, self.sensor.depth(frame.depth, self.rng), camera,
                               FOV, self.sensor.depth_sigma, robot_boxes(sim))
+        self.last = seen
         return describe(seen.clusters, base)
 
 
@@ -194,7 +199,8 @@ def describe(clusters: list[cloud.Cluster], base: pin.SE3) -> list[Detection]:
     counts: dict[str, int] = {}
     out = []
     for c in order:
-        shape = "cylinder" if c.fill < ROUND_FILL and not c.handle else "box"
+        limit = ROUND_CONTAINER_FILL if c.role == "container" else ROUND_FILL
+        shape = "cylinder" if c.fill < limit and not c.handle else "box"
         label = LABELS[(c.role, shape)]
         counts[label] = counts.get(label, 0) + 1
         yaw = (c.yaw + base_yaw + math.pi / 2) % math.pi - math.pi / 2

@@ -44,6 +44,7 @@ UNTUCK_VIA = {s: _via(s) for s in "rl"}
 
 GRIPPER_OPEN = 0.52
 GRIPPER_CLOSED = 0.0
+GRIPPER_HOLDING = 0.15  # where the fingers stop around a held thing
 ARM_SPEED = 0.9  # rad/s, the fastest joint of a synchronized arm motion
 BASE_SPEED = 0.5  # m/s
 BASE_TURN_SPEED = 0.8  # rad/s
@@ -150,6 +151,15 @@ class PR2:
             targetVelocities=velocities.tolist(), forces=self._arm_forces[side],
             positionGains=_ARM_GAINS[0], velocityGains=_ARM_GAINS[1],
             physicsClientId=self.client)
+
+    def gripper_opening(self, side: str) -> float:
+        """How far the fingers of ``side`` stand open (rad, as commanded: 0 closed)."""
+        return float(np.mean(self.positions(self.fingers[side])))
+
+    def feels_held(self, side: str) -> bool:
+        """Whether the fingers of ``side`` stopped around something (neither open nor
+        shut): what the gripper's encoders tell the robot."""
+        return 0.05 < self.gripper_opening(side) < GRIPPER_OPEN - 0.1
 
     def command_gripper(self, side: str, opening: float) -> None:
         self.drive(self.fingers[side], [opening] * len(_FINGERS), [1.5] * len(_FINGERS),

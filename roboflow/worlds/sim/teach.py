@@ -35,7 +35,7 @@ from roboflow.procedures.library import Action, HeadPose, Library, Location
 from . import manipulation, navigation
 from .demonstration import Recorder
 from .perception import FOV, render
-from .robot import GRIPPER_CLOSED, GRIPPER_OPEN
+from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN
 from .teach_commands import (
     COMMANDS,
     Drive,
@@ -134,7 +134,7 @@ class Teacher:
     def go_to(self, x: float, y: float, yaw: float = 0.0) -> bool:
         """Send the base to a spot (as Navigate does); False if it cannot get there."""
         self.world.tuck()
-        return navigation.navigate(self.sim, x, y, yaw)
+        return navigation.navigate(self.sim, x, y, yaw) is None
 
     def save_location(self, name: str) -> Location:
         x, y, yaw = self.sim.robot.base_pose()
@@ -194,7 +194,7 @@ class Teacher:
         else:
             self.sim.grasp(rec.side)
             self.sim.robot.command_gripper(rec.side, GRIPPER_CLOSED if
-                                           self.sim.held(rec.side) is None else 0.15)
+                                           self.sim.held(rec.side) is None else GRIPPER_HOLDING)
         self.sim.settle(manipulation.GRIP_TIME)
         held = self.sim.held(rec.side)
         return held.name if held else None
@@ -212,13 +212,17 @@ class Teacher:
         rec = self._need_recorder()
         if not rec.poses:
             raise TeachError("save at least one pose before saving the action")
-        action = rec.action(name, description)
+        if self.sim.held(rec.side) is not None and not keep_holding:
+            self.sim.release(rec.side)
+            self.sim.robot.command_gripper(rec.side, GRIPPER_OPEN)
+            self.sim.settle(manipulation.GRIP_TIME)
+        manipulation.tuck(self.sim, rec.side)
+        # what the action did, seen as a replay will see it: arm folded, hand at rest
+        holding = self.sim.robot.feels_held(rec.side)
+        action = rec.action(name, description, after=rec.camera.look(), holding=holding)
         self._save(action)
         self._record(Operation("Manipulate", {"action": name}))
         self.recorder = None
-        if self.sim.held(rec.side) is not None and not keep_holding:
-            self.sim.release(rec.side)
-        manipulation.tuck(self.sim, rec.side)
         return action
 
     def replay(self, name: str, similarity: float = 0.8) -> str:

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from roboflow.lang import OpSite, WorldFault
+from roboflow.lang import OpSite, Outcome, WorldFault
 from roboflow.procedures.library import Library, Location
 
 from . import manipulation, navigation
@@ -89,7 +89,7 @@ class SimWorld:
 
         sim.run_until(arrived, 5.0)
 
-    def navigate(self, params: Any) -> str:
+    def navigate(self, params: Any) -> Outcome:
         if "location" in params:
             loc = self.library.locations.get(params["location"])
             if loc is None:
@@ -99,9 +99,10 @@ class SimWorld:
         else:
             x, y, yaw = float(params["x"]), float(params["y"]), float(params.get("yaw") or 0.0)
         self.tuck()
-        return "success" if navigation.navigate(self.sim, x, y, yaw) else "failed"
+        why = navigation.navigate(self.sim, x, y, yaw)
+        return Outcome("success") if why is None else Outcome("failed", why, "navigation")
 
-    def manipulate(self, params: Any) -> str:
+    def manipulate(self, params: Any) -> Outcome:
         action = self.library.actions.get(params["action"])
         if action is None:
             raise WorldFault(f"the library has no action '{params['action']}'")
@@ -113,11 +114,20 @@ class SimWorld:
         self.last_match = {} if matched is None else {
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
         if matched is None:
-            return "not_found"
+            return Outcome("not_found", found.reason(action.landmarks, threshold), "perception")
         plan = manipulation.plan(self.sim, action, matched)
-        if plan is None:
-            return "unreachable"
-        return "success" if manipulation.execute(self.sim, plan) else "failed"
+        if isinstance(plan, str):
+            return Outcome("unreachable", plan, "reach")
+        failure = manipulation.execute(self.sim, plan)
+        if failure is None and (action.effects or action.holding is not None):
+            before = self.last_detections  # post-conditions: look again
+            self.last_detections = self.camera.look()
+            failure = manipulation.check_effects(
+                action, plan, before, self.last_detections,
+                self.sim.robot.feels_held(plan.side))
+        if failure is not None:
+            return Outcome("failed", failure[1], failure[0])
+        return Outcome("success")
 
     def tuck(self) -> None:
         """Fold both arms for driving (only those that are not folded already)."""

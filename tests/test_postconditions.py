@@ -1,0 +1,146 @@
+"""Post-conditions by perception: after acting, the robot looks again and answers
+``failed`` when what the demonstration did did not happen, with the reason.
+
+Each test really runs the action in PyBullet and disturbs the world as it ends
+(what a person, a slip or a jam would do): the block taken back out of the box,
+the pile knocked over, the drawer jammed or pushed back. The disturbance uses
+the simulator's truth; the robot's judgement uses only its camera.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import pybullet as p
+import pytest
+
+from conftest import PROGRAMS
+from roboflow.lang import OpSite, parse
+from roboflow.procedures import REGISTRY
+from roboflow.procedures.library import Library
+from roboflow.worlds.sim import manipulation
+from roboflow.worlds.sim.bodies import DRAWER_LINK
+from roboflow.worlds.sim.world import SimWorld
+
+LIBRARY = Library.load(PROGRAMS / "library")
+
+
+def manipulate(world: SimWorld, action: str) -> Any:
+    """The outcome (with its cause and detail) of Manipulate(action) in ``world``."""
+    op = parse(f'main {{ a -> Op(Manipulate(action="{action}"), [s, f, f, f]) }}')
+    node = op.graph("main").node("a")
+    site = OpSite("main", "a", node.operation, REGISTRY["Manipulate"].outcomes,  # type: ignore[union-attr]
+                  "main.a")
+    return world.perform(site, None)[1]
+
+
+@contextmanager
+def after_acting(disturb: Callable[[SimWorld], None], world: SimWorld) -> Iterator[None]:
+    """Run ``disturb`` when the arm has finished its motion, before the robot looks."""
+    execute = manipulation.execute
+
+    def disturbed(sim: Any, plan: Any) -> Any:
+        failure = execute(sim, plan)
+        disturb(world)
+        sim.settle(0.5)
+        return failure
+
+    manipulation.execute = disturbed  # type: ignore[assignment]
+    try:
+        yield
+    finally:
+        manipulation.execute = execute  # type: ignore[assignment]
+
+
+def move(world: SimWorld, name: str, x: float, y: float, z: float,
+         quat: tuple[float, float, float, float] = (0, 0, 0, 1)) -> None:
+    p.resetBasePositionAndOrientation(world.sim.bodies[name].id, [x, y, z], quat,
+                                      physicsClientId=world.sim.client)
+
+
+def in_box(world: SimWorld) -> list[str]:
+    box = world.sim.bodies["box"]
+    return [b.name for b in world.sim.bodies.values()
+            if b.role == "object" and world.sim.inside(b, box)]
+
+
+def test_an_undisturbed_action_still_succeeds() -> None:
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        assert manipulate(world, "block_into_box") == "success"
+        assert len(in_box(world)) == 1
+
+
+def test_a_block_taken_back_out_of_the_box_is_a_failed_effect() -> None:
+    def take_out(world: SimWorld) -> None:
+        for name in in_box(world):
+            move(world, name, 0.55, 0.3, 0.75)
+
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        with after_acting(take_out, world):
+            outcome = manipulate(world, "block_into_box")
+        assert in_box(world) == []
+    assert outcome == "failed"
+    assert outcome.cause == "effect"
+    assert outcome.detail.startswith("block did not end inside a container"), outcome.detail
+
+
+def test_a_pile_knocked_over_is_a_failed_effect() -> None:
+    def knock_over(world: SimWorld) -> None:
+        cups = sorted((b for b in world.sim.bodies.values() if b.role == "object"),
+                      key=lambda b: -world.sim.position(b)[2])
+        x, y, _ = world.sim.position(cups[0])
+        radius = cups[0].size[0] / 2
+        move(world, cups[0].name, x - 0.12, y, 0.72 + radius, (0.7071, 0, 0, 0.7071))
+
+    with SimWorld("stack_cups", seed=2, library=LIBRARY) as world:  # two cups
+        world.look_at({"pose": "table"})
+        with after_acting(knock_over, world):
+            outcome = manipulate(world, "stack_cup")
+    assert outcome == "failed" and outcome.cause == "effect"
+    assert "relative to cylinder2" in outcome.detail, outcome.detail
+
+
+def test_the_same_stack_undisturbed_succeeds() -> None:
+    with SimWorld("stack_cups", seed=2, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        assert manipulate(world, "stack_cup") == "success"
+
+
+@pytest.mark.parametrize("how", ["jammed", "pushed back"])
+def test_a_drawer_that_did_not_move_is_a_failed_action(how: str) -> None:
+    """Jammed as the hand pulls (it stays shut: the handle tears from the hand, or
+    the robot sees it did not move), or pushed back in once the hand lets go."""
+    with SimWorld("drawer", seed=0, library=LIBRARY) as world:
+        cabinet = world.sim.bodies["cabinet"]
+        client = world.sim.client
+
+        def jam(*_: Any) -> None:  # a strong motor holds the drawer where it is
+            p.setJointMotorControl2(cabinet.id, DRAWER_LINK, p.POSITION_CONTROL,
+                                    targetPosition=world.sim.drawer_opening(cabinet),
+                                    force=5000.0, physicsClientId=client)
+
+        def push_back(_: SimWorld) -> None:
+            p.resetJointState(cabinet.id, DRAWER_LINK, 0.0, physicsClientId=client)
+
+        world.look_at({"pose": "cabinet"})
+        grasp = world.sim.grasp
+        if how == "jammed":
+            def grasp_and_jam(side: str, reach: float = 0.045) -> Any:
+                held = grasp(side, reach)
+                jam()
+                return held
+            world.sim.grasp = grasp_and_jam  # type: ignore[method-assign]
+            outcome = manipulate(world, "open_drawer")
+        else:
+            with after_acting(push_back, world):
+                outcome = manipulate(world, "open_drawer")
+        assert world.sim.drawer_opening(cabinet) < 0.05
+    assert outcome == "failed"
+    assert outcome.cause in ("effect", "grasp") and outcome.detail, (outcome.cause,
+                                                                     outcome.detail)
+    if how == "pushed back":
+        assert outcome.cause == "effect" and "handle" in outcome.detail, outcome.detail
