@@ -6,8 +6,8 @@ object), one RGB-D view goes through the sensor model and the cloud pipeline,
 and every cluster is paired with the body most of its pixels show (the
 segmentation mask is used here, to score, and nowhere in perception). Figures:
 
-- precision: clusters that are an object or a container (the rest are pieces
-  of furniture or walls) over all clusters;
+- precision: clusters that are an object, a container or a drawer's handle
+  (the rest are pieces of furniture or walls) over all clusters;
 - recall: objects and containers with at least MIN_VISIBLE pixels in view that
   a cluster shows (an object standing on another is the pile's);
 - median position and size errors of single objects, and the yaw error of
@@ -32,8 +32,9 @@ import pybullet as p
 from report import Row, print_table  # bench/report.py
 
 from roboflow.worlds.sim import cloud
-from roboflow.worlds.sim.perception import FOV, render, robot_boxes
-from roboflow.worlds.sim.scene import Scene, list_scenes
+from roboflow.worlds.sim.bodies import HANDLE_LINK
+from roboflow.worlds.sim.perception import render
+from roboflow.worlds.sim.scene import Scene, list_scenes, load_scene, vary_scene
 from roboflow.worlds.sim.sensor import SensorModel
 from roboflow.worlds.sim.world import SimWorld
 
@@ -86,16 +87,16 @@ def score(scene: str | Scene, seed: int, model: SensorModel) -> Score:
         if not look(world):
             return out
         sim = world.sim
-        rng = np.random.default_rng(seed)
+        world.camera.sensor = model
         t0 = time.perf_counter()
-        frame = render(sim)
+        world.camera.look()  # the robot's own perception pass
         t1 = time.perf_counter()
-        camera = sim.base_transform().inverse() * sim.camera_pose() * model.pointing(rng)
-        seen = cloud.perceive(frame.rgb, model.depth(frame.depth, rng), camera, FOV,
-                              model.depth_sigma, robot_boxes(sim))
+        frame = render(sim)  # the same view, for the truth of its mask
         t2 = time.perf_counter()
-        out.render_ms.append((t1 - t0) * 1e3)
-        out.pass_ms.append((t2 - t0) * 1e3)
+        seen = world.camera.last
+        assert seen is not None
+        out.pass_ms.append((t1 - t0) * 1e3)
+        out.render_ms.append((t2 - t1) * 1e3)
         base = sim.base_transform()
         bodies = {b.id: b for b in sim.bodies.values()}
         counts = np.bincount(frame.mask.ravel() + 1, minlength=max(bodies) + 2)
@@ -118,9 +119,17 @@ def score(scene: str | Scene, seed: int, model: SensorModel) -> Score:
             body = int(np.bincount(ids).argmax())
             while body in lower:
                 body = lower[body]
+            if c.handle:  # a handle is true when it shows a drawer's handle link
+                links = frame.link[c.mask] if frame.link is not None else np.array([])
+                out.true_clusters += bool(body in bodies and bodies[body].role == "drawer"
+                                          and len(links) and np.median(links) == HANDLE_LINK)
+                continue
             if body in bodies and bodies[body].role in ("object", "container"):
                 out.true_clusters += 1
-                out.duplicates += body in shown
+                if body in shown:
+                    out.duplicates += 1
+                    out.missed.append(f"twice: {getattr(scene, 'name', scene)}/{seed}/"
+                                      f"{bodies[body].name}")
                 shown.setdefault(body, c)
         for b in things:
             if b.id in lower or counts[b.id + 1] < MIN_VISIBLE:
@@ -170,6 +179,14 @@ def main() -> None:
             rows.append((f"{scene}: found/objects, true/clusters, twice",
                          f"{s.found}/{s.objects}, {s.true_clusters}/{s.clusters}, "
                          f"{s.duplicates}", "", None))
+    # no shipped scene has an oblong object turned at random: one, for the yaw
+    oblong = vary_scene(load_scene("blocks"), {"objects.0.size": [0.12, 0.04, 0.05],
+                                               "objects.0.count": 1,
+                                               "objects.0.jitter.yaw": math.pi})
+    turned = Score()
+    for seed in range(args.seeds):
+        turned.add(score(oblong, seed, model))
+    total.yaw = turned.yaw
     precision = total.true_clusters / max(1, total.clusters)
     recall = total.found / max(1, total.objects)
     pos, size = median(total.position) * 100, median(total.size) * 100
@@ -179,7 +196,7 @@ def main() -> None:
         ("objects seen as two clusters", f"{total.duplicates}", "0", total.duplicates == 0),
         ("median position error", f"{pos:.2f} cm", "<= 1 cm", pos <= 1.0),
         ("median size error", f"{size:.2f} cm", "<= 1.5 cm", size <= 1.5),
-        (f"yaw error, median / max ({len(total.yaw)} oblong)",
+        (f"yaw error, median / max ({len(total.yaw)} oblong blocks turned at random)",
          f"{median(total.yaw):.1f} / {max(total.yaw, default=float('nan')):.1f} deg",
          "<= 10 deg", (max(total.yaw) <= 10) if total.yaw else None),
         ("render alone, median", f"{median(total.render_ms):.1f} ms", "baseline", None),

@@ -48,6 +48,7 @@ MIN_SURFACE_SPAN = 0.08  # m: a supporting surface is at least this wide both wa
 MIN_SOLIDITY = 0.45  # of its hull a surface's points cover (see _solidity)
 CELL = 0.02  # m
 HULL_POINTS = 3000
+FIT_POINTS = 3000
 NORMALS_WITHIN = 2.5  # m from the camera
 WALL_BAND = 0.03  # m: what lies this far inside a box's bottom stands in the box
 WALL_REACH = 0.12  # m: a box's wall may hide this much of its bottom from view
@@ -136,7 +137,8 @@ def back_project(depth: np.ndarray, camera: pin.SE3, fov: float) -> np.ndarray:
     us = (np.arange(w) + 0.5 - w / 2) / f
     vs = (np.arange(h) + 0.5 - h / 2) / f
     local = np.stack([us[None, :] * depth, vs[:, None] * depth, depth], axis=-1)
-    return np.asarray(local @ camera.rotation.T + camera.translation)
+    # float32: a tenth of a micrometre at a few metres, and half the memory traffic
+    return np.asarray(local @ camera.rotation.T + camera.translation, dtype=np.float32)
 
 
 def _tolerance(distance: np.ndarray, sigma: float) -> np.ndarray:
@@ -155,6 +157,7 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
     # larger than their distance (the height vote still finds a far floor)
     normal = normals(points) if normal is None else normal
     free = valid & (_facing_up(normal) | (distance > NORMALS_WITHIN))
+    band = _tolerance(distance, sigma) + HEIGHT_BIN
     surfaces: list[Surface] = []
     for _ in range(8):
         heights = z[free]
@@ -167,13 +170,10 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
         if votes[peak] < MIN_SURFACE_PIXELS:
             break
         level = (peak + lo + 1) * HEIGHT_BIN
-        near = free & (np.abs(z - level) < _tolerance(distance, sigma) + HEIGHT_BIN)
+        near = free & (np.abs(z - level) < band)
         free &= ~near  # tried: each peak is voted on once
         labels, n = ndimage.label(near, structure=np.ones((3, 3)))
-        for region in range(1, n + 1):
-            inliers = labels == region
-            if inliers.sum() < MIN_SURFACE_PIXELS:
-                continue
+        for inliers in _components(labels, n, MIN_SURFACE_PIXELS):
             surface = _fit(points, inliers, distance, sigma, z)
             if surface is None:
                 continue
@@ -196,12 +196,16 @@ def normals(points: np.ndarray) -> np.ndarray:
     """HxWx3 unit surface normals of an organized cloud, from each pixel's
     neighbours two pixels away (NaN where a neighbour has no return), pointing
     towards the camera or away from it (the sign is not fixed)."""
-    du = np.zeros_like(points)
-    dv = np.zeros_like(points)
-    du[:, 2:-2] = points[:, 4:] - points[:, :-4]
-    dv[2:-2] = points[4:] - points[:-4]
-    normal = np.cross(du, dv)
-    length = np.linalg.norm(normal, axis=-1, keepdims=True)
+    q = points.astype(np.float32)  # a millimetre is far above float32's resolution here
+    du = np.zeros_like(q)
+    dv = np.zeros_like(q)
+    du[:, 2:-2] = q[:, 4:] - q[:, :-4]
+    dv[2:-2] = q[4:] - q[:-4]
+    normal = np.empty_like(q)  # du x dv, a component at a time (np.cross is slower)
+    normal[..., 0] = du[..., 1] * dv[..., 2] - du[..., 2] * dv[..., 1]
+    normal[..., 1] = du[..., 2] * dv[..., 0] - du[..., 0] * dv[..., 2]
+    normal[..., 2] = du[..., 0] * dv[..., 1] - du[..., 1] * dv[..., 0]
+    length = np.sqrt(np.einsum("...i,...i->...", normal, normal))[..., None]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.asarray(normal / length)
 
@@ -233,6 +237,7 @@ def _fit(points: np.ndarray, inliers: np.ndarray, distance: np.ndarray, sigma: f
     plane = (0.0, 0.0, 0.0)
     for _ in range(2):
         q = p[keep]
+        q = q[:: len(q) // FIT_POINTS + 1]  # a few thousand fix a plane as well as all
         design = np.column_stack([q[:, 0], q[:, 1], np.ones(len(q))])
         (a, b, c), *_ = np.linalg.lstsq(design, q[:, 2], rcond=None)
         plane = (float(a), float(b), float(c))
@@ -346,6 +351,13 @@ def edges(points: np.ndarray, rgb: np.ndarray | None = None) -> np.ndarray:
     return edge
 
 
+def _components(labels: np.ndarray, n: int, least: int) -> list[np.ndarray]:
+    """The masks of the labelled components with at least ``least`` pixels (the
+    small ones, often many specks of noise, are skipped without a mask each)."""
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    return [labels == k for k in np.nonzero(sizes[1:] >= least)[0] + 1]
+
+
 def _connected(edge: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, int]:
     """Connected components of the candidate pixels, cut where neighbouring points
     are far apart in 3D (a depth edge between two things)."""
@@ -385,11 +397,8 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
     edge = edges(points, rgb) if edge is None else edge
     for i in range(len(surfaces)):
-        labels, n = _connected(edge, support == i)
-        for label in range(1, n + 1):
-            pixels = labels == label
-            if pixels.sum() >= MIN_CLUSTER_PIXELS:
-                parts.append((i, pixels))
+        parts.extend((i, pixels) for pixels in _components(*_connected(edge, support == i),
+                                                           MIN_CLUSTER_PIXELS))
     out: list[Cluster] = []
     walls = _containers(points, rgb, surfaces, owner, parts)
     used = {id(px) for _, members, _ in walls for px in members}
@@ -457,10 +466,7 @@ def _split_container(points: np.ndarray, rgb: np.ndarray, edge: np.ndarray, box:
     corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
     bottom = Surface((0.0, 0.0, floor), floor, corners @ rot + (cx, cy), int(interior.sum()))
     out, taken = [], np.zeros_like(pixels)
-    for label in range(1, n + 1):
-        part = labels == label
-        if part.sum() < MIN_CLUSTER_PIXELS:
-            continue
+    for part in _components(labels, n, MIN_CLUSTER_PIXELS):
         thing = _describe(points, rgb, part, bottom, index, open_top=False)
         if thing is not None:
             out.append(thing)
@@ -546,17 +552,10 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
                 [surfaces[t].contains(xy, WALL_REACH) for t in group]).mean()
             if well_inside < 0.4 and close >= 0.8:
                 members.append(pixels)
-        # walls reach up to the rim; what stands lower is a thing in the box (near
-        # a wall, or in a part of the bottom that is hidden from view)
-        tops = [float(np.percentile(points[m][:, 2], 98)) for m in members]
-        rim = max(tops, default=0.0)
-        members = [m for m, top in zip(members, tops, strict=True) if top >= rim - RIM_BAND]
         if members:
             found.append((outer, members, group))
     return found
 
-
-RIM_BAND = 0.025  # m: a box's walls all reach this close to its rim
 
 
 def _hulls_near(a: Surface, b: Surface, gap: float) -> bool:
@@ -686,16 +685,13 @@ def find_handles(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
             front = valid & ~taken & (out_of > HANDLE_OUT[0]) & (out_of < HANDLE_OUT[1]) \
                 & (ss > s_lo) & (ss < s_hi) & (points[..., 2] > z_lo) \
                 & (points[..., 2] < z_hi)
-        labels, count = _connected(edge, front)
-        for label in range(1, count + 1):
-            pixels = labels == label
-            if pixels.sum() < MIN_CLUSTER_PIXELS:
-                continue
+        for pixels in _components(*_connected(edge, front), MIN_CLUSTER_PIXELS):
             q = points[pixels]
             qs, qo, qz = q[:, :2] @ along, q[:, :2] @ direction - d0, q[:, 2]
-            span = float(np.ptp(qs))
-            if not HANDLE_SPAN[0] <= span <= HANDLE_SPAN[1] or np.ptp(qz) > HANDLE_HEIGHT:
-                continue
+            span, tall = float(np.ptp(qs)), float(np.ptp(qz))
+            if not HANDLE_SPAN[0] <= span <= HANDLE_SPAN[1] or tall > HANDLE_HEIGHT \
+                    or max(span, tall) < 2 * min(span, tall):
+                continue  # a handle is a bar, lying or standing: twice as long as wide
             sm, zm = (qs.min() + qs.max()) / 2, (qz.min() + qz.max()) / 2
             depth = float(qo.max())  # from the face out to the handle's front
             centre = along * sm + direction * (d0 + depth / 2)
