@@ -350,7 +350,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
                         allowed_hosts=hosts_for(args.host, tuple(args.allow_host or ())),
                         max_sessions=args.max_sessions, idle_timeout=args.idle_timeout,
                         sim_call_timeout=args.sim_timeout,
-                        sim_stall_timeout=args.sim_stall_timeout, scene=args.scene)
+                        sim_stall_timeout=args.sim_stall_timeout, scene=args.scene,
+                        perception_noise=args.perception_noise)
     from roboflow.worlds.sim.scene import SceneError, load_scene
 
     try:
@@ -520,6 +521,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also answer requests whose Host header is NAME (repeatable; by "
                         "default a loopback server answers only to 127.0.0.1, localhost and "
                         "::1, which keeps web pages on other names out)")
+    p.add_argument("--perception-noise", type=_perception_noise, default="default",
+                   metavar="NOISE", help=NOISE_HELP.replace("sim world: ", "sim sessions: ")
+                   + " for the sessions that name none (default: default)")
     p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("scenes", help="list the scenes shipped with the simulator",

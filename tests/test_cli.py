@@ -181,12 +181,23 @@ def test_schema_prints_json_schema(roboflow_cmd: list[str]) -> None:
         (["--world", "dry", "--scene", "blocks"], "for --world sim"),
         (["--world", "sim", "--scene", "blocks", "--grasp-slip", "2"], "from 0 to 1"),
         (["--world", "sim", "--scene", "blocks", "--library", "/no/such"], "no such directory"),
+        (["--world", "sim", "--scene", "blocks", "--perception-noise", "loud"],
+         "use default, none, or a number"),
+        (["--world", "sim", "--scene", "blocks", "--perception-noise", "11"], "from 0 to 10"),
+        (["--world", "dry", "--perception-noise", "none"], "for --world sim"),
     ],
 )
 def test_sim_run_bad_input_exits_2(roboflow_cmd: list[str], args: list[str],
                                    fragment: str) -> None:
     out = rf(roboflow_cmd, "run", str(FIG), *args)
     assert out.returncode == 2 and fragment in out.stderr and "Traceback" not in out.stderr
+
+
+def test_eval_refuses_a_bad_perception_noise(roboflow_cmd: list[str]) -> None:
+    out = rf(roboflow_cmd, "eval", str(PROGRAMS / "blocks_into_box.json"), "--scene", "blocks",
+             "--perception-noise", "-1")
+    assert out.returncode == 2 and "perception-noise" in out.stderr
+    assert "Traceback" not in out.stderr
 
 
 def test_sim_run_refuses_procedures_the_library_lacks(

@@ -85,6 +85,23 @@ def test_perception_reads_the_image_not_the_bodies() -> None:
         assert seen == detections(scene, True)
 
 
+def test_the_robot_sees_the_same_with_the_same_seed_and_otherwise_with_other_noise() -> None:
+    """Perception is deterministic for a seed; ``none`` is a perfect sensor, and more
+    noise moves what is seen (a little)."""
+
+    def seen(noise: str, seed: int = 1) -> list[dict[str, object]]:
+        with SimWorld("blocks", seed, perception_noise=noise) as world:
+            world.look_at({"pose": "table"} if "table" in world.library.head_poses
+                          else {"pan": 0.0, "tilt": 0.6})
+            assert world.camera.sensor.perfect == (noise == "none")
+            return [d.to_json() for d in world.camera.look()]
+
+    default = seen("default")
+    assert default == seen("default")
+    assert len(default) == len(seen("none")) == 4
+    assert default != seen("none") and default != seen("3")
+
+
 def test_the_sensor_model_is_seeded_and_grows_with_distance() -> None:
     model = SensorModel()
     depth = np.full((60, 80), 1.0)

@@ -333,6 +333,11 @@ def test_sim_sessions_default_to_the_servers_scene(client: TestClient) -> None:
         "kind": "sim", "scene": "../../etc/passwd"}}), 422)
     problem(client.post("/api/sessions", json={"program": "blocks_into_box", "world": {
         "kind": "sim", "scene": "moon"}}), 422)
+    problem(client.post("/api/sessions", json={"program": "blocks_into_box", "world": {
+        "kind": "sim", "perception_noise": "loud"}}), 422)
+    quiet = start(client, program="blocks_into_box",
+                  world={"kind": "sim", "perception_noise": "none"})
+    assert quiet["state"]["world"]["base"] == {"x": 0.0, "y": 0.0, "yaw": 0.0}
 
 
 def test_a_crashed_simulator_leaves_other_sessions_working(client: TestClient) -> None:

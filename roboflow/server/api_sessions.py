@@ -61,10 +61,11 @@ class SimWorldIn(_In):
                               description="A shipped scene; the server's default if left out")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     grasp_slip: float | None = Field(None, ge=0, le=1)
-    perception_noise: str = Field(
-        "default", pattern=r"^(default|none|(10(\.0+)?|\d(\.\d+)?))$",
+    perception_noise: str | None = Field(
+        None, pattern=r"^(default|none|(10(\.0+)?|\d(\.\d+)?))$",
         description="The head camera's sensor model: default (a Kinect-class sensor), "
-                    "none (perfect depth), or a factor of the default noise from 0 to 10")
+                    "none (perfect depth), or a factor of the default noise from 0 to 10; "
+                    "the server's (serve --perception-noise) if left out")
 
 
 class NodeRef(_In):
@@ -176,7 +177,7 @@ async def create_session(body: SessionIn, settings: SettingsDep, store: StoreDep
                            problems=[p.to_json() for p in missing])
         spec = SimSpec(None if program is None else print_program(program), scene_name,
                        world.seed, str(settings.library_dir), body.max_steps, body.max_depth,
-                       world.grasp_slip, world.perception_noise)
+                       world.grasp_slip, world.perception_noise or settings.perception_noise)
 
         def make() -> Session | RemoteSession:
             return RemoteSession(spec, call_timeout=settings.sim_call_timeout,

@@ -52,6 +52,7 @@ class Settings:
     query_timeout: float = 10.0  # s a read that needs a session's process may wait
     editor: Path | None = field(default=None)  # the built editor (web/dist)
     scene: str = "blocks"  # the scene of sim sessions that name none
+    perception_noise: str = "default"  # the camera's sensor model of sessions that name none
 
     @property
     def library_dir(self) -> Path:

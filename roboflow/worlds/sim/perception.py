@@ -110,22 +110,28 @@ def overview_matrices(sim: Simulation, width: int, height: int) -> tuple[list[fl
 
 
 def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
-           overview: bool = False, floor: bool = True) -> Frame:
+           overview: bool = False, floor: bool = True, segmentation: bool = True) -> Frame:
     """The head camera's image, depth (metres) and segmentation mask (or, with
-    ``overview``, the third-person view's); ``floor=False`` leaves the floor out."""
+    ``overview``, the third-person view's); ``floor=False`` leaves the floor out,
+    ``segmentation=False`` the mask (the robot's perception never gets one: its
+    mask and link arrays are then all -1)."""
     view, proj = overview_matrices(sim, width, height) if overview else _matrices(sim)
     if not floor:
         sim.show_floor(False)
     try:
         _, _, rgba, depth_buf, seg = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER,
-            flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX, physicsClientId=sim.client)
+            flags=(p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation
+                   else p.ER_NO_SEGMENTATION_MASK), physicsClientId=sim.client)
     finally:
         if not floor:
             sim.show_floor(True)
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
     zb = np.asarray(depth_buf, dtype=np.float64).reshape(height, width)
     depth = FAR * NEAR / (FAR - (FAR - NEAR) * zb)
+    if not segmentation:
+        none = np.full((height, width), -1, dtype=np.int64)
+        return Frame(rgb, depth, none, none)
     # each pixel: body id + (link index + 1) << 24, or -1 where nothing is
     seg = np.asarray(seg, dtype=np.int64).reshape(height, width)
     empty = seg < 0
@@ -182,7 +188,7 @@ class Camera:
     def look(self) -> list[Detection]:
         """What the camera sees now (see the module docstring)."""
         sim = self.sim
-        frame = render(sim)
+        frame = render(sim, segmentation=False)  # the sensor has no segmentation mask
         base = sim.base_transform()
         camera = base.inverse() * sim.camera_pose() * self.sensor.pointing(self.rng)
         seen = cloud.perceive(frame.rgb, self.sensor.depth(frame.depth, self.rng), camera,
