@@ -221,9 +221,11 @@ def _solidity(xy: np.ndarray, hull: np.ndarray) -> float:
     """How much of its hull a set of points covers (in 2 cm cells): about 1 for a
     table top, little for the ring of a box's rim."""
     cells = np.floor(xy / CELL).astype(np.int64)
-    keys = np.unique(cells[:, 0] * 1_000_003 + cells[:, 1])
+    cells -= cells.min(axis=0)
+    span = int(cells[:, 1].max()) + 1
+    covered = np.count_nonzero(np.bincount(cells[:, 0] * span + cells[:, 1]))
     area = float(ConvexHull(hull).volume)
-    return len(keys) * CELL * CELL / area if area > 0 else 0.0
+    return covered * CELL * CELL / area if area > 0 else 0.0
 
 
 def _fit(points: np.ndarray, inliers: np.ndarray, distance: np.ndarray, sigma: float,
@@ -537,7 +539,7 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
     for group in groups:
         outer = inner_of[group[0]]
         bottom = np.isin(owner, group)
-        beside = ndimage.binary_dilation(bottom, iterations=4)
+        beside = _grown(bottom, 4)
         hue = _hue(rgb, bottom)
         members = []
         for i, pixels in parts:
@@ -556,6 +558,19 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
             found.append((outer, members, group))
     return found
 
+
+
+def _grown(mask: np.ndarray, pixels: int) -> np.ndarray:
+    """``mask`` grown by ``pixels`` (4-connected steps), worked out only around it."""
+    vs, us = np.nonzero(mask)
+    out = np.zeros_like(mask)
+    if not len(vs):
+        return out
+    h, w = mask.shape
+    v0, v1 = max(0, int(vs.min()) - pixels), min(h, int(vs.max()) + pixels + 1)
+    u0, u1 = max(0, int(us.min()) - pixels), min(w, int(us.max()) + pixels + 1)
+    out[v0:v1, u0:u1] = ndimage.binary_dilation(mask[v0:v1, u0:u1], iterations=pixels)
+    return out
 
 
 def _hulls_near(a: Surface, b: Surface, gap: float) -> bool:
