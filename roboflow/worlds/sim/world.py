@@ -122,6 +122,7 @@ class SimWorld:
         if failure is None and (action.effects or action.holding is not None):
             before = self.last_detections  # post-conditions: look again
             self.last_detections = self.camera.look()
+            self.last_match = {}  # the names matched were those of the view before acting
             failure = manipulation.check_effects(
                 action, plan, before, self.last_detections,
                 self.sim.robot.feels_held(plan.side))
