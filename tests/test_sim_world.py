@@ -236,6 +236,32 @@ def test_the_trace_says_why_an_op_did_not_succeed() -> None:
                               "depth"]
 
 
+def test_matching_is_one_optimal_assignment_that_says_why_it_failed() -> None:
+    """Two landmarks of one kind: the first gets the better object (the single cup,
+    not the pile); with one object for two landmarks the reason says so."""
+    from roboflow.procedures.library import Landmark
+    from roboflow.worlds.sim.manipulation import match
+    from roboflow.worlds.sim.perception import Detection
+
+    cup = Landmark(name="cylinder", shape="cylinder", size=(0.06, 0.06, 0.09),
+                   color=(0.8, 0.75, 0.2))
+    onto = cup.model_copy(update={"name": "cylinder2"})
+
+    def seen(name: str, x: float, height: float) -> Detection:
+        return Detection(name, "cylinder", (0.06, 0.06, height), (0.8, 0.75, 0.2),
+                         (x, 0.0, 0.75), 300, "object", fill=0.79)
+
+    single, pile = seen("cylinder1", 0.6, 0.09), seen("cylinder2", 0.5, 0.18)
+    found = match([cup, onto], [pile, single], 0.8)
+    assert found.matched == [single, pile]
+    alone = match([cup, onto], [single], 0.8)
+    assert alone.matched is None
+    assert alone.reason([cup, onto], 0.8) == ("2 landmarks (cylinder, cylinder2) but 1 "
+                                              "object seen alike enough to them")
+    far, near = seen("cylinder3", 1.2, 0.09), seen("cylinder4", 0.55, 0.09)
+    assert match([cup], [far, near], 0.8).matched == [near]  # a tie: the nearer one
+
+
 def test_similarity_threshold_decides_what_matches() -> None:
     green = scene(BLOCKS, objects__0__color=[0.15, 0.75, 0.2])
     with SimWorld(green, seed=1, library=LIBRARY) as world:

@@ -87,11 +87,16 @@ class Match:
 
     matched: list[Detection] | None
     best: list[float]
+    alike: int = 0  # objects at least as alike as the threshold to some landmark
 
     def reason(self, landmarks: Sequence[Landmark], threshold: float) -> str:
         short = [f"{lm.name}: best match {b:.2f} < {threshold:.2f}"
                  for lm, b in zip(landmarks, self.best, strict=True) if b < threshold]
-        return "; ".join(short) or "no one-to-one match of the landmarks to what is seen"
+        if short:
+            return "; ".join(short)
+        names = ", ".join(lm.name for lm in landmarks)
+        return (f"{len(landmarks)} landmarks ({names}) but {self.alike} "
+                f"object{'' if self.alike == 1 else 's'} seen alike enough to them")
 
 
 def match(landmarks: Sequence[Landmark], detections: Sequence[Detection], threshold: float,
@@ -115,17 +120,18 @@ def match(landmarks: Sequence[Landmark], detections: Sequence[Detection], thresh
                 alike[i, j] = similarity(lm, d)
     best = [float(row.max()) if m else 0.0 for row in alike]
     allowed = alike >= threshold
+    fitting = int(allowed.any(axis=0).sum()) if m else 0
     if m < n or not bool(allowed.any(axis=1).all()):
-        return Match(None, best)
+        return Match(None, best, fitting)
     near = np.array([math.hypot(d.position[0] - robot[0], d.position[1] - robot[1])
                      for d in detections])
     weight = PRIORITY ** np.arange(n - 1, -1, -1, dtype=float)[:, None]
     gain = np.where(allowed, (alike - NEAR_WEIGHT * near[None, :]) * weight, -1e6 * weight[0])
     rows, cols = linear_sum_assignment(gain, maximize=True)
     if not all(allowed[r, c] for r, c in zip(rows, cols, strict=True)):
-        return Match(None, best)
+        return Match(None, best, fitting)
     chosen = dict(zip(rows.tolist(), cols.tolist(), strict=True))
-    return Match([detections[chosen[i]] for i in range(n)], best)
+    return Match([detections[chosen[i]] for i in range(n)], best, fitting)
 
 
 def _wrap(angle: float, period: float = 2 * math.pi) -> float:
