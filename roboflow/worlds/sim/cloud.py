@@ -486,12 +486,8 @@ def _wall_of(piece: Cluster, box: Cluster) -> bool:
     """Whether a thin piece is a wall of an open box that came apart from it (its
     far wall seen over the bottom, cut off by missing returns): as tall as the box,
     along its rim."""
-    if piece.size[1] > WALL_THICKNESS or abs(piece.top - box.top) > 0.02:
-        return False
-    dx, dy = piece.centre[0] - box.centre[0], piece.centre[1] - box.centre[1]
-    c, s = math.cos(box.yaw), math.sin(box.yaw)
-    along, across = dx * c + dy * s, -dx * s + dy * c
-    return abs(along) < box.size[0] / 2 + 0.03 and abs(across) < box.size[1] / 2 + 0.03
+    return piece.size[1] <= WALL_THICKNESS and abs(piece.top - box.top) <= 0.02 \
+        and _in_footprint(piece, box, 0.03)
 
 
 def _holds_up(cluster: Cluster, surfaces: Sequence[Surface]) -> bool:
