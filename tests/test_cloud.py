@@ -67,6 +67,27 @@ def test_a_box_is_one_open_container_and_blocks_stand_beside_it() -> None:
         assert all(abs(b.size[2] - 0.05) < 0.005 for b in blocks)
 
 
+def test_a_box_with_blocks_packed_in_it_is_still_one_box() -> None:
+    """Four blocks packed two by two in the box: their tops make one flat square,
+    as large as a small box's bottom, but it is the top of a pile, not a surface
+    with walls round it; the box is one container of its own size, ten seeds of
+    noise (it was seen as three or four boxes, and the robot then found none)."""
+    block = load_scene("blocks").objects[0].model_dump(mode="json")
+    packed = [{**block, "name": f"packed{i}", "count": 1, "region": None, "on": "box",
+               "at": [0.6 + 0.051 * (i % 2), -0.33 + 0.051 * (i // 2)], "jitter": {}}
+              for i in range(4)]
+    variant = vary_scene(load_scene("blocks"), {"objects": [{**block, "count": 1}, *packed]})
+    for seed in range(10):
+        with SimWorld(variant, seed) as world:
+            scoring.look(world)
+            seen = world.camera.look()
+            boxes = [d for d in seen if d.role == "container"]
+            assert len(boxes) == 1, (seed, [(d.name, d.size) for d in seen])
+            assert abs(boxes[0].size[0] - 0.28) < 0.02 and abs(boxes[0].size[1] - 0.24) < 0.02
+            assert any(d.name.startswith("block") and abs(d.size[0] - 0.05) < 0.01
+                       and d.position[1] > -0.1 for d in seen), seed  # the one outside
+
+
 def test_perception_reads_the_image_not_the_bodies() -> None:
     """Scramble every body's name, role and shape: the robot's detections (its
     camera with the default noise, as Manipulate sees) are the same."""

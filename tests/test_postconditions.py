@@ -13,6 +13,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
+import numpy as np
 import pybullet as p
 import pytest
 
@@ -86,6 +87,27 @@ def test_a_block_taken_back_out_of_the_box_is_a_failed_effect() -> None:
     assert outcome == "failed"
     assert outcome.cause == "effect"
     assert outcome.detail.startswith("block did not end inside a container"), outcome.detail
+
+
+def test_something_left_where_the_moved_thing_stood_is_a_failed_effect() -> None:
+    """As when the top of a pile comes up and its lowest cup stays: the block is in
+    the box, but another stands where it stood (moved there after the motion)."""
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        start = {b.name: world.sim.position(b).copy() for b in world.sim.bodies.values()
+                 if b.role == "object"}
+
+        def leave_one(world: SimWorld) -> None:
+            moved = max(start, key=lambda n: float(np.linalg.norm(
+                world.sim.position(world.sim.bodies[n]) - start[n])))
+            other = next(n for n in start if n != moved)
+            move(world, other, *start[moved])
+
+        with after_acting(leave_one, world):
+            outcome = manipulate(world, "block_into_box")
+        assert len(in_box(world)) == 1
+    assert outcome == "failed" and outcome.cause == "effect"
+    assert outcome.detail.startswith("block did not leave its place: block"), outcome.detail
 
 
 def test_a_pile_knocked_over_is_a_failed_effect() -> None:

@@ -47,7 +47,13 @@ def _library_with_scene_locations() -> Library:
     return library
 
 
-KNOWN_MISSES: dict[tuple[str, str], str] = {}
+KNOWN_MISSES: dict[tuple[str, str], str] = {
+    ("stack_cups", "a cup put down during the run"):
+        "the replay of stack_cup knocks the cups apart at this seed (issue 14: the arm "
+        "moves in straight joint lines and grasps weld); the robot sees it and fails. "
+        "Over seeds 0-7 of stack_cups_late, 6 of 8 stack (5 of 8 with the library "
+        "taught before the perception changes of issue 13's last session)",
+}
 """Scenarios whose expectation is right and which the robot does not meet yet, with
 why: the test fails when one of them starts to pass (take it off the list) or
 another one misses."""

@@ -72,6 +72,27 @@ def _compound(client: int, boxes: Sequence[Box], rgba: Sequence[float], mass: fl
     return int(body)
 
 
+def floor(client: int, size: tuple[float, float], rgba: Sequence[float]) -> int:
+    """The floor: a slab to collide with, drawn as the metre tiles of its top face
+    only. The camera is always above the floor, and the TinyRenderer culls no
+    faces: a slab's bottom and sides cost as much to rasterize as its top (the
+    floor is a third of a camera image; its top alone renders about 15% faster)."""
+    fx, fy = size
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[fx / 2, fy / 2, 0.01],
+                                 collisionFramePosition=[0, 0, -0.01], physicsClientId=client)
+    vertices: list[list[float]] = []
+    indices: list[int] = []
+    for (hx, hy, _), (ox, oy, _) in _tiles(((fx / 2, fy / 2, 0.01), (0.0, 0.0, 0.0))):
+        first = len(vertices)
+        vertices += [[ox - hx, oy - hy, 0.0], [ox + hx, oy - hy, 0.0],
+                     [ox + hx, oy + hy, 0.0], [ox - hx, oy + hy, 0.0]]
+        indices += [first, first + 1, first + 2, first, first + 2, first + 3]
+    vis = p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices,
+                              normals=[[0.0, 0.0, 1.0]] * len(vertices), rgbaColor=list(rgba),
+                              physicsClientId=client)
+    return int(p.createMultiBody(0.0, col, vis, [0, 0, 0], physicsClientId=client))
+
+
 def table(client: int, spec: Table) -> Body:
     hx, hy = spec.size[0] / 2, spec.size[1] / 2
     top = 0.03

@@ -10,11 +10,15 @@ surfaces, and the clusters of points that stand on them.
    voting on point heights (the base frame is gravity-aligned, so a supporting
    plane is a peak of heights); each is refined by a least-squares plane fit
    on its inliers and kept if it is level and large enough. Points of one
-   height that are not connected in the image are different surfaces.
+   height that are not connected in the image are different surfaces. A small
+   one over another whose edge falls away is the top of a thing (blocks packed
+   side by side), not a support.
 3. **Clusters.** The points above a surface (and below the next one up) are
    split where they are not connected in the image or where depth jumps, as an
    organized point cloud's connected components are; the robot's own body is
-   filtered out first, from its kinematic model and joint angles.
+   filtered out first, from its kinematic model and joint angles. A point is
+   above a surface when it is over its footprint or, over none, in front of it
+   (its line of sight meets the surface within the footprint).
 4. **Handles.** A handle stands out a few centimetres from a vertical face
    (a drawer's front): the faces are found by a vote on the direction and
    offset of the pixels' horizontal normals, and what lies just in front of a
@@ -33,6 +37,7 @@ own. Nothing here reads the simulator's bodies or its segmentation mask.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -60,9 +65,11 @@ MAX_OBJECT_SPAN = 0.6  # m
 MIN_OBJECT_WIDTH = 0.008  # m: what is thinner is no thing to take hold of
 MAX_SLENDERNESS = 6.0  # height over width: taller and thinner is a leg or a post
 CLEARANCE = 0.006  # m: points this close above a surface belong to it
+IN_FRONT = 0.15  # m: how far beyond a footprint what stands in front of it may reach
 NEIGHBOUR_JUMP = 0.025  # m: neighbouring pixels further apart than this are not connected
 HUE_JUMP = 0.12  # chromaticity (r, g, b over their sum) between two things' colours
 DARK = 60  # r + g + b (of 765) below which a pixel's hue is too noisy to tell
+EIGHT = np.ones((3, 3), dtype=bool)  # a pixel's 8-connected neighbours
 
 
 @dataclass(frozen=True)
@@ -84,16 +91,19 @@ class Surface:
         inside = np.all((xy >= lo) & (xy <= hi), axis=-1)
         idx = np.nonzero(inside)[0]
         if len(idx):
-            sub = xy[idx]
-            ok = np.ones(len(idx), dtype=bool)
-            hull = self.hull
-            edges = np.roll(hull, -1, axis=0) - hull
-            normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-            normals /= np.maximum(np.linalg.norm(normals, axis=1), 1e-12)[:, None]
-            for p0, normal in zip(hull, normals, strict=True):
-                ok &= (sub - p0) @ normal <= margin  # counter-clockwise: inside <= 0
-            inside[idx] = ok
+            # counter-clockwise: inside is at most ``margin`` out along every edge's normal
+            normals, offsets = self._edges
+            inside[idx] = np.all(xy[idx] @ normals.T - offsets <= margin, axis=1)
         return np.asarray(inside)
+
+    @functools.cached_property
+    def _edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The footprint's outward edge normals, and each edge's offset along its own."""
+        hull = self.hull
+        edges = np.roll(hull, -1, axis=0) - hull
+        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+        normals /= np.maximum(np.linalg.norm(normals, axis=1), 1e-12)[:, None]
+        return normals, np.einsum("ij,ij->i", hull, normals)
 
 
 @dataclass(frozen=True)
@@ -136,9 +146,15 @@ def back_project(depth: np.ndarray, camera: pin.SE3, fov: float) -> np.ndarray:
     f = (h / 2) / math.tan(math.radians(fov) / 2)
     us = (np.arange(w) + 0.5 - w / 2) / f
     vs = (np.arange(h) + 0.5 - h / 2) / f
-    local = np.stack([us[None, :] * depth, vs[:, None] * depth, depth], axis=-1)
-    # float32: a tenth of a micrometre at a few metres, and half the memory traffic
-    return np.asarray(local @ camera.rotation.T + camera.translation, dtype=np.float32)
+    # float32: a tenth of a micrometre at a few metres, and half the memory traffic;
+    # a coordinate at a time (a matrix product over HxWx3 is several times slower)
+    d = depth.astype(np.float32)
+    x, y = us.astype(np.float32)[None, :] * d, vs.astype(np.float32)[:, None] * d
+    out = np.empty((h, w, 3), dtype=np.float32)
+    r, t = camera.rotation.astype(np.float32), camera.translation.astype(np.float32)
+    for i in range(3):
+        out[..., i] = r[i, 0] * x + r[i, 1] * y + r[i, 2] * d + t[i]
+    return out
 
 
 def _tolerance(distance: np.ndarray, sigma: float) -> np.ndarray:
@@ -152,7 +168,7 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
     (-1: none)."""
     h, w = valid.shape
     owner = np.full((h, w), -1, dtype=np.int32)
-    z = points[..., 2]
+    z = np.ascontiguousarray(points[..., 2])
     # normals are only trusted near: far away the noise between neighbours is
     # larger than their distance (the height vote still finds a far floor)
     normal = normals(points) if normal is None else normal
@@ -172,13 +188,12 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
         level = (peak + lo + 1) * HEIGHT_BIN
         near = free & (np.abs(z - level) < band)
         free &= ~near  # tried: each peak is voted on once
-        labels, n = ndimage.label(near, structure=np.ones((3, 3)))
-        for inliers in _components(labels, n, MIN_SURFACE_PIXELS):
-            surface = _fit(points, inliers, distance, sigma, z)
+        for inliers in _parts(near, MIN_SURFACE_PIXELS):
+            surface = _fit(points, inliers, distance, sigma)
             if surface is None:
                 continue
-            plane, members = surface
-            xy = points[members][:, :2]
+            plane, flat = surface
+            xy = points.reshape(-1, 3)[flat, :2]
             hull = _hull(xy)
             if hull is None or min(np.ptp(hull, axis=0)) < MIN_SURFACE_SPAN \
                     or _solidity(xy, hull) < MIN_SOLIDITY:
@@ -186,28 +201,65 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
             centre = hull.mean(axis=0)
             a, b, c = plane
             surfaces.append(Surface(plane, float(a * centre[0] + b * centre[1] + c), hull,
-                                    int(members.sum())))
-            owner[members & (owner < 0)] = len(surfaces) - 1
-            free &= ~members
+                                    len(flat)))
+            flat = flat[owner.ravel()[flat] < 0]
+            owner.ravel()[flat] = len(surfaces) - 1
+    tops = _tops(z, valid, surfaces, owner)
+    if tops:
+        keep = [i for i in range(len(surfaces)) if i not in tops]
+        index = np.full(len(surfaces) + 1, -1, dtype=np.int32)  # old index + 1 -> new
+        index[np.array(keep, dtype=np.int64) + 1] = np.arange(len(keep), dtype=np.int32)
+        owner = index[owner + 1]
+        surfaces = [surfaces[i] for i in keep]
     return surfaces, owner
+
+
+TOP_SPAN = 0.25  # m: a flat top narrower than this, that falls away round its edge...
+DROP = 0.02  # m: ...that is, points round it this much lower outnumber higher ones 2:1
+
+
+def _tops(z: np.ndarray, valid: np.ndarray, surfaces: Sequence[Surface], owner: np.ndarray
+          ) -> set[int]:
+    """The surfaces that are the flat tops of things standing on another surface
+    (blocks packed side by side): small, over a lower surface, and falling away
+    round most of their edge (the thing's sides), where a box's or a drawer's
+    bottom has its walls. What stands on them stands on the thing, and the thing
+    is a cluster, not a support."""
+    out = set()
+    for k, s in enumerate(surfaces):
+        if max(np.ptp(s.hull, axis=0)) >= TOP_SPAN:
+            continue
+        centre = s.hull.mean(axis=0)[None, :]
+        if not any(o.height < s.height - DROP and bool(o.contains(centre)[0])
+                   for o in surfaces if o is not s):
+            continue
+        mask = owner == k
+        ring = z[_grown(mask, 5) & ~mask & valid]  # its edge's own points are its height
+        if not len(ring):
+            continue
+        lower, higher = np.mean(ring < s.height - DROP), np.mean(ring > s.height + DROP)
+        if lower >= 0.1 and lower > 2 * higher:
+            out.add(k)
+    return out
 
 
 def normals(points: np.ndarray) -> np.ndarray:
     """HxWx3 unit surface normals of an organized cloud, from each pixel's
-    neighbours two pixels away (NaN where a neighbour has no return), pointing
-    towards the camera or away from it (the sign is not fixed)."""
-    q = points.astype(np.float32)  # a millimetre is far above float32's resolution here
-    du = np.zeros_like(q)
-    dv = np.zeros_like(q)
-    du[:, 2:-2] = q[:, 4:] - q[:, :-4]
-    dv[2:-2] = q[4:] - q[:-4]
-    normal = np.empty_like(q)  # du x dv, a component at a time (np.cross is slower)
-    normal[..., 0] = du[..., 1] * dv[..., 2] - du[..., 2] * dv[..., 1]
-    normal[..., 1] = du[..., 2] * dv[..., 0] - du[..., 0] * dv[..., 2]
-    normal[..., 2] = du[..., 0] * dv[..., 1] - du[..., 1] * dv[..., 0]
-    length = np.sqrt(np.einsum("...i,...i->...", normal, normal))[..., None]
+    neighbours two pixels away (NaN where a neighbour has no return, and on the
+    image's border), pointing towards the camera or away from it (the sign is not
+    fixed). Worked out a coordinate at a time: numpy is slow over a last axis of 3."""
+    h, w = points.shape[:2]
+    q = [np.ascontiguousarray(points[..., i], dtype=np.float32) for i in range(3)]
+    du = [c[2:-2, 4:] - c[2:-2, :-4] for c in q]
+    dv = [c[4:, 2:-2] - c[:-4, 2:-2] for c in q]
+    cross = [du[1] * dv[2] - du[2] * dv[1], du[2] * dv[0] - du[0] * dv[2],
+             du[0] * dv[1] - du[1] * dv[0]]
+    length = np.sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
+    normal = np.full((h, w, 3), np.nan, dtype=np.float32)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.asarray(normal / length)
+        for i in range(3):
+            normal[2:-2, 2:-2, i] = cross[i] / length
+    return normal
 
 
 def _facing_up(normal: np.ndarray) -> np.ndarray:
@@ -220,37 +272,65 @@ def _facing_up(normal: np.ndarray) -> np.ndarray:
 def _solidity(xy: np.ndarray, hull: np.ndarray) -> float:
     """How much of its hull a set of points covers (in 2 cm cells): about 1 for a
     table top, little for the ring of a box's rim."""
-    cells = np.floor(xy / CELL).astype(np.int64)
-    cells -= cells.min(axis=0)
-    span = int(cells[:, 1].max()) + 1
-    covered = np.count_nonzero(np.bincount(cells[:, 0] * span + cells[:, 1]))
-    area = float(ConvexHull(hull).volume)
+    cx = np.floor(xy[:, 0] * (1.0 / CELL)).astype(np.int32)
+    cy = np.floor(xy[:, 1] * (1.0 / CELL)).astype(np.int32)
+    cx -= cx.min()
+    cy -= cy.min()
+    covered = np.count_nonzero(np.bincount(cx * (int(cy.max()) + 1) + cy))
+    area = _area(hull)
     return covered * CELL * CELL / area if area > 0 else 0.0
 
 
-def _fit(points: np.ndarray, inliers: np.ndarray, distance: np.ndarray, sigma: float,
-         z: np.ndarray) -> tuple[tuple[float, float, float], np.ndarray] | None:
-    """Least squares z = a x + b y + c on the inliers (twice, dropping outliers);
-    None if the plane is not level."""
-    where = np.nonzero(inliers)
-    p = points[where]
-    tolerance = _tolerance(distance[where], sigma)
-    keep = np.ones(len(p), dtype=bool)
-    plane = (0.0, 0.0, 0.0)
+def _fit(points: np.ndarray, inliers: np.ndarray, distance: np.ndarray, sigma: float
+         ) -> tuple[tuple[float, float, float], np.ndarray] | None:
+    """Least squares z = a x + b y + c on the inliers (twice, dropping outliers):
+    the plane and its members (their flat pixel indices), or None if
+    the plane is not level. The plane is fitted to a few thousand of them,
+    evenly spread (they fix it as well as all do); then every inlier close to it
+    is a member."""
+    flat = np.flatnonzero(inliers)
+    cloud = points.reshape(-1, 3)
+    step = len(flat) // FIT_POINTS + 1
+    sample = cloud[flat[::step]]
+    tolerance = _tolerance(distance.ravel()[flat[::step]], sigma)
+    keep = np.ones(len(sample), dtype=bool)
+    plane = None
     for _ in range(2):
-        q = p[keep]
-        q = q[:: len(q) // FIT_POINTS + 1]  # a few thousand fix a plane as well as all
-        design = np.column_stack([q[:, 0], q[:, 1], np.ones(len(q))])
-        (a, b, c), *_ = np.linalg.lstsq(design, q[:, 2], rcond=None)
-        plane = (float(a), float(b), float(c))
-        keep = np.abs(p[:, 2] - (a * p[:, 0] + b * p[:, 1] + c)) < tolerance
-        if keep.sum() < MIN_SURFACE_PIXELS:
+        plane = _plane(sample[keep])
+        if plane is None:
             return None
+        a, b, c = plane
+        keep = np.abs(sample[:, 2] - (a * sample[:, 0] + b * sample[:, 1] + c)) < tolerance
+        if keep.sum() * step < MIN_SURFACE_PIXELS:
+            return None
+    assert plane is not None
     if math.atan(math.hypot(plane[0], plane[1])) > MAX_TILT:
         return None
-    members = np.zeros_like(inliers)
-    members[where[0][keep], where[1][keep]] = True
-    return plane, members
+    a, b, c = plane
+    p = cloud[flat]
+    close = np.abs(p[:, 2] - (a * p[:, 0] + b * p[:, 1] + c)) \
+        < _tolerance(distance.ravel()[flat], sigma)
+    if close.sum() < MIN_SURFACE_PIXELS:
+        return None
+    return plane, flat[close]
+
+
+def _plane(q: np.ndarray) -> tuple[float, float, float] | None:
+    """The least-squares plane z = a x + b y + c through points (the normal
+    equations of the centred points: a 2x2 solve); None if they lie on a line."""
+    if len(q) < 3:
+        return None
+    q = q.astype(np.float64)
+    mean = q.mean(axis=0)
+    d = q - mean
+    sxx, syy, sxy = d[:, 0] @ d[:, 0], d[:, 1] @ d[:, 1], d[:, 0] @ d[:, 1]
+    sxz, syz = d[:, 0] @ d[:, 2], d[:, 1] @ d[:, 2]
+    det = sxx * syy - sxy * sxy
+    if det <= 1e-12 * max(sxx * syy, 1e-30):
+        return None
+    a = (sxz * syy - syz * sxy) / det
+    b = (syz * sxx - sxz * sxy) / det
+    return float(a), float(b), float(mean[2] - a * mean[0] - b * mean[1])
 
 
 def _hull(xy: np.ndarray) -> np.ndarray | None:
@@ -286,19 +366,21 @@ class Box:
     hi: np.ndarray
 
 
-def self_mask(points: np.ndarray, boxes: Sequence[Box], camera: pin.SE3, fov: float
-              ) -> np.ndarray:
+def self_mask(points: np.ndarray, boxes: Sequence[Box], camera: pin.SE3, fov: float,
+              depth: np.ndarray | None = None) -> np.ndarray:
     """Pixels whose points lie in one of the robot's own boxes. Only the pixels of
     the image rectangle a box projects into are tested (most of the robot is out of
-    view: a tucked arm is below the camera)."""
+    view: a tucked arm is below the camera). ``depth`` is the image the points were
+    back-projected from (their depth along the camera's axis), if at hand."""
     h, w = points.shape[:2]
     mine = np.zeros((h, w), dtype=bool)
     if not boxes:
         return mine
     f = (h / 2) / math.tan(math.radians(fov) / 2)
     to_camera = camera.inverse()
-    with np.errstate(invalid="ignore"):
-        ahead = (points - camera.translation) @ camera.rotation[:, 2]  # depth along the axis
+    if depth is None:
+        with np.errstate(invalid="ignore"):
+            depth = (points - camera.translation) @ camera.rotation[:, 2]
     for box in boxes:
         corners = np.array([[x, y, z] for x in (box.lo[0], box.hi[0])
                             for y in (box.lo[1], box.hi[1]) for z in (box.lo[2], box.hi[2])])
@@ -315,7 +397,7 @@ def self_mask(points: np.ndarray, boxes: Sequence[Box], camera: pin.SE3, fov: fl
             if u0 >= u1 or v0 >= v1:
                 continue  # out of view
         with np.errstate(invalid="ignore"):
-            vs, us = np.nonzero(ahead[v0:v1, u0:u1] <= float(local[:, 2].max()))
+            vs, us = np.nonzero(depth[v0:v1, u0:u1] <= float(local[:, 2].max()))
         if not len(vs):
             continue  # everything in its window is further away than the box
         vs, us = vs + v0, us + u0
@@ -332,18 +414,25 @@ def edges(points: np.ndarray, rgb: np.ndarray | None = None) -> np.ndarray:
     another begins. A red block against the blue wall of the box it stands in
     touches it, but is not part of it."""
     edge = np.zeros(points.shape[:2], dtype=bool)
-    chroma = lit = None
+    coords = [np.ascontiguousarray(points[..., i]) for i in range(3)]
+    chroma: list[np.ndarray] = []
+    lit = None
     if rgb is not None:
-        total = rgb.astype(np.float32).sum(axis=-1, keepdims=True)
-        chroma = rgb / np.maximum(total, 1.0)
-        lit = total[..., 0] > DARK
+        channels = [rgb[..., i].astype(np.float32) for i in range(3)]
+        total = channels[0] + channels[1] + channels[2]
+        lit = total > DARK
+        inverse = 1.0 / np.maximum(total, 1.0)
+        chroma = [c * inverse for c in channels]
     for axis in (0, 1):
-        step = np.diff(points, axis=axis)
-        far = ~(np.einsum("...i,...i->...", step, step) < NEIGHBOUR_JUMP ** 2)
-        if chroma is not None and lit is not None:
-            hue = np.diff(chroma, axis=axis)
+        step = [np.diff(c, axis=axis) for c in coords]
+        with np.errstate(invalid="ignore"):
+            far = ~(step[0] * step[0] + step[1] * step[1] + step[2] * step[2]
+                    < NEIGHBOUR_JUMP ** 2)
+        if lit is not None:
+            hue = [np.diff(c, axis=axis) for c in chroma]
             both = lit[1:] & lit[:-1] if axis == 0 else lit[:, 1:] & lit[:, :-1]
-            far |= both & (np.einsum("...i,...i->...", hue, hue) > HUE_JUMP ** 2)
+            far |= both & (hue[0] * hue[0] + hue[1] * hue[1] + hue[2] * hue[2]
+                           > HUE_JUMP ** 2)
         if axis == 0:
             edge[1:] |= far
             edge[:-1] |= far
@@ -364,7 +453,7 @@ def _connected(edge: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, in
     """Connected components of the candidate pixels, cut where neighbouring points
     are far apart in 3D (a depth edge between two things)."""
     cut = candidates & ~edge
-    labels, n = ndimage.label(cut, structure=np.ones((3, 3)))
+    labels, n = ndimage.label(cut, structure=EIGHT)
     # edge pixels cut above go back to the component next to them
     if n:
         grown = ndimage.grey_dilation(labels, size=(3, 3))
@@ -373,12 +462,47 @@ def _connected(edge: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, in
     return labels, n
 
 
+def _window(mask: np.ndarray) -> tuple[slice, slice] | None:
+    """The smallest image rectangle that holds every pixel of ``mask``."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if not len(rows):
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
+
+
+def _parts(candidates: np.ndarray, least: int, edge: np.ndarray | None = None
+           ) -> list[np.ndarray]:
+    """The 8-connected components of the candidate pixels with at least ``least``
+    pixels, as full-image masks; given ``edge``, cut there (:func:`_connected`).
+    The labelling is done only in the rectangle the candidates span: most sets of
+    candidates are a small part of the image."""
+    window = _window(candidates)
+    if window is None:
+        return []
+    inside = candidates[window]
+    labels, n = ndimage.label(inside, structure=EIGHT) if edge is None \
+        else _connected(edge[window], inside)
+    out = []
+    for part in _components(labels, n, least):
+        full = np.zeros_like(candidates)
+        full[window] = part
+        out.append(full)
+    return out
+
+
 def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
                   surfaces: Sequence[Surface], owner: np.ndarray,
-                  mine: np.ndarray | None = None, edge: np.ndarray | None = None
-                  ) -> list[Cluster]:
+                  mine: np.ndarray | None = None, edge: np.ndarray | None = None,
+                  eye: np.ndarray | None = None) -> list[Cluster]:
     """The clusters standing on the surfaces (see the module docstring); ``mine``
-    is the robot's own pixels (:func:`self_mask`)."""
+    is the robot's own pixels (:func:`self_mask`), ``eye`` the camera's position.
+
+    A point stands on a surface if it lies above it, over its footprint or (given
+    ``eye``) in front of it: where the line of sight through it meets the
+    surface's plane within its footprint. The near side of a thing at the
+    image's bottom edge lies nearer the robot than any of the table seen beside
+    it, but it hides the table all the same."""
     h, w = valid.shape
     xy = points[..., :2]
     support = np.full((h, w), -1, dtype=np.int32)
@@ -389,18 +513,36 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     flat_z = points[..., 2][candidates]
     best = np.full(len(flat_z), -1, dtype=np.int32)
     best_gap = np.full(len(flat_z), np.inf)
+    fx, fy = np.ascontiguousarray(flat_xy[:, 0]), np.ascontiguousarray(flat_xy[:, 1])
     for i, s in enumerate(surfaces):
-        gap = flat_z - s.z_at(flat_xy)
-        ok = (gap > CLEARANCE) & (gap < MAX_OBJECT_HEIGHT) & s.contains(flat_xy, 0.02) \
-            & (gap < best_gap)
-        best[ok] = i
-        best_gap[ok] = gap[ok]
+        lo, hi = s.hull.min(axis=0) - 0.02, s.hull.max(axis=0) + 0.02
+        idx = np.flatnonzero((fx >= lo[0]) & (fx <= hi[0]) & (fy >= lo[1]) & (fy <= hi[1]))
+        gap = flat_z[idx] - s.z_at(flat_xy[idx])
+        near = (gap > CLEARANCE) & (gap < MAX_OBJECT_HEIGHT) & (gap < best_gap[idx])
+        idx, gap = idx[near], gap[near]
+        over = s.contains(flat_xy[idx], 0.02)
+        best[idx[over]] = i
+        best_gap[idx[over]] = gap[over]
+    if eye is not None:  # what is over no footprint, but in front of one
+        for i, s in enumerate(surfaces):
+            lo, hi = s.hull.min(axis=0) - IN_FRONT, s.hull.max(axis=0) + IN_FRONT
+            idx = np.flatnonzero((best < 0) & (fx >= lo[0]) & (fx <= hi[0])
+                                 & (fy >= lo[1]) & (fy <= hi[1]))
+            gap = flat_z[idx] - s.z_at(flat_xy[idx])
+            near = (gap > CLEARANCE) & (gap < MAX_OBJECT_HEIGHT)
+            idx, gap = idx[near], gap[near]
+            sight = np.column_stack([flat_xy[idx], flat_z[idx]]) - eye
+            a, b, c = s.plane
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (a * eye[0] + b * eye[1] + c - eye[2]) \
+                    / (sight[:, 2] - a * sight[:, 0] - b * sight[:, 1])
+            hidden = (t > 1.0) & s.contains(eye[:2] + t[:, None] * sight[:, :2], 0.02)
+            best[idx[hidden]] = i
     support[candidates] = best
     parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
     edge = edges(points, rgb) if edge is None else edge
     for i in range(len(surfaces)):
-        parts.extend((i, pixels) for pixels in _components(*_connected(edge, support == i),
-                                                           MIN_CLUSTER_PIXELS))
+        parts.extend((i, pixels) for pixels in _parts(support == i, MIN_CLUSTER_PIXELS, edge))
     out: list[Cluster] = []
     walls = _containers(points, rgb, surfaces, owner, parts)
     used = {id(px) for _, members, _ in walls for px in members}
@@ -413,15 +555,16 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
         if id(pixels) in used:
             continue
         cluster = _describe(points, rgb, pixels, surfaces[i], i)
-        if cluster is None or _holds_up(cluster, surfaces):
+        if cluster is None or _holds_up(cluster, surfaces, points):
             continue
         if cluster.open_top:  # a container whose bottom is no surface in this view
             out.extend(_split_container(points, rgb, edge, cluster, surfaces[i], i))
         else:
             out.append(cluster)
     boxes = [c for c in out if c.open_top]
-    return [c for c in out if c.open_top or not any(
-        _wall_of(c, box) or _bottom_of(c, box) for box in boxes)]
+    return [c for c in out if not any(
+        _corner_of(c, box) if c.open_top else _wall_of(c, box) or _bottom_of(c, box)
+        for box in boxes if box is not c)]
 
 
 def _in_footprint(c: Cluster, box: Cluster, margin: float) -> bool:
@@ -463,12 +606,11 @@ def _split_container(points: np.ndarray, rgb: np.ndarray, edge: np.ndarray, box:
     raised = interior & (p[:, 2] > floor + CONTENT_CLEARANCE) \
         & (p[:, 2] < box.top - CONTENT_CLEARANCE / 2)
     content[where[0][raised], where[1][raised]] = True
-    labels, n = _connected(edge, content)
     half = np.array([box.size[0] / 2 - WALL_BAND, box.size[1] / 2 - WALL_BAND])
     corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
     bottom = Surface((0.0, 0.0, floor), floor, corners @ rot + (cx, cy), int(interior.sum()))
     out, taken = [], np.zeros_like(pixels)
-    for part in _components(labels, n, MIN_CLUSTER_PIXELS):
+    for part in _parts(content, MIN_CLUSTER_PIXELS, edge):
         thing = _describe(points, rgb, part, bottom, index, open_top=False)
         if thing is not None:
             out.append(thing)
@@ -490,18 +632,40 @@ def _wall_of(piece: Cluster, box: Cluster) -> bool:
         and _in_footprint(piece, box, 0.03)
 
 
-def _holds_up(cluster: Cluster, surfaces: Sequence[Surface]) -> bool:
+def _corner_of(piece: Cluster, box: Cluster) -> bool:
+    """Whether an open-topped piece is a corner of a larger open box that came apart
+    from it (two of its walls, cut off from the rest where what stands in the box
+    hides its bottom): inside its footprint, as tall, and of its colour. A cup
+    standing in the box is of its own colour, or lower than the rim."""
+    return piece.pixels < box.pixels and abs(piece.top - box.top) <= 0.02 \
+        and _in_footprint(piece, box, 0.0) \
+        and float(np.linalg.norm(_chromaticity(piece.color) - _chromaticity(box.color))) \
+        <= HUE_JUMP
+
+
+def _chromaticity(color: Sequence[float]) -> np.ndarray:
+    c = np.asarray(color, dtype=np.float64)
+    return np.asarray(c / max(float(c.sum()), 1e-9))
+
+
+def _holds_up(cluster: Cluster, surfaces: Sequence[Surface], points: np.ndarray) -> bool:
     """Whether a cluster reaches up to the underside of a higher surface it stands
-    under: a leg or the frame of a table, not a thing on the floor."""
-    xy = np.array([cluster.centre[:2]])
+    partly under: a leg or the frame of a table, the walls of a drawer pulled out
+    of its cabinet, not a thing on the floor."""
     base = cluster.centre[2] - cluster.size[2] / 2
-    return any(s.height > base + 0.1 and cluster.top > s.height - 0.04
-               and bool(s.contains(xy, 0.06)[0]) for s in surfaces)
+    higher = [s for s in surfaces if s.height > base + 0.1 and cluster.top > s.height - 0.04]
+    if not higher:
+        return False
+    xy = points.reshape(-1, 3)[np.flatnonzero(cluster.mask), :2]
+    xy = xy[:: len(xy) // 500 + 1]
+    centre = np.array([cluster.centre[:2]])
+    return any(bool(s.contains(centre, 0.06)[0]) or s.contains(xy, 0.03).mean() >= 0.1
+               for s in higher)
 
 
 def _hue(rgb: np.ndarray, pixels: np.ndarray) -> np.ndarray:
     """The mean chromaticity of some pixels (their colour with the brightness out)."""
-    c = rgb[pixels].astype(np.float64)
+    c = rgb.reshape(-1, 3)[np.flatnonzero(pixels)].astype(np.float64)
     return np.asarray((c / np.maximum(c.sum(axis=1, keepdims=True), 1.0)).mean(axis=0))
 
 
@@ -543,7 +707,7 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
                 continue
             if float(np.linalg.norm(_hue(rgb, pixels) - hue)) > HUE_JUMP:
                 continue
-            xy = points[pixels][:, :2]
+            xy = points.reshape(-1, 3)[np.flatnonzero(pixels), :2]
             well_inside = np.logical_or.reduce(
                 [surfaces[t].contains(xy, -WALL_BAND) for t in group]).mean()
             close = np.logical_or.reduce(
@@ -578,7 +742,8 @@ def _hulls_near(a: Surface, b: Surface, gap: float) -> bool:
 
 def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: Surface,
               index: int, *, open_top: bool | None = None) -> Cluster | None:
-    p = points[pixels]
+    flat = np.flatnonzero(pixels)
+    p = points.reshape(-1, 3)[flat]
     box = _min_area_box(p[:, :2])
     if box is None:
         return None
@@ -598,12 +763,12 @@ def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: 
     if open_top is None:
         open_top = bool(inner.sum() >= 5 and tall > 0.04
                         and np.median(heights[inner]) < base + 0.6 * tall)
-    vs, us = np.nonzero(pixels)
-    color = rgb[pixels].mean(axis=0) / 255.0
+    vs, us = np.divmod(flat, pixels.shape[1])
+    color = rgb.reshape(-1, 3)[flat].mean(axis=0) / 255.0
     return Cluster(
         centre=(float(cx), float(cy), base + tall / 2),
         size=(float(length), float(width), float(tall)), yaw=float(yaw),
-        color=(float(color[0]), float(color[1]), float(color[2])), pixels=int(pixels.sum()),
+        color=(float(color[0]), float(color[1]), float(color[2])), pixels=len(flat),
         open_top=open_top, fill=float(fill), surface=index,
         bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
         mask=pixels)
@@ -617,28 +782,33 @@ def _min_area_box(xy: np.ndarray) -> tuple[tuple[float, float], tuple[float, flo
     hull = _hull(xy)
     if hull is None:
         return None
-    best: tuple[float, float, float, float, float, float] | None = None
-    for i in range(len(hull)):
-        edge = hull[(i + 1) % len(hull)] - hull[i]
-        angle = math.atan2(edge[1], edge[0])
-        c, s = math.cos(angle), math.sin(angle)
-        local = hull @ np.array([[c, -s], [s, c]])
-        lo, hi = local.min(axis=0), local.max(axis=0)
-        area = float(np.prod(hi - lo))
-        if best is None or area < best[0]:
-            mid = (lo + hi) / 2
-            centre = np.array([[c, -s], [s, c]]) @ mid
-            best = (area, angle, float(centre[0]), float(centre[1]), float(hi[0] - lo[0]),
-                    float(hi[1] - lo[1]))
-    assert best is not None
-    area, angle, cx, cy, a, b = best
+    # every edge's direction at once: the hull in each edge's frame, and its extent
+    edge = np.roll(hull, -1, axis=0) - hull
+    angles = np.arctan2(edge[:, 1], edge[:, 0])
+    c, s = np.cos(angles), np.sin(angles)
+    along = hull[:, 0][None, :] * c[:, None] + hull[:, 1][None, :] * s[:, None]
+    across = hull[:, 1][None, :] * c[:, None] - hull[:, 0][None, :] * s[:, None]
+    lo_a, hi_a, lo_b, hi_b = along.min(1), along.max(1), across.min(1), across.max(1)
+    areas = (hi_a - lo_a) * (hi_b - lo_b)
+    k = int(np.argmin(areas))
+    area, angle = float(areas[k]), float(angles[k])
+    mid_a, mid_b = (lo_a[k] + hi_a[k]) / 2, (lo_b[k] + hi_b[k]) / 2
+    cx, cy = float(c[k] * mid_a - s[k] * mid_b), float(s[k] * mid_a + c[k] * mid_b)
+    a, b = float(hi_a[k] - lo_a[k]), float(hi_b[k] - lo_b[k])
     if b > a:
         a, b, angle = b, a, angle + math.pi / 2
     yaw = (angle + math.pi / 2) % math.pi - math.pi / 2
     if yaw <= -math.pi / 2 + 1e-9:
         yaw += math.pi
-    hull_area = float(ConvexHull(hull).volume) if len(hull) >= 3 else 0.0
-    return (cx, cy), (a, b), yaw, hull_area / area if area > 0 else 1.0
+    return (cx, cy), (a, b), yaw, _area(hull) / area if area > 0 else 1.0
+
+
+def _area(polygon: np.ndarray) -> float:
+    """The area of a simple polygon (the shoelace formula)."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
+
+
 
 
 FACE_MIN_PIXELS = 400  # a vertical face a handle is on
@@ -696,7 +866,7 @@ def find_handles(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
             front = valid & ~taken & (out_of > HANDLE_OUT[0]) & (out_of < HANDLE_OUT[1]) \
                 & (ss > s_lo) & (ss < s_hi) & (points[..., 2] > z_lo) \
                 & (points[..., 2] < z_hi)
-        for pixels in _components(*_connected(edge, front), MIN_CLUSTER_PIXELS):
+        for pixels in _parts(front, MIN_CLUSTER_PIXELS, edge):
             q = points[pixels]
             qs, qo, qz = q[:, :2] @ along, q[:, :2] @ direction - d0, q[:, 2]
             span, tall = float(np.ptp(qs)), float(np.ptp(qz))
@@ -734,9 +904,10 @@ def perceive(rgb: np.ndarray, depth: np.ndarray, camera: pin.SE3, fov: float,
     distance = np.where(valid, depth, 0.0)
     normal = normals(points)
     surfaces, owner = find_surfaces(points, valid, distance, sigma, normal)
-    mine = self_mask(points, robot, camera, fov)
+    mine = self_mask(points, robot, camera, fov, depth)
     edge = edges(points, rgb)
-    clusters = find_clusters(points, rgb, valid, surfaces, owner, mine, edge)
+    clusters = find_clusters(points, rgb, valid, surfaces, owner, mine, edge,
+                             camera.translation)
     taken = (owner >= 0) | mine
     for c in clusters:
         taken |= c.mask

@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import linear_sum_assignment
 
-from roboflow.procedures.library import Action, Landmark
+from roboflow.procedures.library import Action, Effect, Landmark
 
 from .kinematics import quat_to_rot
 from .perception import Detection
@@ -344,7 +344,9 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
     (not there before acting) whose top is within EFFECT_HEIGHT of the place and
     within EFFECT_NEAR across, or half the target's narrower side. What ended
     inside a container must be seen inside one, over the same place, at any height
-    (a block dropped into a box may land on another)."""
+    (a block dropped into a box may land on another). And what was moved away
+    must have left its place: nothing may stand there still (the lowest cup of a
+    pile left behind when the rest came up)."""
     if action.holding is True and not holding:
         return ("grasp", "the hand holds nothing at the end (it did when demonstrated)")
     for e in action.effects:
@@ -366,4 +368,24 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
             seen = "nothing new there" if best == math.inf else f"the nearest {best:.2f} m off"
             return ("effect", f"{e.landmark} did not end {where}where the demonstration left "
                               f"it (relative to {e.frame}): {seen}")
+        left = _left_behind(e, p, expected, after)
+        if left is not None:
+            return ("effect", f"{e.landmark} did not leave its place: {left} is still there")
+    return None
+
+
+def _left_behind(e: Effect, p: Plan, expected: np.ndarray, after: Sequence[Detection]
+                 ) -> str | None:
+    """What still stands where a landmark the action moved away stood before it."""
+    start, size = p.frames.get(e.landmark), p.sizes.get(e.landmark)
+    if start is None or size is None:
+        return None
+    was = start.translation  # the top centre of what was seen (landmark_frame)
+    if math.dist(expected[:2], was[:2]) <= 2 * EFFECT_NEAR:
+        return None  # it was not moved away (it was turned, or lifted where it stood)
+    bottom = was[2] - size[2]
+    for d in after:
+        if math.dist(d.position[:2], was[:2]) <= EFFECT_NEAR \
+                and abs(d.position[2] - d.size[2] / 2 - bottom) <= EFFECT_HEIGHT:
+            return d.name
     return None

@@ -141,18 +141,20 @@ def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
 
 
 SELF_MARGIN = 0.015  # m around the robot's links: their points are the robot's own
+BODY_LINKS = ("base_footprint", "torso_lift_link")  # with the arms' links, what it filters
 
 
 def _link_extents(sim: Simulation) -> list[tuple[int, np.ndarray, np.ndarray]]:
-    """Each arm and gripper link's extent in its own (centre of mass) frame, from
-    the vertices of its collision mesh: the robot's model of its own body."""
+    """Each arm and gripper link's extent, the base's and the torso's, in its own
+    (centre of mass) frame, from the vertices of its collision mesh: the robot's
+    model of its own body (the head, which carries the camera, is never in view)."""
     cached: list[tuple[int, np.ndarray, np.ndarray]] | None = getattr(sim, "_link_extents", None)
     if cached is not None:
         return cached
     out = []
     robot = sim.robot
     for name, link in sorted(robot.link.items(), key=lambda kv: kv[1]):
-        if not name.startswith(("r_", "l_")):
+        if not name.startswith(("r_", "l_")) and name not in BODY_LINKS:
             continue
         count, vertices = p.getMeshData(robot.id, link, physicsClientId=sim.client)[:2]
         if count:

@@ -70,19 +70,24 @@ class SensorModel:
         pixels with no return are :data:`MISSING`."""
         if self.perfect:
             return depth
-        z = depth + rng.normal(0.0, 1.0, depth.shape) * (self.depth_sigma * depth * depth)
+        # float32 throughout: a hundredth of a millimetre at 8 m, and half the work
+        d = depth.astype(np.float32)
+        square = d * d
+        z = d + rng.standard_normal(d.shape, dtype=np.float32) \
+            * (np.float32(self.depth_sigma) * square)
         if self.depth_step > 0:
-            step = self.depth_step * depth * depth
+            step = np.float32(self.depth_step) * square
             z = np.round(z / step) * step
         if self.edge_dropout > 0:
-            jump = np.zeros(depth.shape, dtype=bool)
-            dv = np.abs(np.diff(depth, axis=0)) > self.edge_jump
-            du = np.abs(np.diff(depth, axis=1)) > self.edge_jump
+            jump = np.zeros(d.shape, dtype=bool)
+            dv = np.abs(np.diff(d, axis=0)) > self.edge_jump
+            du = np.abs(np.diff(d, axis=1)) > self.edge_jump
             jump[1:] |= dv
             jump[:-1] |= dv
             jump[:, 1:] |= du
             jump[:, :-1] |= du
-            z = np.where(jump & (rng.random(depth.shape) < self.edge_dropout), MISSING, z)
+            drop = jump & (rng.random(d.shape, dtype=np.float32) < self.edge_dropout)
+            z[drop] = MISSING
         return np.asarray(z)
 
     def pointing(self, rng: np.random.Generator) -> pin.SE3:

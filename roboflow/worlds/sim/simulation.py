@@ -105,14 +105,7 @@ class Simulation:
         # The floor comes last: the renderer draws bodies in order, and what is drawn
         # first hides the floor behind it from being shaded at all.
         fx, fy = scene.floor
-        first = p.getNumBodies(physicsClientId=c)
-        floor = bodies._compound(c, [((fx / 2, fy / 2, 0.01), (0, 0, -0.01))],
-                                 FLOOR_RGBA, 0.0, (0, 0, 0), 0.0)
-        self.floor = Body(floor, "floor", "floor")
-        self._floor_shapes = [
-            (b, k) for b in (p.getBodyUniqueId(i, physicsClientId=c)
-                             for i in range(first, p.getNumBodies(physicsClientId=c)))
-            for k in range(len(p.getVisualShapeData(b, physicsClientId=c)))]
+        self.floor = Body(bodies.floor(c, (fx, fy), FLOOR_RGBA), "floor", "floor")
         self.robot = PR2(c, scene.robot.pose, scene.robot.torso)
         self.arms = {s: ArmKinematics(s, scene.robot.torso) for s in "rl"}
         self.head = HeadKinematics()
@@ -141,9 +134,7 @@ class Simulation:
         """Draw the floor or not. Perception leaves it out: nothing can hide under
         it, and shading it is a third of a camera render."""
         rgba = [*FLOOR_RGBA[:3], 1.0 if visible else 0.0]
-        for body, k in self._floor_shapes:
-            p.changeVisualShape(body, -1, shapeIndex=k, rgbaColor=rgba,
-                                physicsClientId=self.client)
+        p.changeVisualShape(self.floor.id, -1, rgbaColor=rgba, physicsClientId=self.client)
 
     def _add(self, body: Body) -> None:
         self.bodies[body.name] = body
