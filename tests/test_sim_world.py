@@ -440,11 +440,15 @@ def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
         world.sim.settle(0.5)
         world.look_at({"pose": "table"})
         detections = world.camera.look()
-        seen = {nearest_body(world, d).name: d for d in detections}
-    assert len(detections) == 2 and set(seen) == {lower.name, cups[0].name}
-    pile = seen[lower.name]
+        # the upper cup stands right over the lower one: the pile is the detection
+        # over both, the other one is the third cup
+        at = world.sim.position(lower)[:2]
+        pile = min(detections, key=lambda d: float(np.linalg.norm(np.array(d.position[:2]) - at)))
+        others = {nearest_body(world, d).name: d for d in detections if d is not pile}
+    assert len(detections) == 2 and set(others) == {cups[0].name}
+    assert float(np.linalg.norm(np.array(pile.position[:2]) - at)) < 0.015
     assert pile.size[2] == pytest.approx(lower.size[2] + upper.size[2], abs=0.02)
-    assert seen[cups[0].name].size[2] == pytest.approx(cups[0].size[2], abs=0.01)
+    assert others[cups[0].name].size[2] == pytest.approx(cups[0].size[2], abs=0.01)
 
 
 @pytest.mark.xfail(reason="issue 14: with the library taught on point-cloud perception, the "
