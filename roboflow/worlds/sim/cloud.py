@@ -214,6 +214,13 @@ def find_surfaces(points: np.ndarray, valid: np.ndarray, distance: np.ndarray,
     return surfaces, owner
 
 
+def _below(surface: Surface, surfaces: Sequence[Surface]) -> list[int]:
+    """The surfaces lower than ``surface`` whose footprint holds its centre."""
+    centre = surface.hull.mean(axis=0)[None, :]
+    return [i for i, s in enumerate(surfaces) if s is not surface
+            and s.height < surface.height and bool(s.contains(centre)[0])]
+
+
 TOP_SPAN = 0.25  # m: a flat top narrower than this, that falls away round its edge...
 DROP = 0.02  # m: ...that is, points round it this much lower outnumber higher ones 2:1
 
@@ -229,9 +236,7 @@ def _tops(z: np.ndarray, valid: np.ndarray, surfaces: Sequence[Surface], owner: 
     for k, s in enumerate(surfaces):
         if max(np.ptp(s.hull, axis=0)) >= TOP_SPAN:
             continue
-        centre = s.hull.mean(axis=0)[None, :]
-        if not any(o.height < s.height - DROP and bool(o.contains(centre)[0])
-                   for o in surfaces if o is not s):
+        if not any(surfaces[i].height < s.height - DROP for i in _below(s, surfaces)):
             continue
         mask = owner == k
         ring = z[_grown(mask, 5) & ~mask & valid]  # its edge's own points are its height
@@ -514,23 +519,28 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     best = np.full(len(flat_z), -1, dtype=np.int32)
     best_gap = np.full(len(flat_z), np.inf)
     fx, fy = np.ascontiguousarray(flat_xy[:, 0]), np.ascontiguousarray(flat_xy[:, 1])
-    for i, s in enumerate(surfaces):
-        lo, hi = s.hull.min(axis=0) - 0.02, s.hull.max(axis=0) + 0.02
-        idx = np.flatnonzero((fx >= lo[0]) & (fx <= hi[0]) & (fy >= lo[1]) & (fy <= hi[1]))
+
+    def above(s: Surface, reach: float, free: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """The candidates (of ``free`` ones) within ``reach`` of a footprint's box and
+        at a thing's height above its plane, and those heights."""
+        lo, hi = s.hull.min(axis=0) - reach, s.hull.max(axis=0) + reach
+        box = (fx >= lo[0]) & (fx <= hi[0]) & (fy >= lo[1]) & (fy <= hi[1])
+        idx = np.flatnonzero(box if free is None else box & free)
         gap = flat_z[idx] - s.z_at(flat_xy[idx])
-        near = (gap > CLEARANCE) & (gap < MAX_OBJECT_HEIGHT) & (gap < best_gap[idx])
-        idx, gap = idx[near], gap[near]
+        near = (gap > CLEARANCE) & (gap < MAX_OBJECT_HEIGHT)
+        return idx[near], gap[near]
+
+    for i, s in enumerate(surfaces):
+        idx, gap = above(s, 0.02)
+        lower = gap < best_gap[idx]
+        idx, gap = idx[lower], gap[lower]
         over = s.contains(flat_xy[idx], 0.02)
         best[idx[over]] = i
         best_gap[idx[over]] = gap[over]
     if eye is not None:  # what is over no footprint, but in front of one
         for i, s in enumerate(surfaces):
-            lo, hi = s.hull.min(axis=0) - IN_FRONT, s.hull.max(axis=0) + IN_FRONT
-            idx = np.flatnonzero((best < 0) & (fx >= lo[0]) & (fx <= hi[0])
-                                 & (fy >= lo[1]) & (fy <= hi[1]))
-            gap = flat_z[idx] - s.z_at(flat_xy[idx])
-            near = (gap > CLEARANCE) & (gap < MAX_OBJECT_HEIGHT)
-            idx, gap = idx[near], gap[near]
+            idx, _ = above(s, IN_FRONT, best < 0)
             sight = np.column_stack([flat_xy[idx], flat_z[idx]]) - eye
             a, b, c = s.plane
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -680,9 +690,7 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
     A box is of one colour: what differs in hue from its bottom stands in it."""
     inner_of: dict[int, int] = {}  # inner surface -> outer surface
     for t, inner in enumerate(surfaces):
-        centre = inner.hull.mean(axis=0)[None, :]
-        below = [i for i, s in enumerate(surfaces) if i != t and s.height < inner.height
-                 and bool(s.contains(centre)[0]) and inner.height - s.height < 0.3]
+        below = [i for i in _below(inner, surfaces) if inner.height - surfaces[i].height < 0.3]
         if below:
             inner_of[t] = max(below, key=lambda i: surfaces[i].height)
     groups: list[list[int]] = []
@@ -722,14 +730,14 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
 
 def _grown(mask: np.ndarray, pixels: int) -> np.ndarray:
     """``mask`` grown by ``pixels`` (4-connected steps), worked out only around it."""
-    vs, us = np.nonzero(mask)
     out = np.zeros_like(mask)
-    if not len(vs):
+    window = _window(mask)
+    if window is None:
         return out
-    h, w = mask.shape
-    v0, v1 = max(0, int(vs.min()) - pixels), min(h, int(vs.max()) + pixels + 1)
-    u0, u1 = max(0, int(us.min()) - pixels), min(w, int(us.max()) + pixels + 1)
-    out[v0:v1, u0:u1] = ndimage.binary_dilation(mask[v0:v1, u0:u1], iterations=pixels)
+    (rows, cols), (h, w) = window, mask.shape
+    rows = slice(max(0, rows.start - pixels), min(h, rows.stop + pixels))
+    cols = slice(max(0, cols.start - pixels), min(w, cols.stop + pixels))
+    out[rows, cols] = ndimage.binary_dilation(mask[rows, cols], iterations=pixels)
     return out
 
 
