@@ -15,7 +15,9 @@ segmentation mask is used here, to score, and nowhere in perception). Figures:
 - the time of a perception pass: render, noise, cloud, segmentation and
   descriptors, against the render alone.
 
-Run with `.venv/bin/python bench/perception.py [--seeds 20] [--scenes a,b]`.
+Run with `.venv/bin/python bench/perception.py [--seeds 20] [--first-seed 0] [--scenes a,b]
+[--wide] [--noise default]`: `--first-seed 20` scores seeds no test uses, `--wide` wider
+variations of the scenes than they ship with.
 """
 
 from __future__ import annotations
@@ -157,6 +159,20 @@ def score(scene: str | Scene, seed: int, model: SensorModel) -> Score:
     return out
 
 
+WIDE: dict[str, dict[str, Any]] = {
+    "blocks": {"objects.0.count": 6, "objects.0.region": {"min": [0.47, -0.05], "max": [0.75, 0.5]},
+               "objects.0.jitter": {"color": 0.12, "size": 0.3, "yaw": math.pi}},
+    "stack_cups": {"objects.0.count": 5,
+                   "objects.0.region": {"min": [0.47, -0.45], "max": [0.7, 0.45]},
+                   "objects.0.jitter": {"color": 0.1, "size": 0.25, "yaw": math.pi}},
+    "bottle": {"objects.0.region": {"min": [0.5, -0.3], "max": [0.7, 0.5]},
+               "objects.0.jitter": {"color": 0.1, "size": 0.25, "yaw": math.pi}},
+}
+"""Wider variations than the scenes ship with (``--wide``): more objects, over more
+of the table, with more varied sizes, colours and turns; for figures on cases
+perception was not tuned on."""
+
+
 def median(values: list[float]) -> float:
     return statistics.median(values) if values else float("nan")
 
@@ -165,15 +181,22 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--scenes", default=",".join(list_scenes()))
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="score seeds from this one on (20: seeds no test uses)")
     parser.add_argument("--noise", default="default", help="default, none, or a factor")
+    parser.add_argument("--wide", action="store_true",
+                        help="wider variations of the scenes than they ship with (WIDE)")
     args = parser.parse_args()
     model = SensorModel.parse(args.noise)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
     total = Score()
     rows: list[Row] = []
     for scene in args.scenes.split(","):
         s = Score()
-        for seed in range(args.seeds):
-            s.add(score(scene, seed, model))
+        variant: str | Scene = vary_scene(load_scene(scene), WIDE[scene]) \
+            if args.wide and scene in WIDE else scene
+        for seed in seeds:
+            s.add(score(variant, seed, model))
         total.add(s)
         if s.objects or s.clusters:
             rows.append((f"{scene}: found/objects, true/clusters, twice",
@@ -184,7 +207,7 @@ def main() -> None:
                                                "objects.0.count": 1,
                                                "objects.0.jitter.yaw": math.pi})
     turned = Score()
-    for seed in range(args.seeds):
+    for seed in seeds:
         turned.add(score(oblong, seed, model))
     total.yaw = turned.yaw
     precision = total.true_clusters / max(1, total.clusters)

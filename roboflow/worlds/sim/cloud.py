@@ -64,6 +64,7 @@ MAX_OBJECT_HEIGHT = 0.55  # m above its surface: taller things are furniture or 
 MAX_OBJECT_SPAN = 0.6  # m
 MIN_OBJECT_WIDTH = 0.008  # m: what is thinner is no thing to take hold of
 MAX_SLENDERNESS = 6.0  # height over width: taller and thinner is a leg or a post
+MAX_THINNESS = 15.0  # height over the narrower side: a standing sliver, not a thing
 CLEARANCE = 0.006  # m: points this close above a surface belong to it
 IN_FRONT = 0.15  # m: how far beyond a footprint what stands in front of it may reach
 NEIGHBOUR_JUMP = 0.025  # m: neighbouring pixels further apart than this are not connected
@@ -761,9 +762,11 @@ def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: 
     top = float(np.percentile(heights, 98))
     tall = top - base
     if tall <= 0.0 or tall > MAX_OBJECT_HEIGHT - 0.02 or max(length, width) > MAX_OBJECT_SPAN \
-            or tall > MAX_SLENDERNESS * max(length, width) or width < MIN_OBJECT_WIDTH:
+            or tall > MAX_SLENDERNESS * max(length, width) or width < MIN_OBJECT_WIDTH \
+            or tall > MAX_THINNESS * width:
         return None  # furniture or a wall (cut at the height limit), a leg of the
-        # table, or a sliver of something seen edge-on (a box's wall cut off)
+        # table, or a sliver of something seen edge-on (a box's wall cut off, a
+        # leg at the image's corner whose few points spread along the line of sight)
     # open-topped: inside its rim, what is seen lies well below the rim
     rot = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
     local = (p[:, :2] - (cx, cy)) @ rot.T
