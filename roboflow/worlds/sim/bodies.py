@@ -76,7 +76,8 @@ def floor(client: int, size: tuple[float, float], rgba: Sequence[float]) -> int:
     """The floor: a slab to collide with, drawn as the metre tiles of its top face
     only. The camera is always above the floor, and the TinyRenderer culls no
     faces: a slab's bottom and sides cost as much to rasterize as its top (the
-    floor is a third of a camera image; its top alone renders about 15% faster)."""
+    floor is a third of a camera image; its top alone takes 1 to 4 ms off a 12 to
+    29 ms render, measured)."""
     fx, fy = size
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[fx / 2, fy / 2, 0.01],
                                  collisionFramePosition=[0, 0, -0.01], physicsClientId=client)
