@@ -352,6 +352,28 @@ def test_a_crashed_simulator_leaves_other_sessions_working(client: TestClient) -
     assert client.get("/api/health").status_code == 200
 
 
+def test_a_crash_seen_first_by_a_broken_pipe_says_the_same(client: TestClient) -> None:
+    """When the command is sent before the reader has seen the process end, the pipe
+    breaks: the answer is the same as when the reader saw it first (it was a race)."""
+    world = {"kind": "sim", "scene": "blocks", "seed": 1}
+    doomed = start(client, program="blocks_into_box", world=world)["id"]
+    session = client.app.state.sessions.get(doomed).session  # type: ignore[attr-defined]
+
+    real = session._conn
+
+    class Broken:  # the pipe as the sender finds it; the reader still reads the real one
+        def send(self, message: object) -> None:
+            raise BrokenPipeError
+
+        def recv(self) -> object:
+            return real.recv()
+
+    session._conn = Broken()
+    os.kill(session.pid, signal.SIGKILL)
+    r = client.post(f"/api/sessions/{doomed}/step")
+    assert "ended unexpectedly (exit code -9)" in problem(r, 409)["detail"]
+
+
 # -- security -------------------------------------------------------------------------------
 
 

@@ -247,8 +247,16 @@ class RemoteSession:
                     self._replies.put((msg[1], msg[2]))
         except (EOFError, OSError):
             if not self.crashed:
-                self._fail(f"the simulator process ended unexpectedly "
-                           f"(exit code {self._process.exitcode})")
+                self._fail(self._ended())
+
+    def _ended(self) -> str:
+        """Why the session is over when its process died under it (killed, crashed)."""
+        # so that its exit code is known (the reader and a sender may both wait here:
+        # one of them reaps the process, the other sees the code once it is set)
+        deadline = time.monotonic() + 2.0
+        while self._process.exitcode is None and time.monotonic() < deadline:
+            self._process.join(timeout=0.05)
+        return f"the simulator process ended unexpectedly (exit code {self._process.exitcode})"
 
     def _fail(self, why: str) -> None:
         """The session is over: say so to whoever waits and listens, kill the child."""
@@ -283,7 +291,9 @@ class RemoteSession:
                 with self._send_lock:
                     self._conn.send((cmd, *args))
             except (OSError, BrokenPipeError):
-                raise SessionCrashed(self.crashed or "the simulator process is gone") from None
+                # the pipe broke before the reader saw the end: the same news, either way
+                self._fail(self._ended())
+                raise SessionCrashed(self.crashed) from None
             ok, value = self._wait(timeout or self.call_timeout)
         finally:
             self._lock.release()
