@@ -30,11 +30,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pybullet as p
 from report import Row, print_table  # bench/report.py
 
 from roboflow.worlds.sim import cloud
 from roboflow.worlds.sim.bodies import HANDLE_LINK
+from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.perception import render
 from roboflow.worlds.sim.scene import Scene, list_scenes, load_scene, vary_scene
 from roboflow.worlds.sim.sensor import SensorModel

@@ -20,13 +20,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pybullet as p  # noqa: I001
 from report import Row, print_table  # bench/report.py
 
 from roboflow.lang import Machine, read_document
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import quiet_stdout  # noqa: F401  (before pybullet)
+from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import ArmKinematics
 from roboflow.worlds.sim.perception import render
 from roboflow.worlds.sim.world import SimWorld

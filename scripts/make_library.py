@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import pybullet as p
 
 from roboflow.worlds.sim.bodies import HANDLE_LINK
+from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import rot_to_quat
 from roboflow.worlds.sim.manipulation import move_arm
 from roboflow.worlds.sim.teach import Teacher, library_teacher

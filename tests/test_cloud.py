@@ -10,11 +10,11 @@ import statistics
 import sys
 
 import numpy as np
-import pybullet as p
 import pytest
 
 from conftest import ROOT
 from roboflow.worlds.sim import cloud
+from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.perception import FOV, render
 from roboflow.worlds.sim.scene import list_scenes, load_scene, vary_scene
 from roboflow.worlds.sim.sensor import SensorModel

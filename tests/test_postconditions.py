@@ -14,7 +14,6 @@ from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
-import pybullet as p
 import pytest
 
 from conftest import PROGRAMS
@@ -23,6 +22,7 @@ from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim import manipulation
 from roboflow.worlds.sim.bodies import DRAWER_LINK
+from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.world import SimWorld
 
 LIBRARY = Library.load(PROGRAMS / "library")

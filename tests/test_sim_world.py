@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import pybullet
 import pytest
 
 from conftest import PROGRAMS
@@ -30,6 +29,7 @@ from roboflow.lang import (
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim.bodies import DRAWER_LINK, HANDLE_LINK, HANDLE_OUT
+from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import ArmKinematics
 from roboflow.worlds.sim.scene import Scene, list_scenes, load_scene, resolve, vary_scene
 from roboflow.worlds.sim.world import SimWorld
@@ -152,11 +152,11 @@ def test_collision_groups_spare_the_robot_itself_the_floor_and_what_it_holds() -
             """Contacts of the block with the robot after one step, put in the palm."""
             tool = sim.tool_pose("r")
             pos = tool.translation + tool.rotation @ np.array([-0.05, 0.0, 0.0])
-            pybullet.resetBasePositionAndOrientation(block.id, pos.tolist(), [0, 0, 0, 1],
+            p.resetBasePositionAndOrientation(block.id, pos.tolist(), [0, 0, 0, 1],
                                                      physicsClientId=c)
-            pybullet.resetBaseVelocity(block.id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            p.resetBaseVelocity(block.id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
             sim.step(1)
-            return len(pybullet.getContactPoints(robot, block.id, physicsClientId=c))
+            return len(p.getContactPoints(robot, block.id, physicsClientId=c))
 
         assert touching_robot_in_palm() > 0  # an object collides with the robot...
         assert sim.grasp("r") is block
@@ -165,8 +165,8 @@ def test_collision_groups_spare_the_robot_itself_the_floor_and_what_it_holds() -
         assert np.linalg.norm(sim.position(block) - sim.tool_pose("r").translation) < 0.06
         sim.release("r")
         assert touching_robot_in_palm() > 0  # ...and again once let go
-        assert not pybullet.getContactPoints(robot, robot, physicsClientId=c)
-        assert not pybullet.getContactPoints(robot, sim.floor.id, physicsClientId=c)
+        assert not p.getContactPoints(robot, robot, physicsClientId=c)
+        assert not p.getContactPoints(robot, sim.floor.id, physicsClientId=c)
 
 
 def test_a_drawer_handle_is_seen_apart_from_its_cabinet_and_moves_with_the_drawer() -> None:
@@ -175,11 +175,11 @@ def test_a_drawer_handle_is_seen_apart_from_its_cabinet_and_moves_with_the_drawe
         cabinet = sim.bodies["cabinet"]
         world.look_at({"pan": 0.1, "tilt": 0.85})
         for opening in (0.0, 0.15):
-            pybullet.resetJointState(cabinet.id, DRAWER_LINK, opening, physicsClientId=sim.client)
+            p.resetJointState(cabinet.id, DRAWER_LINK, opening, physicsClientId=sim.client)
             sim.settle()
             handle = [d for d in world.camera.look() if d.role == "handle"]
             assert [d.name for d in handle] == ["handle1"]
-            bar = pybullet.getLinkState(cabinet.id, HANDLE_LINK, physicsClientId=sim.client)[0]
+            bar = p.getLinkState(cabinet.id, HANDLE_LINK, physicsClientId=sim.client)[0]
             # the centre of what is seen: the bar and its posts, towards the drawer
             assert np.allclose(handle[0].position, np.add(bar, [HANDLE_OUT / 2, 0, 0]),
                                atol=0.02)
@@ -428,7 +428,6 @@ def test_grasp_slip_is_also_a_run_option() -> None:
 def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
     """As a tabletop segmenter sees them: the pile is named after its lowest object
     and is as tall as both."""
-    import pybullet as p
 
     with SimWorld("stack_cups", seed=1, library=LIBRARY) as world:
         cups = sorted((b for b in world.sim.bodies.values() if b.role == "object"),

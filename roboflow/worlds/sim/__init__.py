@@ -1,4 +1,7 @@
 """The simulated PR2 world (PyBullet for physics and the camera, Pinocchio for
-kinematics). Importing it silences PyBullet's banner on standard output first."""
+kinematics). PyBullet is imported in one place, :mod:`.bullet`, which silences
+its banner on standard output."""
 
-from .quiet import quiet_stdout  # noqa: F401,I001  (before anything imports pybullet)
+from .bullet import quiet_stdout
+
+__all__ = ["quiet_stdout"]

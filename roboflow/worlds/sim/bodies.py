@@ -7,8 +7,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import pybullet as p
-
+from .bullet import p
 from .scene import Container, Drawer, Obstacle, Placed, Table, Wall
 
 Box = tuple[tuple[float, float, float], tuple[float, float, float]]  # half extents, offset

@@ -18,9 +18,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import pybullet as p
 
-from .quiet import quiet_stdout  # noqa: F401,I001  (must come before pybullet)
+from .bullet import p
 from .simulation import Simulation
 
 RESOLUTION = 0.05  # m per cell

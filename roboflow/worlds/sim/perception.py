@@ -21,11 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-import pybullet as p
 
 from . import cloud
+from .bullet import p
 from .kinematics import quat_to_rot
-from .quiet import quiet_stdout  # noqa: F401,I001  (must come before pybullet)
 from .sensor import SensorModel
 from .simulation import Simulation
 

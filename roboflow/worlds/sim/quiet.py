@@ -35,7 +35,3 @@ def quiet_stdout() -> Iterator[None]:
             os.dup2(saved[1], 2)
             for fd in (*saved, devnull):
                 os.close(fd)
-
-
-with quiet_stdout():
-    import pybullet  # noqa: F401  (the banner is printed at import)

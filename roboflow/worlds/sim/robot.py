@@ -13,11 +13,10 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import pybullet as p
 
 from .assets import pr2_planar_urdf
+from .bullet import p, quiet_stdout
 from .kinematics import arm_joint_names
-from .quiet import quiet_stdout
 
 TUCKED = {
     "r": (-0.05, 1.10, -1.56, -2.12, -1.42, -1.84, 0.21),

@@ -14,12 +14,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-import pybullet as p
 
 from . import bodies
 from .bodies import Body
+from .bullet import p, quiet_stdout
 from .kinematics import ArmKinematics, HeadKinematics
-from .quiet import quiet_stdout  # noqa: I001  (must come before pybullet)
 from .robot import PR2
 from .scene import (
     Descriptor,
