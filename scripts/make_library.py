@@ -139,7 +139,7 @@ def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: 
     seen = t.start_action(side)
     obj = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][0])
     o = np.array(obj["position"])
-    low = o[2] - obj["size"][2] / 2 + 0.02  # the finger tips just above the table
+    low = o[2] - obj["size"][2] / 2 + 0.03  # the finger tips just above the table
     away = -np.sign(shift) * 0.1  # the open hand comes down clear of the object
     end = shift + away / 3
     start = [o[0] + 0.01, o[1] + away, low]
@@ -188,8 +188,10 @@ def demonstrate_drawer(t: Teacher, name: str, description: str, pull: float) -> 
     bar = handle_bar(t)
     end = bar + [-pull, 0, 0]
     moves = [(target, None) for target in in_steps(bar, end)]
+    # let go, the hand backs out and up: low and back, the forearm would meet
+    # the tucked left hand
     demonstrate(t, "r", UPRIGHT, [(bar + [-0.12, 0, 0], None), (bar, "close"), *moves,
-                                  (None, "open"), (end + [-0.1, 0, 0.03], None)],
+                                  (None, "open"), (end + [-0.08, 0, 0.12], None)],
                 grasps="cabinet")
     t.save_action(name, description)
 

@@ -93,7 +93,19 @@ def floor(client: int, size: tuple[float, float], rgba: Sequence[float]) -> int:
     return int(p.createMultiBody(0.0, col, vis, [0, 0, 0], physicsClientId=client))
 
 
-def table(client: int, spec: Table) -> Body:
+@dataclass(frozen=True)
+class Solid:
+    """A static thing as boxes in its own frame, and where that frame is: one
+    description for the physics (this module) and for the arm's collision
+    checking (``collision.known_map``)."""
+
+    boxes: list[Box]
+    position: tuple[float, float, float]
+    yaw: float
+
+
+def table_solid(spec: Table) -> Solid:
+    """A table (or shelf) top, its legs and its lower levels."""
     hx, hy = spec.size[0] / 2, spec.size[1] / 2
     top = 0.03
     leg = 0.025
@@ -103,26 +115,40 @@ def table(client: int, spec: Table) -> Body:
             boxes.append(((leg, leg, (spec.height - top) / 2), (lx, ly, (spec.height - top) / 2)))
     for level in spec.levels:
         boxes.append(((hx, hy, top / 2), (0, 0, level - top / 2)))
-    body = _compound(client, boxes, (*spec.color, 1), 0.0, (*spec.center, 0.0), spec.yaw)
+    return Solid(boxes, (*spec.center, 0.0), spec.yaw)
+
+
+def wall_solid(spec: Wall) -> Solid:
+    (x0, y0), (x1, y1) = spec.start, spec.end
+    length = math.hypot(x1 - x0, y1 - y0)
+    boxes: list[Box] = [((length / 2, spec.thickness / 2, spec.height / 2),
+                         (0, 0, spec.height / 2))]
+    return Solid(boxes, ((x0 + x1) / 2, (y0 + y1) / 2, 0.0), math.atan2(y1 - y0, x1 - x0))
+
+
+def obstacle_solid(spec: Obstacle) -> Solid:
+    boxes: list[Box] = [((spec.size[0] / 2, spec.size[1] / 2, spec.size[2] / 2),
+                         (0, 0, spec.size[2] / 2))]
+    return Solid(boxes, (*spec.at, 0.0), spec.yaw)
+
+
+def table(client: int, spec: Table) -> Body:
+    s = table_solid(spec)
+    body = _compound(client, s.boxes, (*spec.color, 1), 0.0, s.position, s.yaw)
     return Body(body, spec.name, "table", size=(spec.size[0], spec.size[1], spec.height),
                 color=spec.color)
 
 
 def wall(client: int, spec: Wall, index: int) -> Body:
-    (x0, y0), (x1, y1) = spec.start, spec.end
-    length = math.hypot(x1 - x0, y1 - y0)
-    yaw = math.atan2(y1 - y0, x1 - x0)
-    boxes: list[Box] = [((length / 2, spec.thickness / 2, spec.height / 2),
-                         (0, 0, spec.height / 2))]
-    body = _compound(client, boxes, (*spec.color, 1), 0.0, ((x0 + x1) / 2, (y0 + y1) / 2, 0),
-                     yaw)
+    s = wall_solid(spec)
+    body = _compound(client, s.boxes, (*spec.color, 1), 0.0, s.position, s.yaw)
+    length = 2 * s.boxes[0][0][0]
     return Body(body, f"wall{index + 1}", "wall", size=(length, spec.thickness, spec.height))
 
 
 def obstacle(client: int, spec: Obstacle) -> Body:
-    boxes: list[Box] = [((spec.size[0] / 2, spec.size[1] / 2, spec.size[2] / 2),
-                         (0, 0, spec.size[2] / 2))]
-    body = _compound(client, boxes, (*spec.color, 1), 0.0, (*spec.at, 0.0), spec.yaw)
+    s = obstacle_solid(spec)
+    body = _compound(client, s.boxes, (*spec.color, 1), 0.0, s.position, s.yaw)
     return Body(body, spec.name, "obstacle", size=spec.size, color=spec.color)
 
 
@@ -185,23 +211,34 @@ HANDLE_LINK = 1  # ...and its handle
 HANDLE_OUT = 0.045  # m from the drawer's front to the handle bar's centre
 
 
+CABINET_WALL = 0.015  # m
+
+
+def cabinet_solid(spec: Drawer) -> Solid:
+    """A drawer cabinet's carcass: what does not move of it."""
+    sx, sy, sz = spec.size
+    w = CABINET_WALL
+    bottom = sz - spec.TOP_GAP - spec.drawer_height - w  # the shelf under the drawer
+    boxes: list[Box] = [
+        ((sx / 2, sy / 2, w / 2), (0, 0, sz - w / 2)),                  # top
+        ((sx / 2, w / 2, sz / 2), (0, -sy / 2 + w / 2, sz / 2)),         # sides
+        ((sx / 2, w / 2, sz / 2), (0, sy / 2 - w / 2, sz / 2)),
+        ((w / 2, sy / 2, sz / 2), (sx / 2 - w / 2, 0, sz / 2)),          # back
+        ((sx / 2, sy / 2, w / 2), (0, 0, bottom)),                       # shelf under drawer
+        ((w / 2, sy / 2 - w, bottom / 2), (-sx / 2 + w / 2, 0, bottom / 2)),  # front below
+    ]
+    return Solid(boxes, (*spec.at, 0.0), spec.yaw)
+
+
 def drawer_cabinet(client: int, spec: Drawer) -> Body:
     """A static carcass and a drawer on a prismatic joint with a handle in front.
 
     The drawer slides along the cabinet's -x; joint position 0 is closed."""
     sx, sy, sz = spec.size
-    w = 0.015
+    w = CABINET_WALL
     dh = spec.drawer_height
     top_of_drawer = sz - spec.TOP_GAP
-    carcass: list[Box] = [
-        ((sx / 2, sy / 2, w / 2), (0, 0, sz - w / 2)),                  # top
-        ((sx / 2, w / 2, sz / 2), (0, -sy / 2 + w / 2, sz / 2)),         # sides
-        ((sx / 2, w / 2, sz / 2), (0, sy / 2 - w / 2, sz / 2)),
-        ((w / 2, sy / 2, sz / 2), (sx / 2 - w / 2, 0, sz / 2)),          # back
-        ((sx / 2, sy / 2, w / 2), (0, 0, top_of_drawer - dh - w)),       # shelf under drawer
-        ((w / 2, sy / 2 - w, (top_of_drawer - dh - w) / 2),
-         (-sx / 2 + w / 2, 0, (top_of_drawer - dh - w) / 2)),           # closed front below
-    ]
+    carcass = cabinet_solid(spec).boxes
     col, vis = _shape_arrays(client, carcass, spec.color)
     ix, iy = sx - 2 * w - 0.01, sy - 2 * w - 0.01
     dw = spec.BOTTOM

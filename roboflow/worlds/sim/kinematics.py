@@ -9,6 +9,8 @@ random configurations (a fixed-seed generator, so results are reproducible).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -31,6 +33,22 @@ def arm_joint_names(side: str) -> tuple[str, ...]:
 def full_model() -> pin.Model:
     """The whole PR2 (planar base, torso, head, arms, grippers) as a Pinocchio model."""
     return pin.buildModelFromUrdf(str(pr2_planar_urdf()))
+
+
+def configuration(angles: Mapping[str, float]) -> np.ndarray:
+    """A configuration of the whole PR2 model from joint angles by name (the
+    others at zero: a name the model lacks is left out); continuous joints take (cos, sin)."""
+    model = full_model()
+    q = pin.neutral(model)
+    for name, value in angles.items():
+        if not model.existJointName(name):
+            continue
+        joint = model.joints[model.getJointId(name)]
+        if joint.nq == 2:
+            q[joint.idx_q], q[joint.idx_q + 1] = math.cos(value), math.sin(value)
+        else:
+            q[joint.idx_q] = value
+    return np.asarray(q)
 
 
 def quat_to_rot(quat: np.ndarray) -> np.ndarray:
@@ -99,10 +117,13 @@ class ArmKinematics:
         restarts: int = 8,
         max_iterations: int = 60,
         tolerance: tuple[float, float] = (1e-3, 5e-3),
+        accept: Callable[[np.ndarray], bool] | None = None,
     ) -> IKResult | None:
         """Joint angles reaching ``target`` (base frame) within limits, or None.
 
-        ``tolerance`` is (position in metres, rotation in radians).
+        ``tolerance`` is (position in metres, rotation in radians). A solution
+        ``accept`` refuses (one in collision) is dropped, and the search restarts
+        from the next random posture.
         """
         model, data, frame = self.model, self.data, self.frame
         rng = np.random.default_rng(7)
@@ -119,7 +140,9 @@ class ArmKinematics:
                 err = pin.log6(data.oMf[frame].actInv(target)).vector
                 if np.linalg.norm(err[:3]) < tolerance[0] and \
                         np.linalg.norm(err[3:]) < tolerance[1]:
-                    return IKResult(theta, total, attempt)
+                    if accept is None or accept(theta):
+                        return IKResult(theta, total, attempt)
+                    break
                 jac = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL)
                 step = jac.T @ np.linalg.solve(jac @ jac.T + damping, err)
                 theta = theta + np.clip(step, -0.5, 0.5)

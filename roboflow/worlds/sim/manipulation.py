@@ -26,7 +26,7 @@ demonstrated one.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,16 +35,15 @@ from scipy.optimize import linear_sum_assignment
 
 from roboflow.procedures.library import Action, Effect, Landmark
 
+from .arm_plan import Motion, Planner, Step, plan_action
+from .collision import ArmCollision, Thing
 from .kinematics import quat_to_rot
+from .motion import follow, plan_path
 from .perception import Detection
-from .robot import ARM_SPEED, GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, TUCKED, UNTUCK_VIA
-from .simulation import TIME_STEP, Simulation
+from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, TUCKED
+from .simulation import Simulation
 
 GRIP_TIME = 0.5  # s to open or close the gripper
-JOINT_TOLERANCE = 0.03  # rad: a motion has arrived
-SEGMENT = 0.1  # s between set points along an arm trajectory
-ACCEL_TIME = 0.3  # s an arm takes to reach its full speed, and to stop
-MIN_MOTION = 0.2  # s the shortest arm motion takes
 
 
 def similarity(landmark: Landmark, seen: Detection) -> float:
@@ -159,146 +158,187 @@ def landmark_frame(base: pin.SE3, seen: Detection, yaw: float | None = 0.0) -> p
     return pin.SE3(base.rotation @ pin.utils.rpyToMatrix(0.0, 0.0, yaw or 0.0), top)
 
 
-def action_frame(base: pin.SE3, landmark: Landmark, seen: Detection) -> pin.SE3:
+ROUND_TURN = math.pi / 4  # rad: the turns tried of a round object's frame
+
+
+def action_frame(base: pin.SE3, landmark: Landmark, seen: Detection, turn: int = 0
+                 ) -> pin.SE3:
     """A landmark's frame on the object matched to it. A landmark recorded with no
-    yaw (by an older RoboFlow) keeps the base's orientation, as it was taught."""
+    yaw (by an older RoboFlow) keeps the base's orientation, as it was taught.
+
+    ``turn`` takes another of the frames the object looks the same in: turned by
+    ``turn`` times its symmetry (a quarter for a square block, a half for an
+    oblong one; ``ROUND_TURN`` for a round one). A hand that cannot take a block
+    where its fingers would hit the next one can take it turned by a quarter."""
     if landmark.yaw is None:
         return landmark_frame(base, seen, 0.0)
     base_yaw = math.atan2(base.rotation[1, 0], base.rotation[0, 0])
-    return landmark_frame(base, seen, frame_yaw(seen, base_yaw, landmark.yaw))
+    step = seen.symmetry or ROUND_TURN
+    return landmark_frame(base, seen, frame_yaw(seen, base_yaw, landmark.yaw) + turn * step)
+
+
+TURNS = (0, 1, -1, 2)  # the frames tried of what an action takes, in order
 
 
 @dataclass
 class Plan:
-    """Joint targets for each pose of an action, and what the gripper does there."""
+    """An action's motion, planned whole (:mod:`.arm_plan`), and the frames and
+    sizes of the objects its landmarks were matched to (for its post-conditions)."""
 
     side: str
-    targets: list[np.ndarray]
-    grippers: list[str]
+    motions: list[Motion]
+    back: list[np.ndarray]  # from the last pose to where the arm started, or to tucked
     frames: dict[str, pin.SE3] = field(default_factory=dict)  # landmark -> its frame (world)
     sizes: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # as matched
 
+    @property
+    def targets(self) -> list[np.ndarray]:
+        """The posture at each of the action's poses."""
+        return [m.waypoints[-1] for m in self.motions]
 
-def plan(sim: Simulation, action: Action, matched: Sequence[Detection]) -> Plan | str:
-    """IK for every pose placed on the matched objects; if one is unreachable, why."""
+
+def planner(sim: Simulation, side: str, things: Sequence[Thing],
+            touchable: Iterable[str] = ()) -> Planner:
+    """A planning problem for arm ``side`` as the robot stands now, among ``things``
+    (what it knows: the map and what it saw)."""
+    return Planner(side, sim.arms[side], sim.robot.posture(), list(things), set(touchable))
+
+
+def plan(sim: Simulation, action: Action, matched: Sequence[Detection],
+         things: Sequence[Thing]) -> Plan | str:
+    """The action's motion among ``things``, its poses placed on the matched
+    objects; if there is none, why (``unreachable``).
+
+    If there is none with the frames nearest the demonstration, the frame of the
+    first landmark the hand takes is turned by the object's symmetry
+    (:func:`action_frame`) and tried again (``TURNS``): the same grasp of a
+    block, from another of its sides."""
+    taken = next((p.frame for p in action.poses if p.gripper == "closed"
+                  and p.frame != "base"), None)
+    first: str | None = None
+    for turn in TURNS:
+        found = _plan(sim, action, matched, things, {taken: turn} if taken else {})
+        if not isinstance(found, str):
+            return found
+        first = first or found
+        seen = next((d for lm, d in zip(action.landmarks, matched, strict=True)
+                     if lm.name == taken), None)
+        if taken is None or seen is None or seen.symmetry == math.pi and turn == 1:
+            break
+    return first or "no plan"
+
+
+def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
+          things: Sequence[Thing], turns: dict[str, int]) -> Plan | str:
     base = sim.base_transform()
     base_inv = base.inverse()
-    frames = {lm.name: action_frame(base, lm, d)
+    frames = {lm.name: action_frame(base, lm, d, turns.get(lm.name, 0))
               for lm, d in zip(action.landmarks, matched, strict=True)}
-    arm = sim.arms[action.arm]
-    targets: list[np.ndarray] = []
-    previous: np.ndarray | None = None
-    for k, pose in enumerate(action.poses, start=1):
+    seen_as = {lm.name: d for lm, d in zip(action.landmarks, matched, strict=True)}
+    steps = []
+    for pose in action.poses:
         rel = pin.SE3(quat_to_rot(np.array(pose.orientation)), np.array(pose.position))
         target = rel if pose.frame == "base" else base_inv * frames[pose.frame] * rel
-        seed = np.array(pose.seed) if len(pose.seed) == 7 else previous
-        solution = arm.ik(target, seed)
-        if solution is None and previous is not None:
-            solution = arm.ik(target, previous)
-        if solution is None:
-            where = "the base" if pose.frame == "base" else pose.frame
-            return f"pose {k} of {action.name} (relative to {where}): no IK solution"
-        targets.append(solution.q)
-        previous = solution.q
-    return Plan(action.arm, targets, [p.gripper for p in action.poses], frames,
+        steps.append(Step(target, pose.gripper,
+                          np.array(pose.seed) if len(pose.seed) == 7 else None,
+                          seen_as.get(pose.frame)))
+    side = action.arm
+    problem = planner(sim, side, things, {d.name for d in matched})
+    tucked = is_tucked(sim, side)
+    start = np.array(TUCKED[side]) if tucked else sim.robot.arm_angles(side)
+
+    def home(check: ArmCollision, q: np.ndarray, holding: bool) -> np.ndarray | str:
+        """Where it started; or, holding what it took and having started tucked,
+        the posture for carrying it."""
+        if not (tucked and holding):
+            return start
+        carry = carry_posture(sim, side, check, q)
+        return "no posture to carry what the hand holds" if carry is None else carry
+
+    found = plan_action(problem, steps, start, home, sim.carried.get(side))
+    if isinstance(found, str):
+        return f"{action.name}, {found}"
+    motions, back = found
+    return Plan(side, motions, back, frames,
                 {lm.name: d.size for lm, d in zip(action.landmarks, matched, strict=True)})
 
 
-@dataclass(frozen=True)
-class Ramp:
-    """How far along its path (0 to 1) a motion is at each moment: the joints speed
-    up and slow down over ``ACCEL_TIME`` and go at full speed in between (or, for
-    a short motion, speed up half way and slow down again). Starting and stopping
-    at once would jerk what the hand carries: a pile of cups falls over."""
-
-    cruise: float  # s the whole path takes at full speed
-
-    @property
-    def ramp(self) -> float:
-        return min(ACCEL_TIME, self.cruise)
-
-    @property
-    def duration(self) -> float:
-        return max(self.cruise + self.ramp, MIN_MOTION)
-
-    def at(self, t: float) -> float:
-        speed = 1.0 / self.cruise  # path per second at full speed
-        ramp, end = self.ramp, self.cruise + self.ramp
-        if t <= 0:
-            return 0.0
-        if t >= end:
-            return 1.0
-        if t < ramp:
-            return 0.5 * speed * t * t / ramp
-        if t > end - ramp:
-            return 1.0 - 0.5 * speed * (end - t) ** 2 / ramp
-        return speed * (t - ramp / 2)
-
-
 def move_arm(sim: Simulation, side: str, target: np.ndarray) -> bool:
-    """Move one arm to joint angles under physics along the straight line in joint
-    space, at the arm's speed with smooth starts and stops (:class:`Ramp`); False if
-    it did not get there (blocked)."""
-    robot = sim.robot
-    start = robot.arm_angles(side)
-    delta = np.asarray(target) - start
-    ramp = Ramp(max(float(np.abs(delta).max()) / ARM_SPEED, 1e-6))
-    segments = max(1, math.ceil(ramp.duration / SEGMENT))
-    for k in range(1, segments + 1):
-        robot.command_arm(side, start + delta * ramp.at(ramp.duration * k / segments), SEGMENT)
-        sim.step(round(SEGMENT / TIME_STEP))
+    """Move one arm to joint angles along the straight line in joint space, timed
+    as every motion is (:func:`.motion.follow`), checking nothing: how a
+    demonstrator guides the arm. False if it was blocked."""
+    return follow(sim, side, [sim.robot.arm_angles(side), np.asarray(target, dtype=float)])
 
-    def arrived() -> bool:
-        err = robot.arm_angles(side) - target
-        err = (err + np.pi) % (2 * np.pi) - np.pi
-        return bool(np.all(np.abs(err) < JOINT_TOLERANCE))
 
-    return arrived() or sim.run_until(arrived, 1.0)
+def reach(sim: Simulation, side: str, target: np.ndarray, things: Sequence[Thing],
+          touchable: Iterable[str] = ()) -> str | None:
+    """Move one arm to joint angles on a collision-free path among ``things`` (the
+    hand may touch ``touchable`` ones); None when it got there, else why not."""
+    start = sim.robot.arm_angles(side)
+    found = plan_path(planner(sim, side, things, touchable).checker(sim.carried.get(side)),
+                      sim.arms[side], start, np.asarray(target, dtype=float))
+    if isinstance(found, str):
+        return found
+    return None if follow(sim, side, found.waypoints) else "the arm was blocked"
 
 
 def is_tucked(sim: Simulation, side: str) -> bool:
     return bool(np.max(np.abs(sim.robot.arm_angles(side) - TUCKED[side])) < 0.05)
 
 
-def untuck(sim: Simulation, side: str) -> bool:
-    """From tucked to working height, through postures that clear a table."""
-    return all(move_arm(sim, side, np.array(q)) for q in UNTUCK_VIA[side])
+CARRY_AT = (0.25, 0.4, 1.0)  # m, base frame, y out to the arm's side: a carrying hand
+DOWN = pin.utils.rpyToMatrix(0.0, math.pi / 2, 0.0)  # the tool pointing down
 
 
-def tuck(sim: Simulation, side: str) -> bool:
-    """Back to tucked for driving, the way :func:`untuck` came."""
+def carry_posture(sim: Simulation, side: str, check: ArmCollision, q: np.ndarray
+                  ) -> np.ndarray | None:
+    """Where an arm holding something goes to drive: the hand over the front of
+    the base, turned as it is now (or pointing down), clear of the body with what
+    it holds. Folded, what it holds would end inside the torso."""
+    arm = sim.arms[side]
+    x, y, z = CARRY_AT
+    where = np.array([x, y if side == "l" else -y, z])
+    for rotation in (arm.fk(q).rotation, DOWN):
+        solution = arm.ik(pin.SE3(rotation, where), q, restarts=16,
+                          accept=lambda th: not check.collides(th))
+        if solution is not None:
+            return solution.q
+    return None
+
+
+def tuck(sim: Simulation, side: str, things: Sequence[Thing]) -> str | None:
+    """Fold the arm for driving, on a path clear of ``things`` (holding something:
+    to the posture for carrying it); None when done."""
     if is_tucked(sim, side):
-        return True
-    return all(move_arm(sim, side, np.array(q))
-               for q in (*reversed(UNTUCK_VIA[side]), TUCKED[side]))
+        return None
+    if sim.held(side) is None:
+        return reach(sim, side, np.array(TUCKED[side]), things)
+    check = planner(sim, side, things).checker(sim.carried.get(side))
+    carry = carry_posture(sim, side, check, sim.robot.arm_angles(side))
+    if carry is None:
+        return "no posture to carry what the hand holds"
+    return reach(sim, side, carry, things)
 
 
 Failure = tuple[str, str]
 """Why an action failed: its cause (one of roboflow.lang.CAUSES) and a short detail."""
 
 
-def execute(sim: Simulation, p: Plan) -> Failure | None:
-    """Run the motion; None when it finished unblocked and every grasp held, else
-    why not.
-
-    An arm that starts tucked is untucked first and tucked again at the end; any
-    other arm goes back to where it started."""
+def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = ()) -> Failure | None:
+    """Run the planned motion; None when it finished unblocked and every grasp
+    held, else why not. After a failure the arm goes back on a path planned
+    afresh among ``things``."""
     side = p.side
-    start = sim.robot.arm_angles(side)
-    was_tucked = is_tucked(sim, side)
-    if was_tucked and not untuck(sim, side):
-        tuck(sim, side)
-        return ("motion", "the arm was blocked untucking")
     failure: Failure | None = None
     holding = sim.held(side) is not None
-    for k, (target, gripper) in enumerate(zip(p.targets, p.grippers, strict=True), start=1):
-        if not move_arm(sim, side, target):
+    for k, motion in enumerate(p.motions, start=1):
+        if not follow(sim, side, motion.waypoints):
             failure = ("motion", f"the arm was blocked on its way to pose {k}")
             break
         if holding and sim.held(side) is None:
             failure = ("grasp", f"what the hand held slipped on the way to pose {k}")
             break
-        if gripper == "closed" and not holding:
+        if motion.gripper == "closed":
             if sim.grasp(side) is None:
                 failure = ("grasp", f"nothing between the fingers at pose {k}")
                 sim.robot.command_gripper(side, GRIPPER_CLOSED)
@@ -307,18 +347,24 @@ def execute(sim: Simulation, p: Plan) -> Failure | None:
             sim.robot.command_gripper(side, GRIPPER_HOLDING)
             sim.settle(GRIP_TIME)
             holding = True
-        elif gripper == "open" and holding:
+            if motion.attach is not None:
+                sim.carried[side] = motion.attach
+        elif motion.gripper == "open":
             sim.release(side)
+            sim.carried.pop(side, None)
             sim.robot.command_gripper(side, GRIPPER_OPEN)
             sim.settle(GRIP_TIME)
             holding = False
     if failure is not None and sim.held(side) is not None:
         sim.release(side)
+        sim.carried.pop(side, None)
     if sim.held(side) is None:  # an action may end holding what it picked up
         sim.robot.command_gripper(side, GRIPPER_OPEN)
-    returned = tuck(sim, side) if was_tucked else move_arm(sim, side, start)
-    if failure is None and not returned:
-        failure = ("motion", "the arm was blocked on its way back")
+    if failure is None:
+        if not follow(sim, side, p.back):
+            failure = ("motion", "the arm was blocked on its way back")
+    else:
+        reach(sim, side, p.back[-1], things)
     return failure
 
 

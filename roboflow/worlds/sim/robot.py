@@ -13,10 +13,11 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import pinocchio as pin
 
 from .assets import pr2_planar_urdf
 from .bullet import p, quiet_stdout
-from .kinematics import arm_joint_names
+from .kinematics import arm_joint_names, configuration, full_model
 
 TUCKED = {
     "r": (-0.05, 1.10, -1.56, -2.12, -1.42, -1.84, 0.21),
@@ -25,7 +26,7 @@ TUCKED = {
 """Arms folded against the body: the posture for driving."""
 
 
-def _via(side: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def _ready(side: str) -> tuple[float, ...]:
     out = list(TUCKED[side])
     if side == "l":
         # The left arm tucks under the right; it swings out folded as the right arm
@@ -33,13 +34,12 @@ def _via(side: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
         r = TUCKED["r"]
         out[1:4], out[5] = [r[1], -r[2], r[3]], r[5]
     out[0] = -1.2 if side == "r" else 1.2  # swing the folded arm out to the side...
-    up = list(out)
-    up[1] = -0.3  # ...then lift it, clear of a table in front
-    return tuple(out), tuple(up)
+    out[1] = -0.3  # ...and lifted, clear of a table in front
+    return tuple(out)
 
 
-UNTUCK_VIA = {s: _via(s) for s in "rl"}
-"""Postures an arm passes through between tucked and working over a table."""
+READY = {s: _ready(s) for s in "rl"}
+"""The arm folded, out to the side and lifted: where teaching starts."""
 
 GRIPPER_OPEN = 0.52
 GRIPPER_CLOSED = 0.0
@@ -50,6 +50,21 @@ BASE_TURN_SPEED = 0.8  # rad/s
 
 _ARM_GAINS = ([0.2] * 7, [1.0] * 7)  # position and velocity gains of the arm motors
 _FINGERS = ("l_finger", "r_finger")  # the tips and parallel links are fixed (assets.py)
+
+
+class Counterbalance:
+    """The torque gravity puts on each arm joint in a posture (Pinocchio, on the
+    model PyBullet simulates), which the PR2's counterbalance springs take."""
+
+    def __init__(self) -> None:
+        self.model = full_model()
+        self.data = self.model.createData()
+        self._v = {s: [self.model.joints[self.model.getJointId(n)].idx_v
+                       for n in arm_joint_names(s)] for s in "rl"}
+
+    def torques(self, side: str, posture: dict[str, float]) -> np.ndarray:
+        g = pin.computeGeneralizedGravity(self.model, self.data, configuration(posture))
+        return np.asarray(g[self._v[side]])
 
 
 class PR2:
@@ -79,9 +94,9 @@ class PR2:
         self.base_joints = [self.joint[n] for n in ("base_x_joint", "base_y_joint",
                                                     "base_yaw_joint")]
         self.arm = {s: [self.joint[n] for n in arm_joint_names(s)] for s in "rl"}
-        # The real arms hang on counterbalance springs; stronger motors stand in for them.
-        self._arm_forces = {s: [3.0 * max(self.effort[n], 10.0) for n in arm_joint_names(s)]
+        self._arm_effort = {s: np.array([self.effort[n] for n in arm_joint_names(s)])
                             for s in "rl"}
+        self._gravity = Counterbalance()
         self.fingers = {s: [self.joint[f"{s}_gripper_{f}_joint"] for f in _FINGERS]
                         for s in "rl"}
         self.head = [self.joint["head_pan_joint"], self.joint["head_tilt_joint"]]
@@ -138,16 +153,26 @@ class PR2:
         pan, tilt = self.positions(self.head)
         return float(pan), float(tilt)
 
+    def posture(self) -> dict[str, float]:
+        """Every joint's angle (or position) by name: the robot as its encoders
+        tell it."""
+        names = list(self.joint)
+        return dict(zip(names, self.positions([self.joint[n] for n in names]).tolist(),
+                        strict=True))
+
     def arm_angles(self, side: str) -> np.ndarray:
         return self.positions(self.arm[side])
 
-    def command_arm(self, side: str, targets: Sequence[float], within: float) -> None:
-        """Set the arm's motors towards ``targets``, to be reached in ``within`` seconds
-        (the velocity along the way is fed forward)."""
-        velocities = (np.asarray(targets) - self.arm_angles(side)) / within
+    def command_arm(self, side: str, targets: Sequence[float] | np.ndarray,
+                    velocities: Sequence[float] | np.ndarray) -> None:
+        """Set the arm's motors towards ``targets`` with ``velocities`` fed forward.
+        Each motor's effort is the PR2's (its URDF limit), plus what the arm's
+        counterbalance carries: the real arm hangs on springs that hold its weight
+        in any posture, so its motors only move it (:class:`Counterbalance`)."""
+        forces = self._arm_effort[side] + np.abs(self._gravity.torques(side, self.posture()))
         p.setJointMotorControlArray(
             self.id, self.arm[side], p.POSITION_CONTROL, targetPositions=list(targets),
-            targetVelocities=velocities.tolist(), forces=self._arm_forces[side],
+            targetVelocities=list(velocities), forces=forces.tolist(),
             positionGains=_ARM_GAINS[0], velocityGains=_ARM_GAINS[1],
             physicsClientId=self.client)
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -34,6 +35,9 @@ from .scene import (
     resolve,
     support_height,
 )
+
+if TYPE_CHECKING:
+    from .collision import Attached
 
 TIME_STEP = 1.0 / 120.0
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
@@ -109,6 +113,9 @@ class Simulation:
         self.arms = {s: ArmKinematics(s, scene.robot.torso) for s in "rl"}
         self.head = HeadKinematics()
         self.grasps: dict[str, Grasp] = {}
+        self.carried: dict[str, Attached] = {}
+        """What the robot believes each hand holds, as it saw it before the grasp (the
+        arm planner's memory: it attaches it to the hand)."""
         self.blockages: list[tuple[float, float]] = []
         """Where the base ran into something the map did not know (navigation's memory)."""
         self._collision_groups()

@@ -35,7 +35,7 @@ from roboflow.procedures.library import Action, HeadPose, Library, Location
 from . import manipulation, navigation
 from .demonstration import Recorder
 from .perception import FOV, render
-from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN
+from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, READY
 from .teach_commands import (
     COMMANDS,
     Drive,
@@ -149,10 +149,14 @@ class Teacher:
         """Begin demonstrating an action: perceive the landmarks, untuck the arm."""
         if side not in ("r", "l"):
             raise TeachError("side is r (right arm) or l (left arm)")
-        if manipulation.is_tucked(self.sim, side):
-            manipulation.untuck(self.sim, side)
         self.recorder = Recorder(self.sim, self.world.camera, side)
-        return [d.to_json() for d in self.recorder.perceive()]
+        seen = self.recorder.perceive()
+        self.world.last_detections = seen
+        if manipulation.is_tucked(self.sim, side):
+            stuck = manipulation.reach(self.sim, side, np.array(READY[side]), self.world.known())
+            if stuck is not None:
+                raise TeachError(f"the arm cannot be unfolded: {stuck}")
+        return [d.to_json() for d in seen]
 
     def _need_recorder(self) -> Recorder:
         if self.recorder is None:
@@ -175,14 +179,34 @@ class Teacher:
 
     def move_gripper_to(self, position: list[float], orientation: list[float]) -> bool:
         """Move the gripper to a pose in the world (x, y, z; quaternion x, y, z, w), as
-        dragging a target in the view does; False (no motion) if out of reach."""
+        dragging a target in the view does; False (no motion) if out of reach, or
+        if the arm would collide there with what the robot knows (a replay could
+        not take that pose). The arm goes on a collision-free path, or straight
+        where it starts touching something (holding what it just grasped, say):
+        the demonstrator guides it out."""
         from .kinematics import quat_to_rot
 
         rec = self._need_recorder()
         target = self.sim.base_transform().actInv(
             pin.SE3(quat_to_rot(np.array(orientation)), np.array(position, dtype=float)))
-        solution = self.sim.arms[rec.side].ik(target, self.sim.robot.arm_angles(rec.side))
-        return solution is not None and manipulation.move_arm(self.sim, rec.side, solution.q)
+        known = self.world.known()
+        check = manipulation.planner(self.sim, rec.side, known, self._touchable()).checker(
+            self.sim.carried.get(rec.side))
+        solution = self.sim.arms[rec.side].ik(target, self.sim.robot.arm_angles(rec.side),
+                                              restarts=16,
+                                              accept=lambda q: not check.collides(q))
+        if solution is None:
+            return False
+        if check.collides(self.sim.robot.arm_angles(rec.side)):
+            return manipulation.move_arm(self.sim, rec.side, solution.q)
+        return manipulation.reach(self.sim, rec.side, solution.q, known,
+                                  self._touchable()) is None
+
+    def _touchable(self) -> set[str]:
+        """What the demonstrator's hand may touch: the objects seen at the start of
+        the action (a demonstration grasps and pushes them)."""
+        rec = self._need_recorder()
+        return {d.name for d in rec.detections}
 
     def gripper(self, open: bool) -> str | None:  # noqa: A002 - the API's own word
         """Open or close the gripper; closing on an object grasps it. Returns what the
@@ -216,7 +240,9 @@ class Teacher:
             self.sim.release(rec.side)
             self.sim.robot.command_gripper(rec.side, GRIPPER_OPEN)
             self.sim.settle(manipulation.GRIP_TIME)
-        manipulation.tuck(self.sim, rec.side)
+        stuck = manipulation.tuck(self.sim, rec.side, self.world.known())
+        if stuck is not None:
+            raise TeachError(f"the arm cannot be folded: {stuck}")
         # what the action did, seen as a replay will see it: arm folded, hand at rest
         holding = self.sim.robot.feels_held(rec.side)
         action = rec.action(name, description, after=rec.camera.look(), holding=holding)

@@ -16,7 +16,7 @@ import numpy as np
 from roboflow.lang import OpSite, Outcome, WorldFault
 from roboflow.procedures.library import Library, Location
 
-from . import manipulation, navigation
+from . import collision, manipulation, navigation
 from .perception import Camera, Detection, render
 from .png import encode_png
 from .scene import Faults, Scene, load_scene
@@ -42,6 +42,7 @@ class SimWorld:
         self.camera = Camera(self.sim, SensorModel.parse(perception_noise), seed)
         self.last_detections: list[Detection] = []
         self.last_match: dict[str, str] = {}  # landmark -> the object it was matched to
+        self.arm_map = collision.known_map(self.scene)
         self._wall_start = time.perf_counter()
         self.operations = 0
 
@@ -98,7 +99,10 @@ class SimWorld:
             x, y, yaw = loc.x, loc.y, loc.yaw
         else:
             x, y, yaw = float(params["x"]), float(params["y"]), float(params.get("yaw") or 0.0)
-        self.tuck()
+        stuck = self.tuck()
+        if stuck is not None:
+            return Outcome("failed", f"the arms could not be folded for driving: {stuck}",
+                           "motion")
         why = navigation.navigate(self.sim, x, y, yaw)
         return Outcome("success") if why is None else Outcome("failed", why, "navigation")
 
@@ -115,10 +119,10 @@ class SimWorld:
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
         if matched is None:
             return Outcome("not_found", found.reason(action.landmarks, threshold), "perception")
-        plan = manipulation.plan(self.sim, action, matched)
+        plan = manipulation.plan(self.sim, action, matched, self.known())
         if isinstance(plan, str):
             return Outcome("unreachable", plan, "reach")
-        failure = manipulation.execute(self.sim, plan)
+        failure = manipulation.execute(self.sim, plan, self.known())
         if failure is None and (action.effects or action.holding is not None):
             before = self.last_detections  # post-conditions: look again
             self.last_detections = self.camera.look()
@@ -130,10 +134,19 @@ class SimWorld:
             return Outcome("failed", failure[1], failure[0])
         return Outcome("success")
 
-    def tuck(self) -> None:
-        """Fold both arms for driving (only those that are not folded already)."""
+    def known(self) -> list[collision.Thing]:
+        """What the robot knows around it, for its arms: the map and what it saw
+        last."""
+        return self.arm_map + collision.seen(self.last_detections)
+
+    def tuck(self) -> str | None:
+        """Fold both arms for driving (only those that are not folded already);
+        None when done, else why not."""
         for side in "rl":
-            manipulation.tuck(self.sim, side)
+            stuck = manipulation.tuck(self.sim, side, self.known())
+            if stuck is not None:
+                return f"{'right' if side == 'r' else 'left'} arm: {stuck}"
+        return None
 
     # -- reports -----------------------------------------------------------------------
 

@@ -1,0 +1,256 @@
+"""Arm motions: collision-free paths, straight hand lines, and their timing.
+
+A motion between two arm postures is, in order of preference:
+
+1. the straight line in joint space, when :class:`~.collision.ArmCollision`
+   finds it free at every ``RESOLUTION`` radians of the joint that moves most
+   (the shortest path there is, and the one a demonstration's short steps mean);
+2. else a path found by OMPL's RRT-Connect in the arm's seven-dimensional joint
+   space, then shortcut by OMPL's path simplifier, within ``BUDGET`` seconds of
+   planning; no path within it is ``unreachable``, with what was in the way.
+
+Approach and retreat are straight lines of the hand (:func:`hand_line`): the
+hand's path in Cartesian space, followed by IK a centimetre at a time, each
+posture checked.
+
+Each straight piece of a path is timed by Ruckig (:class:`Segment`): every
+joint starts and stops together, so the arm stays on the line that was
+checked, within the joint velocity, acceleration and jerk limits
+(``VELOCITY``, ``ACCELERATION``, ``JERK``). A spline through the waypoints
+(TOPP-RA's way) would be faster
+at the corners, but it leaves the checked line, and a shortcut path has few
+corners. The motors are sent the timed set points at 20 Hz with their
+velocities fed forward.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+from ruckig import InputParameter, Result, Ruckig, Trajectory
+
+from .collision import ArmCollision
+from .kinematics import ArmKinematics
+from .simulation import CHECK_EVERY, TIME_STEP, Simulation
+
+ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL logs to standard output, where traces go
+
+RESOLUTION = 0.02  # rad: the largest joint step between two collision checks
+BUDGET = 2.0  # s of planning time per motion
+SIMPLIFY = 0.2  # s of that for shortcutting
+HAND_STEP = 0.01  # m between checked postures along a straight hand line
+JUMP = 0.3  # rad: IK along a hand line that jumps further has left the line
+VELOCITY = 0.9  # rad/s, every arm joint (the PR2's limits are 2.1 to 3.6; replays go slower)
+ACCELERATION = 3.0  # rad/s^2
+JERK = 30.0  # rad/s^3
+TRACKING = 0.5  # rad behind its set point: blocked (the wrist lags up to 0.26 when free)
+SETTLE = 1.0  # s a motion may take after its last set point to arrive
+ARRIVED = 0.03  # rad
+SEED = 1  # OMPL's random seed, for every plan
+
+
+@dataclass
+class Path:
+    """Postures to pass through, in order (the first is where the arm starts), and
+    how they were found."""
+
+    waypoints: list[np.ndarray]
+    planned: bool = False  # True: by RRT-Connect; False: a straight line
+    seconds: float = 0.0  # planning time (wall)
+    checks: int = 0  # collision checks it took
+
+
+def _unwrapped(start: np.ndarray, goal: np.ndarray, continuous: np.ndarray) -> np.ndarray:
+    """``goal`` with each continuous joint's angle the one nearest ``start``'s."""
+    out = np.array(goal, dtype=float)
+    d = (out - start + np.pi) % (2 * np.pi) - np.pi
+    out[continuous] = start[continuous] + d[continuous]
+    return out
+
+
+def line_free(checker: ArmCollision, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the straight joint-space line from ``a`` to ``b`` is free (``a``
+    and ``b`` included)."""
+    n = max(1, math.ceil(float(np.max(np.abs(b - a))) / RESOLUTION))
+    return not any(checker.collides(a + (b - a) * k / n) for k in range(n + 1))
+
+
+def _in_the_way(checker: ArmCollision, q: np.ndarray) -> str:
+    contact = checker.contact(q)
+    return "" if contact is None else f" ({contact[0]} against {contact[1]})"
+
+
+def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
+              goal: np.ndarray, budget: float = BUDGET) -> Path | str:
+    """A collision-free path from ``start`` to ``goal`` (see the module docstring),
+    or why there is none."""
+    t0, checks0 = time.perf_counter(), checker.checks
+    start = np.asarray(start, dtype=float)
+    continuous = ~arm._bounded
+    goal = _unwrapped(start, np.asarray(goal, dtype=float), continuous)
+    if checker.collides(goal):
+        return "the goal posture collides" + _in_the_way(checker, goal)
+    if checker.collides(start):
+        return "the arm starts in collision" + _in_the_way(checker, start)
+    if line_free(checker, start, goal):
+        return Path([start, goal], False, time.perf_counter() - t0, checker.checks - checks0)
+    lower = np.where(continuous, np.minimum(start, goal) - np.pi, arm.lower)
+    upper = np.where(continuous, np.maximum(start, goal) + np.pi, arm.upper)
+    waypoints = _rrt_connect(checker, lower, upper, start, goal, budget)
+    seconds = time.perf_counter() - t0
+    if waypoints is None:
+        return f"no collision-free path found in {budget:.1f} s of planning"
+    return Path(waypoints, True, seconds, checker.checks - checks0)
+
+
+def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
+                 start: np.ndarray, goal: np.ndarray, budget: float) -> list[np.ndarray] | None:
+    """OMPL's RRT-Connect and path simplifier on the arm's joint space. OMPL's
+    random numbers are seeded afresh for each plan, so a plan depends on its
+    problem alone, not on what was planned before it in the process."""
+    ou.RNG.setSeed(SEED)
+    n = len(start)
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(
+        lambda s: not checker.collides([s[i] for i in range(n)]))
+    info = setup.getSpaceInformation()
+    info.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
+    a, b = space.allocState(), space.allocState()
+    for i in range(n):
+        a[i], b[i] = float(start[i]), float(goal[i])
+    setup.setStartAndGoalStates(a, b)
+    setup.setPlanner(og.RRTConnect(info))
+    solved = setup.solve(budget)
+    if not solved or not setup.haveExactSolutionPath():
+        setup.clear()
+        return None
+    setup.simplifySolution(SIMPLIFY)
+    path = setup.getSolutionPath()
+    out = [np.array([path.getState(k)[i] for i in range(n)])
+           for k in range(path.getStateCount())]
+    setup.clear()  # OMPL's objects hold the Python checker: let them go now
+    return out
+
+
+def hand_line(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
+              end: pin.SE3) -> list[np.ndarray] | str:
+    """Postures moving the hand on the straight line from where it is at ``start``
+    to ``end`` (base frame), its orientation turning evenly, each one checked; or
+    why not."""
+    begin = arm.fk(start)
+    steps = max(1, math.ceil(float(np.linalg.norm(end.translation - begin.translation))
+                             / HAND_STEP))
+    out, q = [np.asarray(start, dtype=float)], np.asarray(start, dtype=float)
+    for k in range(1, steps + 1):
+        target = pin.SE3.Interpolate(begin, end, k / steps)
+        solution = arm.ik(target, q, restarts=0)
+        if solution is None or float(np.max(np.abs(_unwrapped(q, solution.q, ~arm._bounded)
+                                                    - q))) > JUMP:
+            return f"the hand cannot keep to a straight line ({k * HAND_STEP:.2f} m along)"
+        nxt = _unwrapped(q, solution.q, ~arm._bounded)
+        if checker.collides(nxt):
+            return "a straight line of the hand collides" + _in_the_way(checker, nxt)
+        out.append(nxt)
+        q = nxt
+    return out
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A straight joint-space motion from rest at ``a`` to rest at ``b``, timed by
+    Ruckig along the line: the path parameter s (0 to 1) gets the time-optimal,
+    jerk-limited profile for the limits of the joint that moves most, so every
+    joint starts and stops together and stays on the line that was checked."""
+
+    a: np.ndarray
+    b: np.ndarray
+    profile: Trajectory
+
+    @property
+    def duration(self) -> float:
+        return float(self.profile.duration)
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions and velocities at time ``t``."""
+        s, ds, _ = self.profile.at_time(t)
+        return self.a + (self.b - self.a) * s[0], (self.b - self.a) * ds[0]
+
+
+def _segment(a: np.ndarray, b: np.ndarray) -> Segment:
+    longest = max(float(np.max(np.abs(b - a))), 1e-9)
+    otg, params, profile = Ruckig(1), InputParameter(1), Trajectory(1)
+    params.current_position, params.target_position = [0.0], [1.0]
+    params.max_velocity = [VELOCITY / longest]
+    params.max_acceleration = [ACCELERATION / longest]
+    params.max_jerk = [JERK / longest]
+    result = otg.calculate(params, profile)
+    if result not in (Result.Working, Result.Finished):
+        raise RuntimeError(f"Ruckig could not time a motion ({result})")
+    return Segment(np.asarray(a, dtype=float), np.asarray(b, dtype=float), profile)
+
+
+def _merged(waypoints: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """The waypoints with those on a straight line with their neighbours left out
+    (a hand line's postures), so that the arm does not stop at each."""
+    pts = [np.asarray(w, dtype=float) for w in waypoints]
+    out = [pts[0]]
+    for k in range(1, len(pts) - 1):
+        d1, d2 = pts[k] - out[-1], pts[k + 1] - pts[k]
+        n1, n2 = float(np.linalg.norm(d1)), float(np.linalg.norm(d2))
+        if n1 < 1e-9:
+            continue
+        if n2 > 1e-9 and float(d1 @ d2) / (n1 * n2) > 0.995 and n1 < 0.2:
+            continue
+        out.append(pts[k])
+    out.append(pts[-1])
+    return out
+
+
+def duration(waypoints: Sequence[np.ndarray]) -> float:
+    """How long following ``waypoints`` takes (s)."""
+    pts = _merged(waypoints)
+    return float(sum(_segment(a, b).duration for a, b in zip(pts, pts[1:], strict=False)))
+
+
+def follow(sim: Simulation, side: str, waypoints: Sequence[np.ndarray]) -> bool:
+    """Drive arm ``side`` through ``waypoints`` under physics; False if it was
+    blocked (a joint fell ``TRACKING`` behind, or it did not arrive)."""
+    robot = sim.robot
+    pts = _merged(waypoints)
+    here = robot.arm_angles(side)
+    if float(np.max(np.abs(here - pts[0]))) > 1e-3:
+        pts = [here, *pts]
+    dt = CHECK_EVERY * TIME_STEP
+    for a, b in zip(pts, pts[1:], strict=False):
+        if float(np.max(np.abs(b - a))) < 1e-6:
+            continue
+        trajectory = _segment(a, b)
+        t = 0.0
+        while t < trajectory.duration:
+            t = min(t + dt, trajectory.duration)
+            position, velocity = trajectory.at(t)
+            robot.command_arm(side, position, velocity)
+            sim.step(CHECK_EVERY)
+            if float(np.max(np.abs(robot.arm_angles(side) - position))) > TRACKING:
+                robot.command_arm(side, robot.arm_angles(side), [0.0] * len(a))
+                return False
+    target = pts[-1]
+
+    def arrived() -> bool:
+        return bool(np.all(np.abs(robot.arm_angles(side) - target) < ARRIVED))
+
+    return arrived() or sim.run_until(arrived, SETTLE)

@@ -1,0 +1,140 @@
+"""Arm motion for real: collision checking of the PR2 model against a planning
+scene, RRT-Connect around what the straight joint line runs into, IK that turns
+down colliding solutions, and timed paths followed under PyBullet physics."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from roboflow.worlds.sim import collision, motion
+from roboflow.worlds.sim.bullet import p
+from roboflow.worlds.sim.robot import READY
+from roboflow.worlds.sim.world import SimWorld
+
+DOWN = pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)  # the tool pointing down
+
+
+@pytest.fixture
+def world() -> Iterator[SimWorld]:
+    w = SimWorld("blocks", 1)
+    yield w
+    w.close()
+
+
+def _posture(world: SimWorld, where: list[float]) -> np.ndarray:
+    """An IK solution with the tool pointing down at ``where`` (base frame)."""
+    arm = world.sim.arms["r"]
+    solution = arm.ik(pin.SE3(DOWN, np.array(where)), np.array(READY["r"]), restarts=16)
+    assert solution is not None
+    return solution.q
+
+
+def _post(at: np.ndarray, height: float = 0.6) -> collision.Thing:
+    """A 6 cm square post standing on the table, centred at ``at`` (world, x y)."""
+    return collision.Thing("post", coal.Box(0.06, 0.06, height),
+                           pin.SE3(np.eye(3), np.array([at[0], at[1], 0.72 + height / 2])))
+
+
+def test_a_planned_path_goes_around_a_post_the_straight_line_runs_into(world: SimWorld
+                                                                      ) -> None:
+    sim = world.sim
+    arm = sim.arms["r"]
+    start = _posture(world, [0.55, -0.35, 0.95])
+    goal = _posture(world, [0.55, 0.15, 0.95])
+    # the post stands where the straight joint line takes the hand half way
+    middle = sim.base_transform().act(arm.fk((start + goal) / 2).translation)
+    post = _post(middle)
+    checker = collision.ArmCollision("r", sim.robot.posture(),
+                                     world.arm_map + [post])
+    assert not checker.collides(start) and not checker.collides(goal)
+    assert not motion.line_free(checker, start, goal)
+    found = motion.plan_path(checker, arm, start, goal)
+    assert isinstance(found, motion.Path), found
+    assert found.planned and len(found.waypoints) >= 3
+    assert all(motion.line_free(checker, a, b)
+               for a, b in zip(found.waypoints, found.waypoints[1:], strict=False))
+    # under physics, with the post really there: the arm gets round it untouched
+    c = sim.client
+    half = [0.03, 0.03, 0.3]
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+    body = p.createMultiBody(0.0, shape, -1, post.pose.translation.tolist(),
+                             physicsClientId=c)
+    sim.robot.reset_joint(sim.robot.arm["r"], start.tolist())
+    sim.robot.command_arm("r", start, [0.0] * 7)
+    touched = []
+    step = sim.step
+
+    def watched(n: int = 1) -> None:
+        step(n)
+        touched.extend(p.getContactPoints(sim.robot.id, body, physicsClientId=c))
+
+    sim.step = watched  # type: ignore[method-assign]
+    assert motion.follow(sim, "r", found.waypoints)
+    assert not touched
+    assert np.max(np.abs(sim.robot.arm_angles("r") - found.waypoints[-1])) < motion.ARRIVED
+    # the straight line, followed for real, hits the post
+    sim.step = step  # type: ignore[method-assign]
+    sim.robot.reset_joint(sim.robot.arm["r"], start.tolist())
+    sim.step = watched  # type: ignore[method-assign]
+    motion.follow(sim, "r", [start, goal])
+    assert touched
+
+
+def test_no_path_is_a_reason_that_names_what_is_in_the_way(world: SimWorld) -> None:
+    sim = world.sim
+    arm = sim.arms["r"]
+    start = _posture(world, [0.55, -0.35, 0.95])
+    into_table = _posture(world, [0.6, -0.1, 0.70])  # the tool 2 cm inside the table top
+    checker = collision.ArmCollision("r", sim.robot.posture(), world.arm_map)
+    why = motion.plan_path(checker, arm, start, into_table)
+    assert isinstance(why, str)
+    assert why.startswith("the goal posture collides") and "table" in why
+
+
+def test_ik_turns_down_colliding_solutions_and_restarts(world: SimWorld) -> None:
+    sim = world.sim
+    arm = sim.arms["r"]
+    target = arm.fk(_posture(world, [0.55, -0.1, 0.9]))
+    seed = arm.ik(target, np.array(READY["r"])).q  # type: ignore[union-attr]
+    # a post where the elbow of that solution is
+    model = collision.ArmCollision("r", sim.robot.posture(), [])
+    pin.forwardKinematics(model.model, model.data, model._set(seed))
+    elbow_at = model.data.oMi[model.model.getJointId("r_elbow_flex_joint")].translation
+    post = collision.Thing("post", coal.Box(0.08, 0.08, 0.08), pin.SE3(np.eye(3), elbow_at))
+    checker = collision.ArmCollision("r", sim.robot.posture(), [post])
+    assert checker.collides(seed)
+    other = arm.ik(target, seed, restarts=24, accept=lambda q: not checker.collides(q))
+    assert other is not None and other.restarts > 0
+    assert not checker.collides(other.q)
+    reached = arm.fk(other.q)
+    assert np.linalg.norm(reached.translation - target.translation) < 2e-3
+
+
+def test_a_timed_path_keeps_every_joint_on_the_straight_line(world: SimWorld) -> None:
+    sim = world.sim
+    start = _posture(world, [0.55, -0.35, 0.95])
+    goal = _posture(world, [0.45, -0.05, 1.1])
+    sim.robot.reset_joint(sim.robot.arm["r"], start.tolist())
+    sim.robot.command_arm("r", start, [0.0] * 7)
+    off = []
+    step = sim.step
+
+    def watched(n: int = 1) -> None:
+        step(n)
+        q = sim.robot.arm_angles("r")
+        s = float(np.clip((q - start) @ (goal - start) / ((goal - start) @ (goal - start)),
+                          0, 1))
+        off.append(float(np.max(np.abs(q - (start + s * (goal - start))))))
+
+    sim.step = watched  # type: ignore[method-assign]
+    t0 = sim.time
+    assert motion.follow(sim, "r", [start, goal])
+    took = sim.time - t0
+    assert max(off) < 0.05  # rad off the line, at worst
+    # no joint faster than the limit: the motion takes at least the distance / speed
+    assert took >= float(np.max(np.abs(goal - start))) / motion.VELOCITY
