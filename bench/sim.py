@@ -8,6 +8,10 @@
 - One perception pass (render 320x240, sensor noise, point cloud, segmentation,
   descriptors), against the render alone in the same run. Goal < 30 ms.
 - IK median and 95th percentile, seeded as demonstrations seed it and unseeded.
+- Arm planning time per motion (median < 100 ms, p95 < 500 ms) over runs of
+  blocks_into_box, stack_cups and adaptive_grasp, and how many motions needed
+  RRT-Connect; beside it, in the same run, the straight joint-space line the arm
+  took before planning (no checks), with its real-time factor.
 
 Run with `make bench` or `.venv/bin/python bench/sim.py [--seeds 1 2 3]`.
 """
@@ -25,6 +29,7 @@ from report import Row, print_table  # bench/report.py
 from roboflow.lang import Machine, read_document
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
+from roboflow.worlds.sim import arm_plan, motion
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import ArmKinematics
 from roboflow.worlds.sim.perception import render
@@ -60,6 +65,49 @@ def program_run(seed: int, library: Library, *, timed: bool = False
         p.stepSimulation = step
     wall = time.perf_counter() - t0
     return wall, float(result.extra["sim_time"]), steps, bool(result.extra.get("goal")), inside
+
+
+PLANNED = (("blocks_into_box", "blocks"), ("stack_cups", "stack_cups"),
+           ("adaptive_grasp", "cup_grasp"))
+
+
+def straight(checker: object, arm: object, start: np.ndarray, goal: np.ndarray,
+             budget: float = 0.0) -> motion.Path:
+    """The straight joint-space line, unchecked: how the arm moved before planning."""
+    return motion.Path([np.asarray(start, dtype=float), np.asarray(goal, dtype=float)])
+
+
+def planning(seeds: list[int], library: Library, plan: object) -> tuple[list[float], int, float]:
+    """Over runs of the PLANNED programs: each motion's planning time (ms), how many
+    took RRT-Connect, and the real-time factor of the runs, with ``plan`` as the
+    planner (motion.plan_path, or :func:`straight`)."""
+    times: list[float] = []
+    planned = 0
+    sim_total = wall_total = 0.0
+
+    def timed_plan(*args: object, **kwargs: object) -> object:
+        nonlocal planned
+        t = time.perf_counter()
+        found = plan(*args, **kwargs)  # type: ignore[operator]
+        times.append((time.perf_counter() - t) * 1e3)
+        planned += isinstance(found, motion.Path) and found.planned
+        return found
+
+    before = arm_plan.plan_path
+    arm_plan.plan_path = timed_plan  # type: ignore[assignment]
+    try:
+        for name, scene in PLANNED:
+            program = read_document(ROOT / "programs" / f"{name}.json").program
+            for seed in seeds:
+                t0 = time.perf_counter()
+                with SimWorld(scene, seed=seed, library=library) as world:
+                    result = Machine(program, REGISTRY, world,
+                                     final_fields=world.final_fields).run()
+                wall_total += time.perf_counter() - t0
+                sim_total += float(result.extra["sim_time"])
+    finally:
+        arm_plan.plan_path = before
+    return times, planned, sim_total / wall_total
 
 
 def bare_stepping(seed: int, steps: int) -> float:
@@ -128,6 +176,8 @@ def main() -> None:
         print(f"seed {seed}: {sim_time:.1f} s simulated in {wall:.2f} s wall ({steps} physics "
               f"steps, {inside:.2f} s of them inside stepSimulation; bare stepping of the "
               f"resting scene {bare:.2f} s), goal {goal}")
+    plan_times, rrt, plan_rtf = planning(args.seeds, library, motion.plan_path)
+    line_times, _, line_rtf = planning(args.seeds, library, straight)
     percep, renders = perception_ms(20)
     seeded, unseeded = ik_ms(args.ik, True), ik_ms(args.ik // 5, False)
 
@@ -152,6 +202,13 @@ def main() -> None:
          "median < 1 ms", pct(seeded, 50) < 1),
         ("IK unseeded: median / p95", f"{pct(unseeded, 50):.3f} / {pct(unseeded, 95):.3f} ms",
          "", None),
+        (f"arm planning per motion ({len(plan_times)}, {rrt} by RRT-Connect): median / p95",
+         f"{pct(plan_times, 50):.1f} / {pct(plan_times, 95):.1f} ms",
+         "< 100 / < 500 ms", pct(plan_times, 50) < 100 and pct(plan_times, 95) < 500),
+        (f"straight joint line per motion ({len(line_times)}): median / p95",
+         f"{pct(line_times, 50):.3f} / {pct(line_times, 95):.3f} ms", "baseline", None),
+        ("real-time factor, planned / straight line (3 programs)",
+         f"{plan_rtf:.1f}x / {line_rtf:.1f}x", ">= 20x", plan_rtf >= 20),
     ]
     print_table(rows)
 

@@ -38,7 +38,10 @@ TRASH_SEED = 0  # a seed of the trash scene with a cup on table1
 # fingers down and opening along the robot's x: a flat side of the hand pushes
 DOWN_ACROSS = rot_to_quat(pin.utils.rpyToMatrix(0.0, 0.0, np.pi / 2)
                           @ pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()
-LEVEL = [0.0, 0.0, 0.0, 1.0]  # tool x pointing forward, the hand level
+# tool x pointing forward and a little down: a hand level with an object's middle
+# has its forearm in the table, so a side grasp takes it higher, the wrist raised
+SIDE = rot_to_quat(pin.utils.rpyToMatrix(0.0, 0.2, 0.0)).tolist()
+SIDE_UP = 0.02  # m above the middle of what is taken from the side
 # tool x pointing forward, the fingers closing up and down: around a horizontal bar
 UPRIGHT = rot_to_quat(pin.utils.rpyToMatrix(np.pi / 2, 0.0, 0.0)).tolist()
 DRAWER_PULL = 0.2  # m the drawer is opened by
@@ -125,8 +128,9 @@ def demonstrate_side_grasp(t: Teacher, side: str, name: str, description: str) -
     seen = t.start_action(side)
     obj = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][0])
     o = np.array(obj["position"])
-    demonstrate(t, side, LEVEL, [(o + [-0.14, 0, 0.02], None), (o + [-0.01, 0, 0.0], "close"),
-                                 (o + [-0.01, 0, 0.15], None)],
+    demonstrate(t, side, SIDE, [(o + [-0.12, 0, SIDE_UP + 0.02], None),
+                                (o + [-0.01, 0, SIDE_UP], "close"),
+                                (o + [-0.01, 0, 0.15], None)],
                 grasps=ANY, end_raised=False)
     t.save_action(name, description, keep_holding=True)
 
@@ -188,9 +192,11 @@ def demonstrate_drawer(t: Teacher, name: str, description: str, pull: float) -> 
     bar = handle_bar(t)
     end = bar + [-pull, 0, 0]
     moves = [(target, None) for target in in_steps(bar, end)]
-    # let go, the hand backs out and up: low and back, the forearm would meet
-    # the tucked left hand
-    demonstrate(t, "r", UPRIGHT, [(bar + [-0.12, 0, 0], None), (bar, "close"), *moves,
+    # the hand comes straight at the handle, the bar between the fingers (from
+    # close by when the drawer stands open: further back, the forearm would meet
+    # the tucked left hand), and backs out and up once it let go
+    approach = 0.12 if pull > 0 else 0.05
+    demonstrate(t, "r", UPRIGHT, [(bar + [-approach, 0, 0], None), (bar, "close"), *moves,
                                   (None, "open"), (end + [-0.08, 0, 0.12], None)],
                 grasps="cabinet")
     t.save_action(name, description)
@@ -199,7 +205,10 @@ def demonstrate_drawer(t: Teacher, name: str, description: str, pull: float) -> 
 def demonstrate_block_into_drawer(t: Teacher) -> None:
     """Pick up the block on the table and put it down in the open drawer."""
     seen = t.start_action("r")
-    block = np.array(next(d for d in seen if d["role"] == "object")["position"])
+    # the block on the table: the highest object (the open drawer's walls may be
+    # seen as objects too)
+    block = np.array(max((d for d in seen if d["role"] == "object"),
+                         key=lambda d: d["position"][2])["position"])
     into = handle_bar(t) + [0.13, 0, 0.0]  # inside the drawer, behind its front
     demonstrate(t, "r", DOWN, [(block + [0, 0, 0.15], None), (block, "close"),
                                (block + [0, 0, 0.2], None), (into + [0, 0, 0.16], None),
@@ -211,9 +220,11 @@ def demonstrate_block_into_drawer(t: Teacher) -> None:
 def demonstrate_block_out_of_drawer(t: Teacher) -> None:
     """Pick up the block in the open drawer and drop it into the box on the table."""
     seen = t.start_action("r")
-    block = np.array(next(d for d in seen if d["role"] == "object")["position"])
+    # the block in the drawer: the object nearest the handle
+    block = np.array(nearest(seen, handle_bar(t))["position"])
     box = np.array(next(d for d in seen if d["role"] == "container")["position"])
-    demonstrate(t, "r", DOWN, [(block + [0, 0, 0.15], None), (block, "close"),
+    # taken by its upper half: the palm stays over the drawer's walls
+    demonstrate(t, "r", DOWN, [(block + [0, 0, 0.15], None), (block + [0, 0, 0.015], "close"),
                                (block + [0, 0, 0.18], None), (box + [0, 0, 0.15], "open")],
                 grasps="block")
     t.save_action("block_out_of_drawer", "Take the block out of the open drawer and drop "
@@ -256,12 +267,12 @@ def demonstrate_pile_into_box(t: Teacher) -> None:
     lowest = min((b for b in t.sim.bodies.values() if b.role == "object"
                   and float(np.hypot(*(t.sim.position(b) - pile)[:2])) < 0.05),
                  key=lambda b: float(t.sim.position(b)[2]))
-    o = t.sim.position(lowest)
+    o = t.sim.position(lowest) + [0, 0, SIDE_UP]
     lift = o + [-0.01, 0, 0.15]
     over = box + [0, 0, 0.25]
     carry = [(target, None) for target in in_steps(lift, over)]
     # in short steps, the fingers straight at the lowest cup
-    demonstrate(t, "r", LEVEL, [(o + [-0.14, 0, 0], None), (o + [-0.075, 0, 0], None),
+    demonstrate(t, "r", SIDE, [(o + [-0.14, 0, 0], None), (o + [-0.075, 0, 0], None),
                                 (o + [-0.01, 0, 0], "close"), (lift, None), *carry,
                                 (box + [0, 0, 0.15], "open"), (over, None)],
                 grasps=ANY)

@@ -48,11 +48,11 @@ def _library_with_scene_locations() -> Library:
 
 
 KNOWN_MISSES: dict[tuple[str, str], str] = {
-    ("stack_cups", "a cup put down during the run"):
-        "the replay of stack_cup knocks the cups apart at this seed (issue 14: the arm "
-        "moves in straight joint lines and grasps weld); the robot sees it and fails. "
-        "Over seeds 0-7 of stack_cups_late, 6 of 8 stack (5 of 8 with the library "
-        "taught before the perception changes of issue 13's last session)",
+    ("take_block_out_of_drawer", "block at another place"):
+        "the block stands by the drawer's front, which hides all of it but a 2 cm "
+        "sliver from the head camera; the grasp aimed at the sliver leaves the "
+        "fingers no room by the front wall, so the planner answers unreachable "
+        "(issue 14: it needs a grasp that knows the rest of the block is hidden)",
 }
 """Scenarios whose expectation is right and which the robot does not meet yet, with
 why: the test fails when one of them starts to pass (take it off the list) or

@@ -450,10 +450,11 @@ def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
     assert others[cups[0].name].size[2] == pytest.approx(cups[0].size[2], abs=0.01)
 
 
-@pytest.mark.xfail(reason="issue 14: with the library taught on point-cloud perception, the "
-                   "arm's straight joint-space motion to the pile is blocked in this scene "
-                   "(seed 0); motion planning is to fix it", strict=False)
-@pytest.mark.parametrize("nests", [True, False])
+@pytest.mark.parametrize("nests", [True, pytest.param(False, marks=pytest.mark.xfail(
+    reason="issue 14: with planned, jerk-limited arm motion the upper cup, which does not "
+           "nest, rides along on the lower one into the box at this seed; whether it falls "
+           "off is a matter of physics, until hollow cups that really nest replace the "
+           "constraint that holds nesting ones together", strict=True))])
 def test_a_pile_of_nesting_cups_comes_up_whole_with_its_lowest_cup(nests: bool) -> None:
     """Paper cups nest: the pile taken by its lowest cup comes along into the box.
     Cups that do not nest: here (seed 0) the upper one falls off on the way."""
@@ -470,17 +471,25 @@ def test_a_pile_of_nesting_cups_comes_up_whole_with_its_lowest_cup(nests: bool) 
 
 
 def test_arm_motions_start_and_stop_smoothly() -> None:
-    from roboflow.worlds.sim.manipulation import ACCEL_TIME, MIN_MOTION, Ramp
+    from roboflow.worlds.sim.motion import ACCELERATION, VELOCITY, timed
 
-    for cruise in (0.05, 0.3, 2.0):
-        ramp = Ramp(cruise)
-        ts = np.linspace(0.0, ramp.duration, 400)
-        path = np.array([ramp.at(t) for t in ts])
-        speed = np.diff(path) / np.diff(ts)
-        assert path[0] == 0.0 and path[-1] == pytest.approx(1.0)
-        assert np.all(speed >= -1e-9) and speed.max() <= 1 / cruise + 1e-6
-        assert speed[0] < 0.1 / cruise and speed[-1] < 0.1 / cruise or cruise < 0.1
-        assert ramp.duration == pytest.approx(max(cruise + min(ACCEL_TIME, cruise), MIN_MOTION))
+    a = np.zeros(7)
+    for longest in (0.02, 0.3, 2.0):
+        b = np.array([longest, -longest / 2, 0.0, longest / 4, 0.0, 0.0, -longest])
+        segment = timed(a, b)
+        ts = np.linspace(0.0, segment.duration, 400)
+        path = np.array([segment.at(t)[0] for t in ts])
+        speed = np.array([segment.at(t)[1] for t in ts])
+        assert np.allclose(path[0], a) and np.allclose(path[-1], b, atol=1e-9)
+        # on the straight line, every joint in step, never faster than the limit
+        s = path[:, 0] / longest
+        assert np.allclose(path, s[:, None] * b[None, :], atol=1e-9)
+        assert np.all(np.diff(s) >= -1e-12)
+        assert np.abs(speed).max() <= VELOCITY + 1e-6
+        # from rest to rest, speeding up no faster than the limit allows
+        assert np.abs(speed[0]).max() < 1e-6 and np.abs(speed[-1]).max() < 1e-6
+        accel = np.diff(speed[:, 0]) / np.diff(ts)
+        assert np.abs(accel).max() <= ACCELERATION * 1.05
 
 
 def test_a_blockage_is_marked_further_along_the_path_not_behind() -> None:

@@ -14,19 +14,22 @@ until it finds one. Between poses the arm takes :func:`.motion.plan_path`:
 the straight joint line when it is free, else RRT-Connect. Around the gripper
 the hand moves on straight lines, as a PR2 grasping does:
 
-- before closing it comes the last ``APPROACH`` metres straight in, along the
-  tool's x axis (where the fingers point);
-- after closing it first lifts what it took ``LIFT`` metres straight up, clear
-  of what it stood on (what it held is not checked on that line);
-- after opening it first backs ``RETREAT`` metres straight out;
+- before closing it comes the last ``APPROACH`` metres straight in, the way the
+  demonstration came to that pose (down onto a block, in at a cup's side);
+- after closing it first lifts what it took straight up, ``LIFT`` metres at a
+  time until it is clear of what it stood on and stood by (``MAX_LIFT`` at
+  most; what it holds is not checked on that line);
+- after opening it first backs ``RETREAT`` metres straight out, where it can;
 - holding a drawer's handle, it keeps to straight lines between the poses (the
   drawer slides along with it).
 """
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -38,6 +41,7 @@ from .perception import Detection
 
 APPROACH = 0.05  # m
 LIFT = 0.03  # m
+MAX_LIFT = 0.12  # m: the longest straight lift
 RETREAT = 0.05  # m
 IK_RESTARTS = 24  # collision-free IK solutions are rarer than solutions
 
@@ -52,6 +56,8 @@ class Motion:
     planned: int = 0  # how many of its paths RRT-Connect found
     seconds: float = 0.0  # planning time, wall
     attach: Attached | None = None  # what the hand holds once the gripper closed
+    constrained: bool = False  # the hand holds a drawer's handle all along
+    moved: np.ndarray | None = None  # how far (base frame) a drop was moved from its pose
 
 
 @dataclass
@@ -64,6 +70,7 @@ class Step:
     gripper: str
     seed: np.ndarray | None
     on: Detection | None
+    name: str = ""  # how a reason names it: "pose 2 of block_into_box (relative to block)"
 
 
 @dataclass
@@ -73,17 +80,37 @@ class Planner:
 
     side: str
     arm: ArmKinematics
+    base: pin.SE3  # the robot's base in the world
     posture: dict[str, float]
     things: list[Thing]
     touchable: set[str] = field(default_factory=set)
+    seen: list[Detection] = field(default_factory=list)  # what the things were seen as
     paths: list[Path] = field(default_factory=list)
+    _checkers: dict[tuple[int, tuple[str, ...], bool], ArmCollision] = field(
+        default_factory=dict, repr=False)
 
-    def checker(self, held: Attached | None, *, without: Sequence[str] = ()) -> ArmCollision:
-        things = [t for t in self.things if t.name.split(":")[0] not in without]
-        return ArmCollision(self.side, self.posture, things, self.touchable, held)
+    def checker(self, held: Attached | None, *, without: Sequence[str] = (),
+                touching: bool = True) -> ArmCollision:
+        """The collision checker with ``held`` in the hand, without the things of
+        ``without``; ``touching``: whether the hand may touch the touchable ones.
+        (One of each is built: building one takes tens of milliseconds.)"""
+        key = (id(held), tuple(sorted(without)), touching)
+        if key not in self._checkers:
+            things = [t for t in self.things if not t.of(without)]
+            self._checkers[key] = ArmCollision(self.side, self.posture, things,
+                                               self.touchable if touching else (), held)
+        return self._checkers[key]
 
-    def path(self, checker: ArmCollision, a: np.ndarray, b: np.ndarray) -> list[np.ndarray] | str:
-        found = plan_path(checker, self.arm, a, b)
+    def path(self, held: Attached | None, without: Sequence[str], a: np.ndarray,
+             b: np.ndarray) -> list[np.ndarray] | str:
+        """A collision-free path from ``a`` to ``b``. On its way the hand touches
+        nothing, not even what it works on (it passes by a handle; it does not
+        sweep through its drawer), unless an end of the path touches it (the hand
+        at a grasp, or at a push)."""
+        strict = self.checker(held, without=without, touching=False)
+        check = strict if not (strict.collides(a) or strict.collides(b)) \
+            else self.checker(held, without=without)
+        found = plan_path(check, self.arm, a, b)
         if isinstance(found, str):
             return found
         self.paths.append(found)
@@ -102,10 +129,119 @@ class Planner:
         return None
 
 
+    def no_posture(self, checker: ArmCollision, target: pin.SE3,
+                   seeds: Sequence[np.ndarray | None]) -> str:
+        """Why there is no posture for ``target``: out of reach, or what every
+        posture found runs into."""
+        for seed in seeds:
+            solution = None if seed is None else self.arm.ik(target, seed, restarts=IK_RESTARTS)
+            if solution is not None:
+                contact = checker.contact(solution.q)
+                into = "" if contact is None else f" ({contact[0]} against {contact[1]})"
+                return f"no IK solution clear of what is around it{into}"
+        return "no IK solution"
+
+
 def _shifted(target: pin.SE3, along_tool_x: float = 0.0, up: float = 0.0) -> pin.SE3:
     """``target`` moved along its own x axis, then up (base frame z)."""
     moved = target * pin.SE3(np.eye(3), np.array([along_tool_x, 0.0, 0.0]))
     return pin.SE3(moved.rotation, moved.translation + np.array([0.0, 0.0, up]))
+
+
+DROP_STEP = 0.055  # m between the places tried for a drop into a container
+DROP_CLEAR = 0.05  # m a drop keeps from the container's walls
+DROP_TAKEN = 0.045  # m: a place this near something seen in the container is taken
+DROP_FAR = 0.08  # m at most from the demonstrated place (what it did is checked against it)
+DROP_HIGHER = (0.0, 0.05, 0.1)  # m a drop may be let go from above the demonstrated height
+
+
+GRASP_SHIFT = 0.01  # m a grasp may be moved across from where it was demonstrated
+
+
+def _grasps(step: Step) -> list[pin.SE3]:
+    """Where to close the hand: where demonstrated, then ``GRASP_SHIFT`` to either
+    side, level (the fingers of a PR2 hold a thing as well a centimetre off its
+    middle, and there may be room for them only there: a block by a drawer's
+    wall)."""
+    here = step.target
+    shifts = [np.zeros(3)] + [np.array(d) * GRASP_SHIFT
+                              for d in ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))]
+    return [pin.SE3(here.rotation, here.translation + s) for s in shifts]
+
+
+def _drops(step: Step, base: pin.SE3, seen: Sequence[Detection]) -> list[pin.SE3]:
+    """Where to let go of what the hand holds: the demonstrated place and, over a
+    container, others within its opening (up to ``DROP_FAR`` away) or higher
+    over it. Places clear of what is ``seen`` in the container come first, then
+    the nearest: what was dropped before may stand in the way, any place inside
+    does the same, and things dropped a block's width apart lie side by side
+    rather than pile up (a pile falls over; blocks packed side by side are still
+    seen as a box with blocks in it). ``base``: the robot's base in the world
+    (``step.target`` is relative to it)."""
+    box = step.on
+    if box is None or box.role != "container":
+        return [step.target]
+    yaw = box.yaw - math.atan2(base.rotation[1, 0], base.rotation[0, 0])
+    axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+    centre = base.actInv(np.array(box.position))[:2]
+
+    def local(xy: np.ndarray) -> np.ndarray:
+        return np.asarray(axes @ (xy - centre))
+
+    contents = [xy for d in seen if d is not box
+                for xy in [base.actInv(np.array(d.position))[:2]]
+                if np.all(np.abs(local(xy)) < np.array(box.size[:2]) / 2)]
+    here = step.target.translation
+    spots = []
+    for i, j in itertools.product(range(-2, 3), repeat=2):
+        xy = here[:2] + np.array([i, j]) * DROP_STEP
+        if math.hypot(i, j) * DROP_STEP > DROP_FAR:
+            continue
+        if np.all(np.abs(local(xy)) <= np.array(box.size[:2]) / 2 - DROP_CLEAR) or i == j == 0:
+            over = any(float(np.linalg.norm(xy - c)) < DROP_TAKEN for c in contents)
+            for up in DROP_HIGHER:
+                cost = float(np.linalg.norm(xy - here[:2])) + up
+                spots.append((over, cost, pin.SE3(step.target.rotation,
+                                                  np.array([*xy, here[2] + up]))))
+    spots.sort(key=lambda s: (s[0], s[1]))
+    return [target for _, _, target in spots]
+
+
+def _approach(target: pin.SE3, before: pin.SE3 | None) -> pin.SE3:
+    """Where the straight approach to a grasp at ``target`` starts: ``APPROACH``
+    back along the way the demonstration came (from the pose ``before`` it), or,
+    with no such way, back along the tool's x axis (where the fingers point)."""
+    if before is not None:
+        way = target.translation - before.translation
+        if float(np.linalg.norm(way)) > APPROACH / 2:
+            back = target.translation - way / float(np.linalg.norm(way)) * APPROACH
+            return pin.SE3(target.rotation, back)
+    return _shifted(target, -APPROACH)
+
+
+def _out_of(planner: Planner, after: str, q: np.ndarray, held: Attached | None,
+            gone: Sequence[str]) -> list[np.ndarray] | str:
+    """The straight way out of what the gripper did last (``after``): having closed,
+    lift what it took (not checked on that line: it stood on something); having
+    opened, back out, or not at all where that line is blocked (the path
+    planner takes the open hand away). The postures past ``q``, or why there
+    are none."""
+    if after == "closed":
+        holding = planner.checker(held, without=gone)
+        lift = LIFT
+        while True:  # up until what it holds is clear of everything, or MAX_LIFT
+            line = hand_line(planner.checker(None, without=gone), planner.arm, q,
+                             _shifted(planner.arm.fk(q), up=lift))
+            if isinstance(line, str):
+                return f"lifting: {line}"
+            if not holding.collides(line[-1]) or lift >= MAX_LIFT:
+                return line[1:]
+            lift += LIFT
+    if after == "open":
+        line = hand_line(planner.checker(held, without=gone), planner.arm, q,
+                         _shifted(planner.arm.fk(q), -RETREAT))
+        return [] if isinstance(line, str) else line[1:]
+    return []
 
 
 def _attach(checker: ArmCollision, q: np.ndarray, d: Detection) -> Attached:
@@ -134,28 +270,37 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
         way: list[np.ndarray] = [q]
         n_paths = len(planner.paths)
         check = planner.checker(held, without=gone)
-        where = f"pose {k}"
+        where = step.name or f"pose {k}"
         # out of the last grasp or release, straight
-        if after:
-            here = planner.arm.fk(q)
-            out = _shifted(here, up=LIFT) if after == "closed" else _shifted(here, -RETREAT)
-            line = hand_line(planner.checker(None if after == "closed" else held, without=gone),
-                             planner.arm, q, out)
-            if isinstance(line, str):
-                return f"{where}: {'lifting' if after == 'closed' else 'backing out'}: {line}"
-            way += line[1:]
-            q = way[-1]
+        out = _out_of(planner, after, q, held, gone)
+        if isinstance(out, str):
+            return f"{where}: {out}"
+        way += out
+        q = way[-1]
         closing = step.gripper == "closed" and held is None and not handle
         opening = step.gripper == "open" and (held is not None or handle)
-        goal = planner.posture_for(check, step.target, [step.seed, previous, q])
+        goal = None
+        demonstrated = step.target
+        if opening and held is not None:
+            targets = _drops(step, planner.base, planner.seen)
+        elif closing:
+            targets = _grasps(step)
+        else:
+            targets = [step.target]
+        for target in targets:
+            goal = planner.posture_for(check, target, [step.seed, previous, q])
+            if goal is not None:
+                step = replace(step, target=target)
+                break
         if goal is None:
-            return f"{where}: no collision-free IK solution"
+            return f"{where}: {planner.no_posture(check, demonstrated, [step.seed, q])}"
         if closing:  # the approach: to a pose short of it, then straight in
-            pre_target = _shifted(step.target, -APPROACH)
+            pre_target = _approach(step.target, steps[k - 2].target if k > 1 else None)
             pre = planner.posture_for(check, pre_target, [goal, step.seed, q])
             if pre is None:
-                return f"{where}: no collision-free IK solution {APPROACH:.2f} m before it"
-            found = planner.path(check, q, pre)
+                return f"{where}, {APPROACH:.2f} m before it: " \
+                    + planner.no_posture(check, pre_target, [goal, q])
+            found = planner.path(held, gone, q, pre)
             if isinstance(found, str):
                 return f"{where}: {found}"
             line = hand_line(check, planner.arm, pre, step.target)
@@ -168,7 +313,7 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
                 return f"{where}: pulling the handle: {line}"
             way += line[1:]
         else:
-            found = planner.path(check, q, goal)
+            found = planner.path(held, gone, q, goal)
             if isinstance(found, str):
                 return f"{where}: {found}"
             way += found[1:]
@@ -176,29 +321,28 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
         new_paths = planner.paths[n_paths:]
         motions.append(Motion(way, step.gripper if (closing or opening) else "",
                               sum(p.planned for p in new_paths),
-                              sum(p.seconds for p in new_paths)))
+                              sum(p.seconds for p in new_paths), constrained=handle,
+                              moved=step.target.translation - demonstrated.translation
+                              if opening else None))
         after = "closed" if closing else "open" if opening else ""
         if closing and step.on is not None:
             if step.on.role == "handle":
-                handle = True
+                handle = True  # its drawer goes where the hand takes it
             else:
                 held = motions[-1].attach = _attach(check, q, step.on)
-                gone.append(step.on.name)
+            gone.append(step.on.name)
         elif opening:
             held, handle = None, False
         previous = q
-    back = [q]
-    if after == "open":
-        line = hand_line(planner.checker(None, without=gone), planner.arm, q,
-                         _shifted(planner.arm.fk(q), -RETREAT))
-        if isinstance(line, str):
-            return f"going back: backing out: {line}"
-        back += line[1:]
+    out = _out_of(planner, after, q, held, gone)
+    if isinstance(out, str):
+        return f"going back: {out}"
+    back = [q, *out]
     check = planner.checker(held, without=gone)
     rest = home(check, back[-1], held is not None or handle)
     if isinstance(rest, str):
         return f"going back: {rest}"
-    found = planner.path(check, back[-1], rest)
+    found = planner.path(held, gone, back[-1], rest)
     if isinstance(found, str):
         return f"going back: {found}"
     return motions, back + found[1:]

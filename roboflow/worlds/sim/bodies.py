@@ -230,25 +230,37 @@ def cabinet_solid(spec: Drawer) -> Solid:
     return Solid(boxes, (*spec.at, 0.0), spec.yaw)
 
 
-def drawer_cabinet(client: int, spec: Drawer) -> Body:
-    """A static carcass and a drawer on a prismatic joint with a handle in front.
-
-    The drawer slides along the cabinet's -x; joint position 0 is closed."""
+def drawer_solid(spec: Drawer, opening: float) -> Solid:
+    """A cabinet's drawer, pulled out by ``opening``: its boxes in its own frame,
+    and where that frame is in the cabinet's (its position only; the yaw is the
+    cabinet's)."""
     sx, sy, sz = spec.size
     w = CABINET_WALL
     dh = spec.drawer_height
-    top_of_drawer = sz - spec.TOP_GAP
-    carcass = cabinet_solid(spec).boxes
-    col, vis = _shape_arrays(client, carcass, spec.color)
     ix, iy = sx - 2 * w - 0.01, sy - 2 * w - 0.01
     dw = spec.BOTTOM
-    drawer: list[Box] = [
+    boxes: list[Box] = [
         ((ix / 2, iy / 2, dw / 2), (0, 0, dw / 2)),                        # bottom
         ((dw / 2, iy / 2, dh / 2), (-ix / 2 + dw / 2, 0, dh / 2)),         # front
         ((dw / 2, iy / 2, dh / 2), (ix / 2 - dw / 2, 0, dh / 2)),          # back
         ((ix / 2, dw / 2, dh / 2), (0, -iy / 2 + dw / 2, dh / 2)),         # sides
         ((ix / 2, dw / 2, dh / 2), (0, iy / 2 - dw / 2, dh / 2)),
     ]
+    return Solid(boxes, (-opening, 0.0, sz - spec.TOP_GAP - dh), 0.0)
+
+
+def handle_closed(spec: Drawer) -> float:
+    """Where the front of a closed drawer's handle is along the cabinet's x."""
+    ix = spec.size[0] - 2 * CABINET_WALL - 0.01
+    return -ix / 2 - HANDLE_OUT
+
+
+def drawer_cabinet(client: int, spec: Drawer) -> Body:
+    """A static carcass and a drawer on a prismatic joint with a handle in front.
+
+    The drawer slides along the cabinet's -x; joint position 0 is closed."""
+    col, vis = _shape_arrays(client, cabinet_solid(spec).boxes, spec.color)
+    drawer = drawer_solid(spec, 0.0)
     # The handle is a link of its own (fixed to the drawer), so the camera's
     # segmentation tells it apart and a grasp can hold it: a bar on two posts.
     bar_out = HANDLE_OUT
@@ -257,13 +269,14 @@ def drawer_cabinet(client: int, spec: Drawer) -> Body:
         ((bar_out / 2, 0.008, 0.008), (bar_out / 2, -0.05, 0.0)),          # posts
         ((bar_out / 2, 0.008, 0.008), (bar_out / 2, 0.05, 0.0)),
     ]
-    dcol, dvis = _shape_arrays(client, drawer, (0.8, 0.75, 0.6))
+    dcol, dvis = _shape_arrays(client, drawer.boxes, (0.8, 0.75, 0.6))
     hcol, hvis = _shape_arrays(client, handle, (0.25, 0.25, 0.28))
     body = p.createMultiBody(
         0.0, col, vis, [*spec.at, 0.0], _quat(spec.yaw),
         linkMasses=[1.0, 0.1], linkCollisionShapeIndices=[dcol, hcol],
         linkVisualShapeIndices=[dvis, hvis],
-        linkPositions=[[0.0, 0.0, top_of_drawer - dh], [-ix / 2 - bar_out, 0.0, dh * 0.6]],
+        linkPositions=[list(drawer.position),
+                       [handle_closed(spec), 0.0, spec.drawer_height * 0.6]],
         linkOrientations=[[0, 0, 0, 1]] * 2,
         linkInertialFramePositions=[[0, 0, 0]] * 2,
         linkInertialFrameOrientations=[[0, 0, 0, 1]] * 2,

@@ -8,8 +8,9 @@ sensors tell it):
 
 - the static map: tables, walls and drawer cabinets' carcasses, from the
   scene's description, as the robot's map has them (:func:`known_map`);
-- the clusters perception saw, each as its oriented box, a round one as a
-  cylinder, an open-topped one as a floor and four walls (:func:`seen`);
+- what perception saw (:func:`perceived`): each cluster as its oriented box, a
+  round one as a cylinder, an open-topped one as a floor and four walls, and a
+  cabinet's drawer where its seen handle says it is;
 - what the hand holds, attached to the hand (:class:`Attached`).
 
 Of the robot itself, the arm is checked against the base, the torso, the head
@@ -19,16 +20,17 @@ assistant leaves out the pairs in collision in the default pose.
 
 Only the hand may touch the things an action is demonstrated on (its
 landmarks, ``touchable``): a grasp closes the fingers around one, a push sweeps
-it. The rest of the arm touches nothing. Everything is checked with a margin
-of ``MARGIN``, so that a path keeps clear of what perception measured within
-its noise.
+it. The rest of the arm touches nothing. The arm and what it holds keep a
+margin of ``MARGIN`` from everything, so that a path keeps clear of what
+perception measured within its noise; the hand, which works close to things,
+``HAND_MARGIN``.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import coal
@@ -37,6 +39,7 @@ import pinocchio as pin
 
 from .assets import pr2_planar_urdf
 from .bodies import Solid, cabinet_solid, table_solid, wall_solid
+from .furniture import drawer_at, stands_in
 from .kinematics import arm_joint_names, configuration, full_model
 from .perception import Detection
 from .robot import GRIPPER_CLOSED, GRIPPER_OPEN, TUCKED
@@ -44,7 +47,8 @@ from .scene import Scene
 
 Angles = Sequence[float] | np.ndarray
 
-MARGIN = 0.01  # m kept between the arm and anything else
+MARGIN = 0.01  # m kept between the arm (and what it holds) and anything else
+HAND_MARGIN = 0.005  # m for the hand: it works close to things (a handle by its cabinet)
 CONTAINER_WALL = 0.015  # m: the walls of an open-topped cluster, as the planner takes them
 
 
@@ -55,6 +59,12 @@ class Thing:
     name: str
     geometry: coal.CollisionGeometry
     pose: pin.SE3
+    moves_with: str = ""  # what it goes along with: a drawer and what is in it, its handle
+
+    def of(self, names: Iterable[str]) -> bool:
+        """Whether this is (part of) one of ``names``, or goes along with one."""
+        names = set(names)
+        return self.name.split(":")[0] in names or self.moves_with in names
 
 
 @dataclass(frozen=True)
@@ -92,13 +102,39 @@ def known_map(scene: Scene) -> list[Thing]:
     return out
 
 
-def seen(detections: Iterable[Detection]) -> list[Thing]:
-    """The perceived clusters as solids: an oriented box, a cylinder when round, an
-    open box (floor and walls) when open-topped."""
+def perceived(scene: Scene, detections: Sequence[Detection]) -> list[Thing]:
+    """What perception tells of the place: each cabinet's drawer where its seen
+    handle says it is, and the clusters (:func:`seen`).
+
+    The map knows a drawer's shape and that it slides; how far it is out, the
+    handle tells. A drawer whose handle is not in view is left out. The drawer's
+    boxes are named after the handle (``handle1:drawer:k``): an action on the
+    handle may touch its drawer, which it pushes. The drawer and what stands in
+    it go along with the handle (``moves_with``): a hand that holds the handle
+    takes them with it."""
     out: list[Thing] = []
+    drawers: list[tuple[str, Solid]] = []
+    for spec in scene.drawers:
+        for h in (d for d in detections if d.role == "handle"):
+            placed = drawer_at(spec, h.position)
+            if placed is not None:
+                drawers.append((h.name, placed))
+                out += [replace(t, moves_with=h.name)
+                        for t in _solid_things(f"{h.name}:drawer", placed)]
+                break
+    for thing, d in _seen(detections):
+        owner = next((name for name, solid in drawers if stands_in(solid, d.position)), "")
+        out.append(replace(thing, moves_with=owner))
+    return out
+
+
+def _seen(detections: Iterable[Detection]) -> list[tuple[Thing, Detection]]:
+    """The perceived clusters as solids: an oriented box, a cylinder when round, an
+    open box (floor and walls) when open-topped. A handle is one too: the hand
+    taking it may touch it (it is the action's landmark), the arm on its way
+    past may not."""
+    out: list[tuple[Thing, Detection]] = []
     for d in detections:
-        if d.role == "handle":
-            continue  # a drawer's handle is what the hand is meant to take
         sx, sy, sz = d.size
         frame = _yawed(d.position, d.yaw)
         if d.role == "container":
@@ -108,13 +144,13 @@ def seen(detections: Iterable[Detection]) -> list[Thing]:
                      ((w, sy, sz), (sx / 2 - w / 2, 0.0, 0.0)),
                      ((sx, w, sz), (0.0, -sy / 2 + w / 2, 0.0)),
                      ((sx, w, sz), (0.0, sy / 2 - w / 2, 0.0))]
-            out += [Thing(f"{d.name}:{k}", coal.Box(*size),
-                          frame * pin.SE3(np.eye(3), np.array(offset)))
+            out += [(Thing(f"{d.name}:{k}", coal.Box(*size),
+                           frame * pin.SE3(np.eye(3), np.array(offset))), d)
                     for k, (size, offset) in enumerate(parts)]
         elif d.shape == "cylinder":
-            out.append(Thing(d.name, coal.Cylinder(max(sx, sy) / 2, sz), frame))
+            out.append((Thing(d.name, coal.Cylinder(max(sx, sy) / 2, sz), frame), d))
         else:
-            out.append(Thing(d.name, coal.Box(sx, sy, sz), frame))
+            out.append((Thing(d.name, coal.Box(sx, sy, sz), frame), d))
     return out
 
 
@@ -200,11 +236,13 @@ class ArmCollision:
             scene_ids.append((t.name, geom.addGeometryObject(
                 pin.GeometryObject(t.name, 0, t.pose, t.geometry))))
         pairs: list[tuple[int, int]] = []
+        margins: list[float] = []
         for link in arm:
             li = geom.getGeometryId(link)
             for name, ti in scene_ids:
                 if not (link in hand and name.split(":")[0] in touch):
                     pairs.append((li, ti))
+                    margins.append(HAND_MARGIN if link in hand else MARGIN)
         selfs = [(geom.getGeometryId(a), geom.getGeometryId(b))
                  for a, b in _self_pairs(side, round(posture.get("torso_lift_joint", 0.0), 3))]
         if held is not None:
@@ -213,15 +251,17 @@ class ArmCollision:
                                                            held.geometry))
             others = [geom.getGeometryId(o.name) for o in robot_geometry().geometryObjects
                       if o.name not in hand]
-            pairs += [(hi, ti) for name, ti in scene_ids if name.split(":")[0] not in touch]
-            pairs += [(hi, oi) for oi in others]
+            held_pairs = [(hi, ti) for name, ti in scene_ids if name.split(":")[0] not in touch]
+            pairs += held_pairs + [(hi, oi) for oi in others]
+            margins += [MARGIN] * len(held_pairs) + [0.0] * len(others)
         for a, b in pairs + selfs:
             geom.addCollisionPair(pin.CollisionPair(a, b))
         self.geom, self.gdata = geom, geom.createData()
-        # the scene with a margin; the robot's own links without (the upper arm
-        # passes within a few millimetres of the torso in half of all postures)
-        for k, request in enumerate(self.gdata.collisionRequests):
-            request.security_margin = MARGIN if k < len(pairs) else 0.0
+        # the robot's own links without a margin (the upper arm passes within a
+        # few millimetres of the torso in half of all postures)
+        margins += [0.0] * len(selfs)
+        for request, margin in zip(self.gdata.collisionRequests, margins, strict=True):
+            request.security_margin = margin
         self._q = configuration(posture)
         joints = [model.joints[model.getJointId(n)] for n in arm_joint_names(side)]
         self._slots = [(j.idx_q, j.nq == 2) for j in joints]

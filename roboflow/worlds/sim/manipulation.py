@@ -38,7 +38,7 @@ from roboflow.procedures.library import Action, Effect, Landmark
 from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing
 from .kinematics import quat_to_rot
-from .motion import follow, plan_path
+from .motion import ARRIVED, ARRIVED_HELD, follow
 from .perception import Detection
 from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, TUCKED
 from .simulation import Simulation
@@ -188,8 +188,14 @@ class Plan:
     side: str
     motions: list[Motion]
     back: list[np.ndarray]  # from the last pose to where the arm started, or to tucked
+    base: pin.SE3  # where the robot's base was
     frames: dict[str, pin.SE3] = field(default_factory=dict)  # landmark -> its frame (world)
     sizes: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # as matched
+
+    def drop_moves(self, base: pin.SE3) -> list[np.ndarray]:
+        """How far (world frame) each release was moved from where it was
+        demonstrated, in the order of the releases (of the action's effects)."""
+        return [base.rotation @ m.moved for m in self.motions if m.moved is not None]
 
     @property
     def targets(self) -> list[np.ndarray]:
@@ -198,14 +204,15 @@ class Plan:
 
 
 def planner(sim: Simulation, side: str, things: Sequence[Thing],
-            touchable: Iterable[str] = ()) -> Planner:
+            touchable: Iterable[str] = (), seen: Sequence[Detection] = ()) -> Planner:
     """A planning problem for arm ``side`` as the robot stands now, among ``things``
-    (what it knows: the map and what it saw)."""
-    return Planner(side, sim.arms[side], sim.robot.posture(), list(things), set(touchable))
+    (what it knows: the map and what it saw, ``seen``)."""
+    return Planner(side, sim.arms[side], sim.base_transform(), sim.robot.posture(),
+                   list(things), set(touchable), list(seen))
 
 
 def plan(sim: Simulation, action: Action, matched: Sequence[Detection],
-         things: Sequence[Thing]) -> Plan | str:
+         things: Sequence[Thing], seen: Sequence[Detection] = ()) -> Plan | str:
     """The action's motion among ``things``, its poses placed on the matched
     objects; if there is none, why (``unreachable``).
 
@@ -217,33 +224,37 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection],
                   and p.frame != "base"), None)
     first: str | None = None
     for turn in TURNS:
-        found = _plan(sim, action, matched, things, {taken: turn} if taken else {})
+        found = _plan(sim, action, matched, things, seen, {taken: turn} if taken else {})
         if not isinstance(found, str):
             return found
         first = first or found
-        seen = next((d for lm, d in zip(action.landmarks, matched, strict=True)
-                     if lm.name == taken), None)
-        if taken is None or seen is None or seen.symmetry == math.pi and turn == 1:
+        object_taken = next((d for lm, d in zip(action.landmarks, matched, strict=True)
+                             if lm.name == taken), None)
+        if taken is None or object_taken is None or object_taken.symmetry == math.pi \
+                and turn == 1:
             break
     return first or "no plan"
 
 
 def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
-          things: Sequence[Thing], turns: dict[str, int]) -> Plan | str:
+          things: Sequence[Thing], seen: Sequence[Detection], turns: dict[str, int]
+          ) -> Plan | str:
     base = sim.base_transform()
     base_inv = base.inverse()
     frames = {lm.name: action_frame(base, lm, d, turns.get(lm.name, 0))
               for lm, d in zip(action.landmarks, matched, strict=True)}
     seen_as = {lm.name: d for lm, d in zip(action.landmarks, matched, strict=True)}
     steps = []
-    for pose in action.poses:
+    for k, pose in enumerate(action.poses, start=1):
         rel = pin.SE3(quat_to_rot(np.array(pose.orientation)), np.array(pose.position))
         target = rel if pose.frame == "base" else base_inv * frames[pose.frame] * rel
+        where = "the base" if pose.frame == "base" else pose.frame
         steps.append(Step(target, pose.gripper,
                           np.array(pose.seed) if len(pose.seed) == 7 else None,
-                          seen_as.get(pose.frame)))
+                          seen_as.get(pose.frame),
+                          f"pose {k} of {action.name} (relative to {where})"))
     side = action.arm
-    problem = planner(sim, side, things, {d.name for d in matched})
+    problem = planner(sim, side, things, {d.name for d in matched}, seen)
     tucked = is_tucked(sim, side)
     start = np.array(TUCKED[side]) if tucked else sim.robot.arm_angles(side)
 
@@ -257,9 +268,9 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
 
     found = plan_action(problem, steps, start, home, sim.carried.get(side))
     if isinstance(found, str):
-        return f"{action.name}, {found}"
+        return found if found.startswith("pose ") else f"{action.name}, {found}"
     motions, back = found
-    return Plan(side, motions, back, frames,
+    return Plan(side, motions, back, base, frames,
                 {lm.name: d.size for lm, d in zip(action.landmarks, matched, strict=True)})
 
 
@@ -274,12 +285,11 @@ def reach(sim: Simulation, side: str, target: np.ndarray, things: Sequence[Thing
           touchable: Iterable[str] = ()) -> str | None:
     """Move one arm to joint angles on a collision-free path among ``things`` (the
     hand may touch ``touchable`` ones); None when it got there, else why not."""
-    start = sim.robot.arm_angles(side)
-    found = plan_path(planner(sim, side, things, touchable).checker(sim.carried.get(side)),
-                      sim.arms[side], start, np.asarray(target, dtype=float))
+    found = planner(sim, side, things, touchable).path(
+        sim.carried.get(side), (), sim.robot.arm_angles(side), np.asarray(target, dtype=float))
     if isinstance(found, str):
         return found
-    return None if follow(sim, side, found.waypoints) else "the arm was blocked"
+    return None if follow(sim, side, found) else "the arm was blocked"
 
 
 def is_tucked(sim: Simulation, side: str) -> bool:
@@ -332,7 +342,8 @@ def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = ()) -> Failure |
     failure: Failure | None = None
     holding = sim.held(side) is not None
     for k, motion in enumerate(p.motions, start=1):
-        if not follow(sim, side, motion.waypoints):
+        if not follow(sim, side, motion.waypoints,
+                      ARRIVED_HELD if motion.constrained else ARRIVED):
             failure = ("motion", f"the arm was blocked on its way to pose {k}")
             break
         if holding and sim.held(side) is None:
@@ -395,11 +406,12 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
     pile left behind when the rest came up)."""
     if action.holding is True and not holding:
         return ("grasp", "the hand holds nothing at the end (it did when demonstrated)")
-    for e in action.effects:
+    moves = p.drop_moves(p.base)
+    for k, e in enumerate(action.effects):
         frame = p.frames.get(e.frame)
         if frame is None:
             continue
-        expected = frame.act(np.array(e.top))
+        expected = frame.act(np.array(e.top)) + (moves[k] if k < len(moves) else 0.0)
         near = max(EFFECT_NEAR, min(p.sizes[e.frame][:2]) / 2)
         best = math.inf
         for d in after:

@@ -44,8 +44,10 @@ from .simulation import CHECK_EVERY, TIME_STEP, Simulation
 ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL logs to standard output, where traces go
 
 RESOLUTION = 0.02  # rad: the largest joint step between two collision checks
+OMPL_RESOLUTION = 0.035  # rad, OMPL's measure: the length of a step in all seven joints
+# (coarser than RESOLUTION, so the search is quicker; the path found is checked again)
 BUDGET = 2.0  # s of planning time per motion
-SIMPLIFY = 0.2  # s of that for shortcutting
+SIMPLIFY = 0.05  # s of that for shortcutting
 HAND_STEP = 0.01  # m between checked postures along a straight hand line
 JUMP = 0.3  # rad: IK along a hand line that jumps further has left the line
 VELOCITY = 0.9  # rad/s, every arm joint (the PR2's limits are 2.1 to 3.6; replays go slower)
@@ -54,6 +56,9 @@ JERK = 30.0  # rad/s^3
 TRACKING = 0.5  # rad behind its set point: blocked (the wrist lags up to 0.26 when free)
 SETTLE = 1.0  # s a motion may take after its last set point to arrive
 ARRIVED = 0.03  # rad
+ARRIVED_HELD = 0.1  # rad, when the hand holds something that holds it (a drawer's handle):
+# the drawer lets the hand move along its runners only, so where the grasp is not
+# quite where it was planned the joints cannot all reach their targets
 SEED = 1  # OMPL's random seed, for every plan
 
 
@@ -108,6 +113,10 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
     seconds = time.perf_counter() - t0
     if waypoints is None:
         return f"no collision-free path found in {budget:.1f} s of planning"
+    if not all(line_free(checker, a, b) for a, b in zip(waypoints, waypoints[1:], strict=False)):
+        # OMPL checked it at its own, coarser resolution; it runs between two checks
+        # of ours through something thin
+        return "the path found runs through something thin (checked at a finer step)"
     return Path(waypoints, True, seconds, checker.checks - checks0)
 
 
@@ -128,7 +137,7 @@ def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
     setup.setStateValidityChecker(
         lambda s: not checker.collides([s[i] for i in range(n)]))
     info = setup.getSpaceInformation()
-    info.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
+    info.setStateValidityCheckingResolution(OMPL_RESOLUTION / space.getMaximumExtent())
     a, b = space.allocState(), space.allocState()
     for i in range(n):
         a[i], b[i] = float(start[i]), float(goal[i])
@@ -190,7 +199,8 @@ class Segment:
         return self.a + (self.b - self.a) * s[0], (self.b - self.a) * ds[0]
 
 
-def _segment(a: np.ndarray, b: np.ndarray) -> Segment:
+def timed(a: np.ndarray, b: np.ndarray) -> Segment:
+    """The straight motion from rest at ``a`` to rest at ``b``, timed."""
     longest = max(float(np.max(np.abs(b - a))), 1e-9)
     otg, params, profile = Ruckig(1), InputParameter(1), Trajectory(1)
     params.current_position, params.target_position = [0.0], [1.0]
@@ -223,12 +233,14 @@ def _merged(waypoints: Sequence[np.ndarray]) -> list[np.ndarray]:
 def duration(waypoints: Sequence[np.ndarray]) -> float:
     """How long following ``waypoints`` takes (s)."""
     pts = _merged(waypoints)
-    return float(sum(_segment(a, b).duration for a, b in zip(pts, pts[1:], strict=False)))
+    return float(sum(timed(a, b).duration for a, b in zip(pts, pts[1:], strict=False)))
 
 
-def follow(sim: Simulation, side: str, waypoints: Sequence[np.ndarray]) -> bool:
+def follow(sim: Simulation, side: str, waypoints: Sequence[np.ndarray],
+           arrived_within: float = ARRIVED) -> bool:
     """Drive arm ``side`` through ``waypoints`` under physics; False if it was
-    blocked (a joint fell ``TRACKING`` behind, or it did not arrive)."""
+    blocked (a joint fell ``TRACKING`` behind, or it did not arrive within
+    ``arrived_within`` of the last waypoint)."""
     robot = sim.robot
     pts = _merged(waypoints)
     here = robot.arm_angles(side)
@@ -238,7 +250,7 @@ def follow(sim: Simulation, side: str, waypoints: Sequence[np.ndarray]) -> bool:
     for a, b in zip(pts, pts[1:], strict=False):
         if float(np.max(np.abs(b - a))) < 1e-6:
             continue
-        trajectory = _segment(a, b)
+        trajectory = timed(a, b)
         t = 0.0
         while t < trajectory.duration:
             t = min(t + dt, trajectory.duration)
@@ -251,6 +263,6 @@ def follow(sim: Simulation, side: str, waypoints: Sequence[np.ndarray]) -> bool:
     target = pts[-1]
 
     def arrived() -> bool:
-        return bool(np.all(np.abs(robot.arm_angles(side) - target) < ARRIVED))
+        return bool(np.all(np.abs(robot.arm_angles(side) - target) < arrived_within))
 
     return arrived() or sim.run_until(arrived, SETTLE)

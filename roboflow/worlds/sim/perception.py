@@ -17,6 +17,7 @@ Objects standing on one another touch, so they are seen as one pile.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,9 @@ import pinocchio as pin
 
 from . import cloud
 from .bullet import p
+from .furniture import drawer_at, in_wall
 from .kinematics import quat_to_rot
+from .scene import Drawer
 from .sensor import SensorModel
 from .simulation import Simulation
 
@@ -195,7 +198,18 @@ class Camera:
         seen = cloud.perceive(frame.rgb, self.sensor.depth(frame.depth, self.rng), camera,
                               FOV, self.sensor.depth_sigma, robot_boxes(sim))
         self.last = seen
-        return describe(seen.clusters, base)
+        return without_drawers(describe(seen.clusters, base), sim.scene.drawers)
+
+
+def without_drawers(detections: list[Detection], drawers: Sequence[Drawer]) -> list[Detection]:
+    """The detections less those that are a drawer's own walls: the map knows each
+    drawer's shape, and its seen handle tells where it is (:mod:`.furniture`).
+    A pulled-out drawer's walls stand free of the cabinet and would be seen as
+    things of their own (slivers a centimetre thick)."""
+    placed = [s for spec in drawers for h in detections if h.role == "handle"
+              if (s := drawer_at(spec, h.position)) is not None]
+    return [d for d in detections
+            if d.role == "handle" or not any(in_wall(s, d.position) for s in placed)]
 
 
 def describe(clusters: list[cloud.Cluster], base: pin.SE3) -> list[Detection]:

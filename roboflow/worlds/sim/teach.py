@@ -190,6 +190,10 @@ class Teacher:
         target = self.sim.base_transform().actInv(
             pin.SE3(quat_to_rot(np.array(orientation)), np.array(position, dtype=float)))
         known = self.world.known()
+        held = self.sim.held(rec.side)
+        moving = [d.name for d in rec.detections if d.role == "handle"] \
+            if held is not None and held.role == "drawer" else []  # it goes with the hand
+        known = [k for k in known if not k.of(moving)]
         check = manipulation.planner(self.sim, rec.side, known, self._touchable()).checker(
             self.sim.carried.get(rec.side))
         solution = self.sim.arms[rec.side].ik(target, self.sim.robot.arm_angles(rec.side),

@@ -119,7 +119,7 @@ class SimWorld:
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
         if matched is None:
             return Outcome("not_found", found.reason(action.landmarks, threshold), "perception")
-        plan = manipulation.plan(self.sim, action, matched, self.known())
+        plan = manipulation.plan(self.sim, action, matched, self.known(), self.last_detections)
         if isinstance(plan, str):
             return Outcome("unreachable", plan, "reach")
         failure = manipulation.execute(self.sim, plan, self.known())
@@ -135,9 +135,9 @@ class SimWorld:
         return Outcome("success")
 
     def known(self) -> list[collision.Thing]:
-        """What the robot knows around it, for its arms: the map and what it saw
-        last."""
-        return self.arm_map + collision.seen(self.last_detections)
+        """What the robot knows around it, for its arms: the map, the drawers
+        where their handles were seen, and what it saw last."""
+        return self.arm_map + collision.perceived(self.scene, self.last_detections)
 
     def tuck(self) -> str | None:
         """Fold both arms for driving (only those that are not folded already);
