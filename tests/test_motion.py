@@ -11,6 +11,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from conftest import PROGRAMS
+from roboflow.procedures.library import Library
 from roboflow.worlds.sim import collision, motion
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.robot import READY
@@ -138,3 +140,34 @@ def test_a_timed_path_keeps_every_joint_on_the_straight_line(world: SimWorld) ->
     assert max(off) < 0.05  # rad off the line, at worst
     # no joint faster than the limit: the motion takes at least the distance / speed
     assert took >= float(np.max(np.abs(goal - start))) / motion.VELOCITY
+
+
+def test_a_held_cup_never_enters_the_torso_when_the_arm_folds_for_driving() -> None:
+    """What the hand holds is attached to the hand in the planning scene: the arm
+    does not tuck it into the torso (it did, when the arm folded in straight joint
+    lines), but carries it beside the base, and the robot can still drive."""
+    with SimWorld("cup_grasp", 0, Library.load(PROGRAMS / "library")) as world:
+        sim = world.sim
+        world.look_at({"pose": "table"})
+        assert world.manipulate({"action": "top_grasp_cup"}) == "success"
+        cup = sim.held("r")
+        assert cup is not None
+        body = [sim.robot.link["base_footprint"], sim.robot.link["torso_lift_link"]]
+        near: list[float] = []
+        step = sim.step
+
+        def watched(n: int = 1) -> None:
+            step(n)
+            for link in body:
+                for c in p.getClosestPoints(cup.id, sim.robot.id, 0.05, linkIndexB=link,
+                                            physicsClientId=sim.client):
+                    near.append(c[8])
+
+        sim.step = watched  # type: ignore[method-assign]
+        assert world.tuck() is None
+        assert world.navigate({"x": -0.3, "y": 0.0, "yaw": 0.0}) == "success"
+        sim.step = step  # type: ignore[method-assign]
+        assert sim.held("r") is cup
+        # never inside the torso or the base, nor within a centimetre of them (folded
+        # in straight joint lines, the cup ended 1.9 cm inside the torso)
+        assert not near or min(near) > 0.01, min(near)

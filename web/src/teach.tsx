@@ -34,7 +34,7 @@ export function TeachPanel({ state, actions, call, onMakeProgram, onSaved }: {
     setBusy(true);
     try {
       const out = await call(command, body);
-      if (command === "jog_arm" || command === "move_gripper_to") setNote(out?.result ? null : "out of reach: the arm stays where it is");
+      if (command === "jog_arm" || command === "move_gripper_to") setNote(out?.result ? null : "out of reach, or the arm would run into something there: it stays where it is");
       else if (command === "replay") setNote(`replay: ${String(out?.result)}`);
       else setNote(null);
       if (saved) onSaved(saved);

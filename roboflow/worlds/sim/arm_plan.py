@@ -255,6 +255,34 @@ Home = Callable[[ArmCollision, np.ndarray, bool], "np.ndarray | str"]
 arm is in and whether it holds something; or why there is nowhere."""
 
 
+def _into(planner: Planner, check: ArmCollision, q: np.ndarray, goal: np.ndarray,
+          step: Step, before: pin.SE3 | None, held: Attached | None, gone: Sequence[str],
+          closing: bool, handle: bool) -> list[np.ndarray] | str:
+    """The postures past ``q`` that take the arm to ``goal``, the posture for
+    ``step`` (the pose ``before`` it is where the demonstration came from); or why
+    there are none, to follow the pose's name. Into a grasp: on a path to a
+    posture ``APPROACH`` short of it, then straight in; holding a drawer's handle:
+    straight; else on a path."""
+    if closing:
+        pre_target = _approach(step.target, before)
+        pre = planner.posture_for(check, pre_target, [goal, step.seed, q])
+        if pre is None:
+            return f", {APPROACH:.2f} m before it: " \
+                + planner.no_posture(check, pre_target, [goal, q])
+        found = planner.path(held, gone, q, pre)
+        if isinstance(found, str):
+            return f": {found}"
+        line = hand_line(check, planner.arm, pre, step.target)
+        if isinstance(line, str):
+            return f": the approach: {line}"
+        return found[1:] + line[1:]
+    if handle:
+        line = hand_line(check, planner.arm, q, step.target)
+        return f": pulling the handle: {line}" if isinstance(line, str) else line[1:]
+    found = planner.path(held, gone, q, goal)
+    return f": {found}" if isinstance(found, str) else found[1:]
+
+
 def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home: Home,
                 held: Attached | None, handle: bool = False
                 ) -> tuple[list[Motion], list[np.ndarray]] | str:
@@ -294,36 +322,18 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
                 break
         if goal is None:
             return f"{where}: {planner.no_posture(check, demonstrated, [step.seed, q])}"
-        if closing:  # the approach: to a pose short of it, then straight in
-            pre_target = _approach(step.target, steps[k - 2].target if k > 1 else None)
-            pre = planner.posture_for(check, pre_target, [goal, step.seed, q])
-            if pre is None:
-                return f"{where}, {APPROACH:.2f} m before it: " \
-                    + planner.no_posture(check, pre_target, [goal, q])
-            found = planner.path(held, gone, q, pre)
-            if isinstance(found, str):
-                return f"{where}: {found}"
-            line = hand_line(check, planner.arm, pre, step.target)
-            if isinstance(line, str):
-                return f"{where}: the approach: {line}"
-            way += found[1:] + line[1:]
-        elif handle:
-            line = hand_line(check, planner.arm, q, step.target)
-            if isinstance(line, str):
-                return f"{where}: pulling the handle: {line}"
-            way += line[1:]
-        else:
-            found = planner.path(held, gone, q, goal)
-            if isinstance(found, str):
-                return f"{where}: {found}"
-            way += found[1:]
+        into = _into(planner, check, q, goal, step, steps[k - 2].target if k > 1 else None,
+                     held, gone, closing, handle)
+        if isinstance(into, str):
+            return f"{where}{into}"
+        way += into
         q = way[-1]
         new_paths = planner.paths[n_paths:]
         motions.append(Motion(way, step.gripper if (closing or opening) else "",
                               sum(p.planned for p in new_paths),
                               sum(p.seconds for p in new_paths), constrained=handle,
                               moved=step.target.translation - demonstrated.translation
-                              if opening else None))
+                              if opening and held is not None else None))
         after = "closed" if closing else "open" if opening else ""
         if closing and step.on is not None:
             if step.on.role == "handle":

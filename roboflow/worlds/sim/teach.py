@@ -166,29 +166,31 @@ class Teacher:
     def jog_arm(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0, droll: float = 0.0,
                 dpitch: float = 0.0, dyaw: float = 0.0) -> bool:
         """Move the gripper by a small step in the base frame (metres, radians); False
-        (and no motion) if the target is out of reach."""
+        (and no motion) if the target is out of reach or the arm would collide
+        there (:meth:`_go`)."""
         rec = self._need_recorder()
-        arm = self.sim.arms[rec.side]
-        now = arm.fk(self.sim.robot.arm_angles(rec.side))
+        now = self.sim.arms[rec.side].fk(self.sim.robot.arm_angles(rec.side))
         turn = pin.utils.rpyToMatrix(droll, dpitch, dyaw)
-        target = pin.SE3(turn @ now.rotation, now.translation + np.array([dx, dy, dz]))
-        solution = arm.ik(target, self.sim.robot.arm_angles(rec.side), restarts=2)
-        if solution is None:
-            return False
-        return manipulation.move_arm(self.sim, rec.side, solution.q)
+        return self._go(pin.SE3(turn @ now.rotation, now.translation + np.array([dx, dy, dz])),
+                        restarts=2)
 
     def move_gripper_to(self, position: list[float], orientation: list[float]) -> bool:
         """Move the gripper to a pose in the world (x, y, z; quaternion x, y, z, w), as
-        dragging a target in the view does; False (no motion) if out of reach, or
-        if the arm would collide there with what the robot knows (a replay could
-        not take that pose). The arm goes on a collision-free path, or straight
-        where it starts touching something (holding what it just grasped, say):
-        the demonstrator guides it out."""
+        dragging a target in the view does; False (no motion) if out of reach or
+        the arm would collide there (:meth:`_go`)."""
         from .kinematics import quat_to_rot
 
-        rec = self._need_recorder()
         target = self.sim.base_transform().actInv(
             pin.SE3(quat_to_rot(np.array(orientation)), np.array(position, dtype=float)))
+        return self._go(target, restarts=16)
+
+    def _go(self, target: pin.SE3, restarts: int) -> bool:
+        """Move the tool to ``target`` (base frame). A posture that collides with what
+        the robot knows is refused (a replay could not take it; the hand may touch
+        the objects seen when the action started). The arm goes on a
+        collision-free path, or straight where it starts touching something
+        (holding what it just grasped, say): the demonstrator guides it out."""
+        rec = self._need_recorder()
         known = self.world.known()
         held = self.sim.held(rec.side)
         moving = [d.name for d in rec.detections if d.role == "handle"] \
@@ -196,12 +198,12 @@ class Teacher:
         known = [k for k in known if not k.of(moving)]
         check = manipulation.planner(self.sim, rec.side, known, self._touchable()).checker(
             self.sim.carried.get(rec.side))
-        solution = self.sim.arms[rec.side].ik(target, self.sim.robot.arm_angles(rec.side),
-                                              restarts=16,
+        here = self.sim.robot.arm_angles(rec.side)
+        solution = self.sim.arms[rec.side].ik(target, here, restarts=restarts,
                                               accept=lambda q: not check.collides(q))
         if solution is None:
             return False
-        if check.collides(self.sim.robot.arm_angles(rec.side)):
+        if check.collides(here):
             return manipulation.move_arm(self.sim, rec.side, solution.q)
         return manipulation.reach(self.sim, rec.side, solution.q, known,
                                   self._touchable()) is None
