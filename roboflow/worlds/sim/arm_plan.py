@@ -34,7 +34,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pinocchio as pin
 
-from .collision import ArmCollision, Attached, Thing, solid_of
+from .collision import ArmCollision, Attached, Thing, solid_of, together
 from .kinematics import ArmKinematics
 from .motion import Path, hand_line, plan_path
 from .perception import Detection
@@ -340,7 +340,7 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
                 handle = True  # its drawer goes where the hand takes it
             else:
                 held = motions[-1].attach = _attach(check, q, step.on)
-            gone.append(step.on.name)
+            gone += together(planner.things, [step.on.name])
         elif opening:
             held, handle = None, False
         previous = q

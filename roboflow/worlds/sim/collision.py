@@ -107,25 +107,40 @@ def perceived(scene: Scene, detections: Sequence[Detection]) -> list[Thing]:
     handle says it is, and the clusters (:func:`seen`).
 
     The map knows a drawer's shape and that it slides; how far it is out, the
-    handle tells. A drawer whose handle is not in view is left out. The drawer's
-    boxes are named after the handle (``handle1:drawer:k``): an action on the
-    handle may touch its drawer, which it pushes. The drawer and what stands in
-    it go along with the handle (``moves_with``): a hand that holds the handle
-    takes them with it."""
+    handle tells. A drawer whose handle is not in view is left out. The drawer,
+    every handle seen on it and what stands in it go along together: their
+    ``moves_with`` is the drawer's name (``cabinet_drawer``), the drawer's boxes
+    are named after it, and a hand that holds one of its handles takes them all
+    with it (:func:`together`)."""
     out: list[Thing] = []
     drawers: list[tuple[str, Solid]] = []
+    handles = [d for d in detections if d.role == "handle"]
     for spec in scene.drawers:
-        for h in (d for d in detections if d.role == "handle"):
-            placed = drawer_at(spec, h.position)
-            if placed is not None:
-                drawers.append((h.name, placed))
-                out += [replace(t, moves_with=h.name)
-                        for t in _solid_things(f"{h.name}:drawer", placed)]
-                break
+        placed = next((s for h in handles if (s := drawer_at(spec, h.position)) is not None),
+                      None)
+        if placed is not None:
+            group = f"{spec.name}_drawer"
+            drawers.append((group, placed))
+            out += [replace(t, moves_with=group) for t in _solid_things(group, placed)]
     for thing, d in _seen(detections):
-        owner = next((name for name, solid in drawers if stands_in(solid, d.position)), "")
+        owner = next((group for group, solid in drawers
+                      if stands_in(solid, d.position)
+                      or d.role == "handle" and _fits(scene, group, d)), "")
         out.append(replace(thing, moves_with=owner))
     return out
+
+
+def _fits(scene: Scene, group: str, handle: Detection) -> bool:
+    """Whether ``handle`` is a handle of the drawer named ``group``."""
+    return any(f"{spec.name}_drawer" == group and drawer_at(spec, handle.position) is not None
+               for spec in scene.drawers)
+
+
+def together(things: Sequence[Thing], names: Iterable[str]) -> set[str]:
+    """``names`` and what goes along with the things of those names (a handle's
+    drawer, and what stands in it)."""
+    names = set(names)
+    return names | {t.moves_with for t in things if t.moves_with and t.name.split(":")[0] in names}
 
 
 def _seen(detections: Iterable[Detection]) -> list[tuple[Thing, Detection]]:

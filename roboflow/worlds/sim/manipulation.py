@@ -36,7 +36,7 @@ from scipy.optimize import linear_sum_assignment
 from roboflow.procedures.library import Action, Effect, Landmark
 
 from .arm_plan import Motion, Planner, Step, plan_action
-from .collision import ArmCollision, Thing
+from .collision import ArmCollision, Thing, together
 from .kinematics import quat_to_rot
 from .motion import ARRIVED, ARRIVED_HELD, follow
 from .perception import Detection
@@ -206,7 +206,8 @@ class Plan:
 def planner(sim: Simulation, side: str, things: Sequence[Thing],
             touchable: Iterable[str] = (), seen: Sequence[Detection] = ()) -> Planner:
     """A planning problem for arm ``side`` as the robot stands now, among ``things``
-    (what it knows: the map and what it saw, ``seen``)."""
+    (what it knows: the map and what it saw, ``seen``); the hand may touch the
+    ``touchable`` things."""
     return Planner(side, sim.arms[side], sim.base_transform(), sim.robot.posture(),
                    list(things), set(touchable), list(seen))
 
@@ -254,7 +255,10 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
                           seen_as.get(pose.frame),
                           f"pose {k} of {action.name} (relative to {where})"))
     side = action.arm
-    problem = planner(sim, side, things, {d.name for d in matched}, seen)
+    # the hand may touch what the action is on, and the drawer of a handle it takes
+    handles = [d.name for d in matched if d.role == "handle"]
+    problem = planner(sim, side, things, {d.name for d in matched} | together(things, handles),
+                      seen)
     tucked = is_tucked(sim, side)
     start = np.array(TUCKED[side]) if tucked else sim.robot.arm_angles(side)
 

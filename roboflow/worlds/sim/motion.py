@@ -45,7 +45,8 @@ ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL logs to standard output, where trac
 
 RESOLUTION = 0.02  # rad: the largest joint step between two collision checks
 OMPL_RESOLUTION = 0.035  # rad, OMPL's measure: the length of a step in all seven joints
-# (coarser than RESOLUTION, so the search is quicker; the path found is checked again)
+# (coarser than RESOLUTION, so the search is quicker; the path found is checked again,
+# and searched for at RESOLUTION if it fails)
 BUDGET = 2.0  # s of planning time per motion
 SIMPLIFY = 0.05  # s of that for shortcutting
 HAND_STEP = 0.01  # m between checked postures along a straight hand line
@@ -109,19 +110,27 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
         return Path([start, goal], False, time.perf_counter() - t0, checker.checks - checks0)
     lower = np.where(continuous, np.minimum(start, goal) - np.pi, arm.lower)
     upper = np.where(continuous, np.maximum(start, goal) + np.pi, arm.upper)
-    waypoints = _rrt_connect(checker, lower, upper, start, goal, budget)
+    waypoints: list[np.ndarray] | None = None
+    for resolution in (OMPL_RESOLUTION, RESOLUTION):
+        # OMPL checks at its own step; a path that runs through something thin
+        # between two of its checks is searched for again at ours
+        left = budget - (time.perf_counter() - t0)
+        if left <= 0:
+            break
+        waypoints = _rrt_connect(checker, lower, upper, start, goal, left, resolution)
+        if waypoints is None or all(line_free(checker, a, b)
+                                    for a, b in zip(waypoints, waypoints[1:], strict=False)):
+            break
+        waypoints = None
     seconds = time.perf_counter() - t0
     if waypoints is None:
         return f"no collision-free path found in {budget:.1f} s of planning"
-    if not all(line_free(checker, a, b) for a, b in zip(waypoints, waypoints[1:], strict=False)):
-        # OMPL checked it at its own, coarser resolution; it runs between two checks
-        # of ours through something thin
-        return "the path found runs through something thin (checked at a finer step)"
     return Path(waypoints, True, seconds, checker.checks - checks0)
 
 
 def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
-                 start: np.ndarray, goal: np.ndarray, budget: float) -> list[np.ndarray] | None:
+                 start: np.ndarray, goal: np.ndarray, budget: float, resolution: float
+                 ) -> list[np.ndarray] | None:
     """OMPL's RRT-Connect and path simplifier on the arm's joint space. OMPL's
     random numbers are seeded afresh for each plan, so a plan depends on its
     problem alone, not on what was planned before it in the process."""
@@ -137,7 +146,7 @@ def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
     setup.setStateValidityChecker(
         lambda s: not checker.collides([s[i] for i in range(n)]))
     info = setup.getSpaceInformation()
-    info.setStateValidityCheckingResolution(OMPL_RESOLUTION / space.getMaximumExtent())
+    info.setStateValidityCheckingResolution(resolution / space.getMaximumExtent())
     a, b = space.allocState(), space.allocState()
     for i in range(n):
         a[i], b[i] = float(start[i]), float(goal[i])

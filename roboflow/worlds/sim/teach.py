@@ -33,6 +33,7 @@ from roboflow.procedures.bottom_up import default_program
 from roboflow.procedures.library import Action, HeadPose, Library, Location
 
 from . import manipulation, navigation
+from .collision import together
 from .demonstration import Recorder
 from .perception import FOV, render
 from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, READY
@@ -193,8 +194,9 @@ class Teacher:
         rec = self._need_recorder()
         known = self.world.known()
         held = self.sim.held(rec.side)
-        moving = [d.name for d in rec.detections if d.role == "handle"] \
-            if held is not None and held.role == "drawer" else []  # it goes with the hand
+        handles = [d.name for d in rec.detections if d.role == "handle"] \
+            if held is not None and held.role == "drawer" else []
+        moving = together(known, handles)  # it goes with the hand
         known = [k for k in known if not k.of(moving)]
         check = manipulation.planner(self.sim, rec.side, known, self._touchable()).checker(
             self.sim.carried.get(rec.side))
@@ -210,9 +212,10 @@ class Teacher:
 
     def _touchable(self) -> set[str]:
         """What the demonstrator's hand may touch: the objects seen at the start of
-        the action (a demonstration grasps and pushes them)."""
+        the action (a demonstration grasps and pushes them), and the drawer of a
+        handle among them."""
         rec = self._need_recorder()
-        return {d.name for d in rec.detections}
+        return together(self.world.known(), [d.name for d in rec.detections])
 
     def gripper(self, open: bool) -> str | None:  # noqa: A002 - the API's own word
         """Open or close the gripper; closing on an object grasps it. Returns what the
