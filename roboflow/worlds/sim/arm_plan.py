@@ -86,8 +86,8 @@ class Planner:
     touchable: set[str] = field(default_factory=set)
     seen: list[Detection] = field(default_factory=list)  # what the things were seen as
     paths: list[Path] = field(default_factory=list)
-    _checkers: dict[tuple[int, tuple[str, ...], bool], ArmCollision] = field(
-        default_factory=dict, repr=False)
+    _checkers: dict[tuple[int, tuple[str, ...], bool],
+                    tuple[Attached | None, ArmCollision]] = field(default_factory=dict, repr=False)
 
     def checker(self, held: Attached | None, *, without: Sequence[str] = (),
                 touching: bool = True) -> ArmCollision:
@@ -95,11 +95,13 @@ class Planner:
         ``without``; ``touching``: whether the hand may touch the touchable ones.
         (One of each is built: building one takes tens of milliseconds.)"""
         key = (id(held), tuple(sorted(without)), touching)
-        if key not in self._checkers:
+        kept = self._checkers.get(key)
+        if kept is None or kept[0] is not held:  # (the held thing kept, so its id is its own)
             things = [t for t in self.things if not t.of(without)]
-            self._checkers[key] = ArmCollision(self.side, self.posture, things,
-                                               self.touchable if touching else (), held)
-        return self._checkers[key]
+            kept = held, ArmCollision(self.side, self.posture, things,
+                                      self.touchable if touching else (), held)
+            self._checkers[key] = kept
+        return kept[1]
 
     def path(self, held: Attached | None, without: Sequence[str], a: np.ndarray,
              b: np.ndarray) -> list[np.ndarray] | str:

@@ -6,8 +6,10 @@ A motion between two arm postures is, in order of preference:
    finds it free at every ``RESOLUTION`` radians of the joint that moves most
    (the shortest path there is, and the one a demonstration's short steps mean);
 2. else a path found by OMPL's RRT-Connect in the arm's seven-dimensional joint
-   space, then shortcut by OMPL's path simplifier, within ``BUDGET`` seconds of
-   planning; no path within it is ``unreachable``, with what was in the way.
+   space, then shortcut by OMPL's path simplifier (vertex reduction and rope
+   shortcutting, bounded in steps, so that the path does not depend on how busy
+   the machine is), within ``BUDGET`` seconds of planning; no path within it
+   is ``unreachable``, with what was in the way.
 
 Approach and retreat are straight lines of the hand (:func:`hand_line`): the
 hand's path in Cartesian space, followed by IK a centimetre at a time, each
@@ -48,7 +50,6 @@ OMPL_RESOLUTION = 0.035  # rad, OMPL's measure: the length of a step in all seve
 # (coarser than RESOLUTION, so the search is quicker; the path found is checked again,
 # and searched for at RESOLUTION if it fails)
 BUDGET = 2.0  # s of planning time per motion
-SIMPLIFY = 0.05  # s of that for shortcutting
 HAND_STEP = 0.01  # m between checked postures along a straight hand line
 JUMP = 0.3  # rad: IK along a hand line that jumps further has left the line
 VELOCITY = 0.9  # rad/s, every arm joint (the PR2's limits are 2.1 to 3.6; replays go slower)
@@ -156,8 +157,13 @@ def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
     if not solved or not setup.haveExactSolutionPath():
         setup.clear()
         return None
-    setup.simplifySolution(SIMPLIFY)
     path = setup.getSolutionPath()
+    # shortcut by steps, not by time: a time budget makes the path depend on
+    # how busy the machine is (OMPL's simplifySolution takes one)
+    simplifier = setup.getPathSimplifier()
+    simplifier.reduceVertices(path)
+    simplifier.ropeShortcutPath(path)
+    simplifier.reduceVertices(path)
     out = [np.array([path.getState(k)[i] for i in range(n)])
            for k in range(path.getStateCount())]
     setup.clear()  # OMPL's objects hold the Python checker: let them go now
