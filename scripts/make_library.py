@@ -45,9 +45,15 @@ SIDE_UP = 0.02  # m above the middle of what is taken from the side
 # tool x pointing forward, the fingers closing up and down: around a horizontal bar
 UPRIGHT = rot_to_quat(pin.utils.rpyToMatrix(np.pi / 2, 0.0, 0.0)).tolist()
 DRAWER_PULL = 0.2  # m the drawer is opened by
+PUSH_ON = 0.008  # m the hand pushing a drawer closed goes on past where it stops
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
+TOP_DEPTH = 0.015
+"""m below its top where the tool point takes a thing from above. The pads reach
+from 1.2 cm above the tool point to 3 cm below it, so they take the top 4.5 cm of
+it; deeper, the inner links of the fingers, which slope in towards the pads, meet
+a cup's rim first and tip the cup over."""
 ANY = "*"  # what a demonstration grasps: anything (perception names no bodies)
 Step = tuple[object, str | None]  # where the gripper goes (None: stays), then close/open
 
@@ -102,13 +108,19 @@ def nearest(seen: list[dict[str, Any]], to: Sequence[float]) -> dict[str, Any]:
                key=lambda d: float(np.hypot(*np.subtract(d["position"][:2], to[:2]))))
 
 
+def from_above(obj: dict[str, Any]) -> np.ndarray:
+    """Where the tool point goes to take ``obj`` (a detection) from above."""
+    x, y, z = obj["position"]
+    return np.array([x, y, z + obj["size"][2] / 2 - TOP_DEPTH])
+
+
 def demonstrate_block_into_box(t: Teacher) -> None:
     """Pick the block nearest the right hand and drop it into the box."""
     seen = t.start_action("r")
     box = next(d for d in seen if d["role"] == "container")
     block = min((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][1])
     b, c = np.array(block["position"]), np.array(box["position"])
-    demonstrate(t, "r", DOWN, [(b + [0, 0, 0.15], None), (b, "close"),
+    demonstrate(t, "r", DOWN, [(b + [0, 0, 0.15], None), (from_above(block), "close"),
                                (b + [0, 0, 0.2], None), (c + [0, 0, 0.12], "open")])
     t.save_action("block_into_box", "Pick up a block and drop it into the box.")
 
@@ -117,7 +129,7 @@ def demonstrate_pick(t: Teacher, name: str, description: str) -> None:
     """Pick up the object nearest in front of the robot, lift it and keep it."""
     obj = nearest(t.start_action("r"), t.sim.robot.base_pose())
     o = np.array(obj["position"])
-    demonstrate(t, "r", DOWN, [(o + [0, 0, 0.15], None), (o, "close"),
+    demonstrate(t, "r", DOWN, [(o + [0, 0, 0.15], None), (from_above(obj), "close"),
                                (o + [0, 0, 0.2], None)], grasps=ANY)
     t.save_action(name, description, keep_holding=True)
 
@@ -164,7 +176,7 @@ def demonstrate_stack(t: Teacher, name: str, description: str) -> None:
     # high above both cups between picking and placing, so that what is carried
     # passes over the other cups and piles
     demonstrate(t, "r", DOWN, [
-        (a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (a, "close"),
+        (a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (from_above(first), "close"),
         (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
         (b_top + [0, 0, half + 0.06], None), (b_top + [0, 0, half + 0.01], "open"),
         (b_top + [0, 0, half + 0.25], None)], grasps=ANY)
@@ -207,10 +219,10 @@ def demonstrate_block_into_drawer(t: Teacher) -> None:
     seen = t.start_action("r")
     # the block on the table: the highest object (the open drawer's walls may be
     # seen as objects too)
-    block = np.array(max((d for d in seen if d["role"] == "object"),
-                         key=lambda d: d["position"][2])["position"])
+    top = max((d for d in seen if d["role"] == "object"), key=lambda d: d["position"][2])
+    block = np.array(top["position"])
     into = handle_bar(t) + [0.13, 0, 0.0]  # inside the drawer, behind its front
-    demonstrate(t, "r", DOWN, [(block + [0, 0, 0.15], None), (block, "close"),
+    demonstrate(t, "r", DOWN, [(block + [0, 0, 0.15], None), (from_above(top), "close"),
                                (block + [0, 0, 0.2], None), (into + [0, 0, 0.16], None),
                                (into + [0, 0, 0.01], "open"), (into + [0, 0, 0.16], None)],
                 grasps="block")
@@ -248,8 +260,9 @@ def record_drawer(out: Path) -> None:
         assert t.replay("open_drawer") == "success", "the drawer did not open"
         t.world.look_at({"pose": "cabinet"})
         opening = t.sim.drawer_opening(t.sim.bodies["cabinet"])
+        # all the way in, and a little on, as a hand pushes a drawer until it stops
         demonstrate_drawer(t, "close_drawer", "Push the drawer closed by its handle.",
-                           -opening)  # all the way in
+                           -opening - PUSH_ON)
     with teaching("drawer_full", 0, out) as t:
         t.world.look_at({"pose": "cabinet"})
         assert t.replay("open_drawer") == "success", "the drawer did not open"

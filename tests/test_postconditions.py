@@ -151,8 +151,8 @@ def test_a_drawer_that_did_not_move_is_a_failed_action(how: str) -> None:
         world.look_at({"pose": "cabinet"})
         grasp = world.sim.grasp
         if how == "jammed":
-            def grasp_and_jam(side: str, reach: float = 0.045) -> Any:
-                held = grasp(side, reach)
+            def grasp_and_jam(side: str) -> Any:
+                held = grasp(side)
                 jam()
                 return held
             world.sim.grasp = grasp_and_jam  # type: ignore[method-assign]

@@ -222,12 +222,15 @@ def _approach(target: pin.SE3, before: pin.SE3 | None) -> pin.SE3:
 
 
 def _out_of(planner: Planner, after: str, q: np.ndarray, held: Attached | None,
-            gone: Sequence[str]) -> list[np.ndarray] | str:
+            gone: Sequence[str], handle: bool = False) -> list[np.ndarray] | str:
     """The straight way out of what the gripper did last (``after``): having closed,
-    lift what it took (not checked on that line: it stood on something); having
+    lift what it took (not checked on that line: it stood on something), unless it
+    is a drawer's handle, which only slides; having
     opened, back out, or not at all where that line is blocked (the path
     planner takes the open hand away). The postures past ``q``, or why there
     are none."""
+    if after == "closed" and handle:
+        return []
     if after == "closed":
         holding = planner.checker(held, without=gone)
         lift = LIFT
@@ -302,7 +305,7 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
         check = planner.checker(held, without=gone)
         where = step.name or f"pose {k}"
         # out of the last grasp or release, straight
-        out = _out_of(planner, after, q, held, gone)
+        out = _out_of(planner, after, q, held, gone, handle)
         if isinstance(out, str):
             return f"{where}: {out}"
         way += out

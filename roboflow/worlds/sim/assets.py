@@ -81,6 +81,24 @@ _VISUAL = re.compile(r"<visual>.*?</visual>", re.S)
 _PASSIVE = re.compile(
     r'(<joint name="(?:[lr]_gripper_[lr]_(?:finger_tip|parallel_root)_joint|'
     r'laser_tilt_mount_joint)" type=)"(?:revolute|continuous)"')
+_TIP = re.compile(r'(<joint name="[lr]_gripper_([lr])_finger_tip_joint".*?<origin rpy=")0 0 0"',
+                  re.S)
+_FRAME = re.compile(r'<link name="([^"]+)"\s*/>')
+_MASSLESS = ('<inertial><mass value="0"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" '
+             'iyz="0"/></inertial>')
+PADS_PARALLEL_AT = 0.28
+"""The finger angle (rad) at which the fixed finger tips hold their pads parallel:
+on the PR2 a linkage turns each tip back by its finger's angle, so the pads stay
+parallel at any opening. Fixed, they are parallel at a 5 cm grasp (a block, a
+cup's side) and within 0.25 rad of it from a handle's 2 cm to fully open."""
+
+
+def _fixed_tip(m: re.Match[str]) -> str:
+    """A finger tip turned back as the linkage turns it at ``PADS_PARALLEL_AT``:
+    each tip's axis is the opposite of its finger's, so the left tip turns about
+    -z and the right one about +z (in the URDF's axes)."""
+    turn = -PADS_PARALLEL_AT if m.group(2) == "l" else PADS_PARALLEL_AT
+    return f'{m.group(1)}0 0 {turn}"'
 _MESH = re.compile(r'<mesh filename="([^"]+)\.stl"')
 
 
@@ -107,6 +125,13 @@ def pr2_planar_urdf() -> Path:
     text = text.replace(f"package://{_PACKAGE}/robots/", f"{robots}/")
     text = _VISUAL.sub(lambda m: _light_visual(m.group(0)), text)
     text = _PASSIVE.sub(r'\1"fixed"', text)
+    text = _TIP.sub(_fixed_tip, text)
+    # A link with no <inertial> weighs 1 kg with a 1 kg m^2 inertia in PyBullet,
+    # and merged into its parent it hung 2 kg on each palm (tool and LED frames),
+    # 1 kg on the right finger (the gripper's virtual gap joint) and 4 kg on the head
+    # (camera frames): the wrists lagged and the right finger drove through what it
+    # held. They are frames, massless.
+    text = _FRAME.sub(lambda m: f'<link name="{m.group(1)}">{_MASSLESS}</link>', text)
     start = text.index(">", text.index("<robot")) + 1
     text = text[:start] + _PLANAR + text[start:]
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]

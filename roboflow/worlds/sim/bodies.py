@@ -209,6 +209,7 @@ def _shape_arrays(client: int, boxes: Sequence[Box], rgb: Sequence[float]) -> tu
 DRAWER_LINK = 0  # the links of a drawer cabinet: the drawer...
 HANDLE_LINK = 1  # ...and its handle
 HANDLE_OUT = 0.045  # m from the drawer's front to the handle bar's centre
+HANDLE_FRICTION = 0.8  # a painted bar, taken by rubber pads
 
 
 CABINET_WALL = 0.015  # m
@@ -289,6 +290,7 @@ def drawer_cabinet(client: int, spec: Drawer) -> Body:
                      physicsClientId=client)
     p.changeDynamics(body, DRAWER_LINK, linearDamping=0.5, jointDamping=2.0,
                      lateralFriction=1.0, physicsClientId=client)  # what is in it rides along
+    p.changeDynamics(body, HANDLE_LINK, lateralFriction=HANDLE_FRICTION, physicsClientId=client)
     p.resetJointState(body, DRAWER_LINK, spec.opening, physicsClientId=client)
     # a weak motor stands for the friction of the runners: the drawer stays where it is put
     p.setJointMotorControl2(body, DRAWER_LINK, p.VELOCITY_CONTROL, targetVelocity=0, force=3.0,

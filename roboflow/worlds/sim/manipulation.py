@@ -38,12 +38,32 @@ from roboflow.procedures.library import Action, Effect, Landmark
 from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing, together
 from .kinematics import quat_to_rot
-from .motion import ARRIVED, ARRIVED_HELD, follow
+from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
 from .perception import Detection
-from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, TUCKED
-from .simulation import Simulation
+from .robot import GRIPPER_OPEN, TUCKED
+from .simulation import TIME_STEP, Simulation
 
-GRIP_TIME = 0.5  # s to open or close the gripper
+GRIP_TIME = 0.5  # s to open the gripper, and for what it let go to settle
+GRIP_TIMEOUT = 1.5  # s the fingers are given to close
+GRIP_STILL = 6  # controller ticks (0.1 s) the fingers must stand still to have closed
+
+
+def grip(sim: Simulation, side: str) -> bool:
+    """Close the gripper of ``side`` until its fingers stop, as the PR2's gripper
+    action does, then steady what both pads press on (:meth:`Simulation.grasp`).
+    Whether the robot feels it holds something: the fingers stopped short of shut.
+    The gripper's controller ticks at 60 Hz (:meth:`PR2.close_gripper`)."""
+    robot = sim.robot
+    limit = sim.steps + round(GRIP_TIMEOUT / TIME_STEP)
+    still = 0
+    while sim.steps < limit and still < GRIP_STILL:
+        robot.close_gripper(side)
+        sim.step(2)
+        still = still + 1 if robot.fingers_still(side) else 0
+    if not robot.feels_held(side):
+        return False
+    sim.grasp(side)
+    return True
 
 
 def similarity(landmark: Landmark, seen: Detection) -> float:
@@ -325,7 +345,7 @@ def tuck(sim: Simulation, side: str, things: Sequence[Thing]) -> str | None:
     to the posture for carrying it); None when done."""
     if is_tucked(sim, side):
         return None
-    if sim.held(side) is None:
+    if not sim.robot.feels_held(side):
         return reach(sim, side, np.array(TUCKED[side]), things)
     check = planner(sim, side, things).checker(sim.carried.get(side))
     carry = carry_posture(sim, side, check, sim.robot.arm_angles(side))
@@ -344,23 +364,28 @@ def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = ()) -> Failure |
     afresh among ``things``."""
     side = p.side
     failure: Failure | None = None
-    holding = sim.held(side) is not None
+    feels = sim.robot.feels_held
+    holding = feels(side)
     for k, motion in enumerate(p.motions, start=1):
-        if not follow(sim, side, motion.waypoints,
-                      ARRIVED_HELD if motion.constrained else ARRIVED):
+        within = ARRIVED_HELD if motion.constrained else (
+            ARRIVED_GRASP if motion.gripper == "closed" else ARRIVED)
+        waypoints = motion.waypoints
+        if motion.constrained:
+            # from where the hand took the handle, not where the plan put it: the
+            # handle only slides, and the few millimetres between them, made good
+            # at once, pushed the fingers off it
+            shift = sim.robot.arm_angles(side) - waypoints[0]
+            waypoints = [w + shift for w in waypoints]
+        if not follow(sim, side, waypoints, within):
             failure = ("motion", f"the arm was blocked on its way to pose {k}")
             break
-        if holding and sim.held(side) is None:
+        if holding and not feels(side):
             failure = ("grasp", f"what the hand held slipped on the way to pose {k}")
             break
         if motion.gripper == "closed":
-            if sim.grasp(side) is None:
-                failure = ("grasp", f"nothing between the fingers at pose {k}")
-                sim.robot.command_gripper(side, GRIPPER_CLOSED)
-                sim.settle(GRIP_TIME)
+            if not grip(sim, side):
+                failure = ("grasp", f"nothing grasped at pose {k}: the gripper closed fully")
                 break
-            sim.robot.command_gripper(side, GRIPPER_HOLDING)
-            sim.settle(GRIP_TIME)
             holding = True
             if motion.attach is not None:
                 sim.carried[side] = motion.attach
@@ -368,12 +393,13 @@ def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = ()) -> Failure |
             sim.release(side)
             sim.carried.pop(side, None)
             sim.robot.command_gripper(side, GRIPPER_OPEN)
-            sim.settle(GRIP_TIME)
+            sim.settle(GRIP_TIME)  # let what it held settle before the hand retreats
             holding = False
-    if failure is not None and sim.held(side) is not None:
+    if failure is not None and holding:
         sim.release(side)
         sim.carried.pop(side, None)
-    if sim.held(side) is None:  # an action may end holding what it picked up
+        holding = False
+    if not holding:  # an action may end holding what it picked up
         sim.robot.command_gripper(side, GRIPPER_OPEN)
     if failure is None:
         if not follow(sim, side, p.back):

@@ -58,6 +58,10 @@ JERK = 30.0  # rad/s^3
 TRACKING = 0.5  # rad behind its set point: blocked (the wrist lags up to 0.26 when free)
 SETTLE = 1.0  # s a motion may take after its last set point to arrive
 ARRIVED = 0.03  # rad
+ARRIVED_GRASP = 0.005
+"""rad, before the fingers close: an arm still settling onto its target after the
+grasp drags what it took (a drawer's handle, which only slides, pushed the fingers
+open)."""
 ARRIVED_HELD = 0.1  # rad, when the hand holds something that holds it (a drawer's handle):
 # the drawer lets the hand move along its runners only, so where the grasp is not
 # quite where it was planned the joints cannot all reach their targets

@@ -43,7 +43,23 @@ READY = {s: _ready(s) for s in "rl"}
 
 GRIPPER_OPEN = 0.52
 GRIPPER_CLOSED = 0.0
-GRIPPER_HOLDING = 0.15  # where the fingers stop around a held thing
+GRIPPER_EMPTY = 0.08
+"""At or below this finger angle (rad) the gripper is shut on nothing: its pads are
+under 5 mm apart, and the thinnest thing it takes, a drawer's 2 cm handle bar,
+stops them at 0.16."""
+GRIP_EFFORT = 2.2
+"""N m at each finger joint while closing."""
+GRIP_FORCE = GRIP_EFFORT / 0.11
+"""N each pad presses with, the effort over the 11 cm from the finger's joint to
+the middle of its pad: 20 N, the force of PR2 grasps of things in a kitchen (its
+gripper gives up to 80 N)."""
+GRIP_SPEED = 0.6  # rad/s the fingers close at until they meet something
+LINKAGE = 10.0  # 1/s: how hard the closing fingers are kept alike (close_gripper)
+FINGERS_STILL = 0.05  # rad/s: fingers slower than this have stopped closing
+HOLD_EFFORT = 50.0  # N m: a stalled gripper's fingers stay where they are
+PAD_FRICTION = 1.0  # the fingertips' rubber pads
+PAD_STIFFNESS = 1e4  # N/m, and N s/m: the pads are rubber, which gives a little. With
+PAD_DAMPING = 100.0  # rigid pads a 20 g paper cup let them close 1.4 cm into it.
 ARM_SPEED = 0.9  # rad/s, the fastest joint of a synchronized arm motion
 BASE_SPEED = 0.5  # m/s
 BASE_TURN_SPEED = 0.8  # rad/s
@@ -103,6 +119,13 @@ class PR2:
         self.torso_height = torso
         self.palm = {s: self.link.get(f"{s}_gripper_palm_link", self.link[f"{s}_wrist_roll_link"])
                      for s in "rl"}
+        self.pads = {s: [self.link[f"{s}_gripper_{f}_link"] for f in _FINGERS] for s in "rl"}
+        """The links whose tips hold things: each finger with its tip (merged)."""
+        for s in "rl":
+            for link in self.pads[s]:
+                p.changeDynamics(self.id, link, lateralFriction=PAD_FRICTION,
+                                 contactStiffness=PAD_STIFFNESS, contactDamping=PAD_DAMPING,
+                                 physicsClientId=client)
         # Start: everything still, arms tucked, grippers open.
         self.reset_joint(self.base_joints, list(pose))
         self.reset_joint([self.joint["torso_lift_joint"]], [torso])
@@ -182,12 +205,48 @@ class PR2:
 
     def feels_held(self, side: str) -> bool:
         """Whether the fingers of ``side`` stopped around something (neither open nor
-        shut): what the gripper's encoders tell the robot."""
-        return 0.05 < self.gripper_opening(side) < GRIPPER_OPEN - 0.1
+        shut): what the gripper's encoders tell the robot, and all they tell it."""
+        return GRIPPER_EMPTY < self.gripper_opening(side) < GRIPPER_OPEN - 0.1
 
     def command_gripper(self, side: str, opening: float) -> None:
+        """Move the fingers of ``side`` to ``opening`` (rad): to open them."""
         self.drive(self.fingers[side], [opening] * len(_FINGERS), [1.5] * len(_FINGERS),
                    [10.0] * len(_FINGERS))
+
+    def close_gripper(self, side: str) -> None:
+        """One tick of the gripper's controller, closing the fingers of ``side``
+        under an effort limit: each closes at GRIP_SPEED until its pad meets
+        something, then presses with GRIP_EFFORT.
+
+        The PR2's fingers are one linkage, so they close alike and centre what they
+        take. Two motors of their own would not: pressing equally, they let what
+        they hold drift to one side until a finger reaches its stop. So a finger
+        ahead of the other is slowed, or backed off, by LINKAGE times the gap
+        between them. Velocity motors, not a position target beyond the object:
+        a position motor squeezing a light object drove one pad 2 cm into it with
+        the solver iterations we run, while a velocity target stops at the surface,
+        within a few millimetres."""
+        q = self.positions(self.fingers[side])
+        speeds = -GRIP_SPEED - LINKAGE * (q - q.mean())
+        p.setJointMotorControlArray(
+            self.id, self.fingers[side], p.VELOCITY_CONTROL, targetVelocities=speeds.tolist(),
+            forces=[GRIP_EFFORT] * len(_FINGERS), physicsClientId=self.client)
+
+    def fingers_still(self, side: str) -> bool:
+        """Whether the fingers of ``side`` have stopped (closed on something, or shut)."""
+        states = p.getJointStates(self.id, self.fingers[side], physicsClientId=self.client)
+        return bool(max(abs(s[1]) for s in states) < FINGERS_STILL)
+
+    def hold_fingers(self, side: str) -> None:
+        """Hold the fingers of ``side`` where they stopped: the PR2's gripper holds
+        a stalled grasp where it is, so what it holds cannot push one finger open
+        as it closes the other (two motors each pressing with its own effort let a
+        held thing drift to one side until a finger reached its stop)."""
+        q = self.positions(self.fingers[side])
+        p.setJointMotorControlArray(
+            self.id, self.fingers[side], p.POSITION_CONTROL, targetPositions=q.tolist(),
+            forces=[HOLD_EFFORT] * len(_FINGERS), positionGains=[0.3] * len(_FINGERS),
+            physicsClientId=self.client)
 
     def command_head(self, pan: float, tilt: float) -> tuple[float, float]:
         """Turn the head towards (pan, tilt), clipped to its limits; returns the target."""

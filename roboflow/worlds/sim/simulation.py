@@ -1,8 +1,8 @@
 """One simulated place: a PyBullet client of its own with a scene and a PR2.
 
 Everything physical goes through :class:`Simulation`: it counts physics steps
-(simulated time), inserts objects that appear during a run, holds grasps as
-fixed constraints, and evaluates the scene's goal. No module-level client:
+(simulated time), inserts objects that appear during a run, steadies grasps
+the fingers hold, and evaluates the scene's goal. No module-level client:
 several simulations can live in one process.
 """
 
@@ -20,7 +20,7 @@ from . import bodies
 from .bodies import Body
 from .bullet import p, quiet_stdout
 from .kinematics import ArmKinematics, HeadKinematics
-from .robot import PR2
+from .robot import GRIP_FORCE, GRIPPER_OPEN, PAD_FRICTION, PR2
 from .scene import (
     Descriptor,
     DrawerClosed,
@@ -42,6 +42,9 @@ if TYPE_CHECKING:
 TIME_STEP = 1.0 / 120.0
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
 GRASP_TORN = 0.03  # m the held thing may be pulled from where the hand holds it
+PAD_GAP = 0.002  # m: a pad this near what it holds still touches it
+PRESS = 0.5  # N: a pad presses on what it touches with at least this normal force
+OPPOSED = -0.7  # the cosine of the angle between the two pads' contact normals, at most
 PROGRESS_EVERY = 60  # physics steps between progress reports (0.5 s simulated)
 FLOOR_RGBA = (0.92, 0.92, 0.9, 1.0)
 # Collision groups. Bullet's own put moving bodies in group 1 and static ones in
@@ -63,6 +66,8 @@ class Grasp:
     """Where the held thing is in the palm's frame, as grasped."""
     nested: list[tuple[int, Body]] = field(default_factory=list)
     """What nests on the held thing, come up with it, and the constraints that hold it."""
+    limit: float = 0.0
+    """N: the most the assist holds with, what friction can hold."""
 
 
 class Simulation:
@@ -123,7 +128,7 @@ class Simulation:
 
     def _collision_groups(self) -> None:
         """The robot never collides with itself, and its base rolls on the floor
-        without touching it (nor, while held, with what it holds: :meth:`grasp`).
+        without touching it.
         All of it is said with collision groups, never with per-pair filters: the
         broadphase drops such pairs at once, while a single pair filter sends every
         candidate pair through PyBullet's filter plugin, and self-pairs were added,
@@ -171,8 +176,11 @@ class Simulation:
         while self.pending and (self.pending[0].appear_at or 0.0) <= now:
             self._add(bodies.movable(c, self.pending.pop(0)))
         for side, g in list(self.grasps.items()):
-            if (g.slips_at is not None and now >= g.slips_at) or self._torn(side, g):
-                self.release(side)
+            if g.slips_at is not None and now >= g.slips_at:
+                self.release(side)  # the injected fault: the hand lets go
+                self.robot.command_gripper(side, GRIPPER_OPEN)
+            elif self._torn(side, g) or not self._pads_touch(side, g):
+                self.release(side)  # the assist breaks; friction alone holds what it can
 
     def before_operation(self, n: int) -> None:
         """Insert the objects due before the world's ``n``-th operation."""
@@ -213,18 +221,27 @@ class Simulation:
 
     # -- grasps -------------------------------------------------------------------
 
-    def _graspable(self) -> list[tuple[Body, int, np.ndarray, float]]:
-        """What a hand can take hold of: each free object (its base) and each drawer's
-        handle, with its position and how far from it the fingers may be."""
-        c = self.client
-        taken = {(g.body.id, g.link) for g in self.grasps.values()}
-        out = []
+    def _grippable(self, body_id: int, link: int) -> Body | None:
+        """The body a pad may hold by what it touches: a free object, or a drawer
+        by its handle."""
         for b in self.bodies.values():
-            if b.role == "object" and (b.id, -1) not in taken:
-                out.append((b, -1, self.position(b), max(b.size) / 2))
-            elif b.role == "drawer" and (b.id, bodies.HANDLE_LINK) not in taken:
-                pos = p.getLinkState(b.id, bodies.HANDLE_LINK, physicsClientId=c)[0]
-                out.append((b, bodies.HANDLE_LINK, np.array(pos), 0.02))
+            if b.id == body_id and ((b.role == "object" and link < 0)
+                                    or (b.role == "drawer" and link == bodies.HANDLE_LINK)):
+                return b
+        return None
+
+    def _pressed(self, side: str) -> list[dict[tuple[int, int], tuple[float, np.ndarray]]]:
+        """For each pad of ``side``: what it touches (body id, link), with the
+        normal force it presses with and the mean contact normal."""
+        out = []
+        for pad in self.robot.pads[side]:
+            touch: dict[tuple[int, int], tuple[float, np.ndarray]] = {}
+            for cp in p.getContactPoints(bodyA=self.robot.id, linkIndexA=pad,
+                                         physicsClientId=self.client):
+                key = (cp[2], cp[4])
+                force, normal = touch.get(key, (0.0, np.zeros(3)))
+                touch[key] = (force + cp[9], normal + np.array(cp[7]) * max(cp[9], 1e-6))
+            out.append(touch)
         return out
 
     def _link_pose(self, body: int, link: int) -> tuple[Sequence[float], Sequence[float]]:
@@ -247,40 +264,56 @@ class Simulation:
         p.changeConstraint(cid, maxForce=max_force, physicsClientId=c)
         return cid, rel
 
-    def grasp(self, side: str, reach: float = 0.045) -> Body | None:
-        """Hold what is between the fingers of ``side`` (a fixed constraint), if
-        anything: the nearest object, or a drawer's handle."""
-        tool = self.tool_pose(side).translation
+    def grasp(self, side: str) -> Body | None:
+        """Hold what both pads of ``side`` press on from opposite sides, once the
+        fingers have closed on it (:meth:`PR2.close_gripper`), with a grasp-assist
+        constraint; None (and no constraint) when nothing is held so.
+
+        The fingers keep their collisions and stop where PyBullet's contacts stop
+        them; then they hold there, as the PR2's gripper holds a stalled grasp. The
+        constraint stands for the friction of the squeeze, which a solver of 10
+        iterations does not build up (a blocked finger motor reached 8% of its
+        effort). It holds at most what that friction holds, the friction
+        coefficient times both pads' GRIP_FORCE, and :meth:`step` breaks it as
+        soon as a pad comes off what it holds."""
+        if side in self.grasps:
+            return self.grasps[side].body
+        left, right = self._pressed(side)
         best: tuple[float, Body, int] | None = None
-        for b, link, pos, half in self._graspable():
-            d = float(np.linalg.norm(pos - tool))
-            if d <= reach + half and (best is None or d < best[0]):
-                best = (d, b, link)
+        for key in left.keys() & right.keys():
+            (fl, nl), (fr, nr) = left[key], right[key]
+            body = self._grippable(*key)
+            if body is None or min(fl, fr) < PRESS:
+                continue
+            if float(np.dot(nl / np.linalg.norm(nl), nr / np.linalg.norm(nr))) > OPPOSED:
+                continue  # both pads on one side of it: the fingers do not enclose it
+            if best is None or min(fl, fr) > best[0]:
+                best = (min(fl, fr), body, key[1])
         if best is None:
             return None
         _, body, link = best
-        cid, offset = self._fix(self.robot.id, self.robot.palm[side], body.id, link, 200.0)
-        self._touch_robot(body, link, False)  # what is held no longer collides with the robot
+        self.robot.hold_fingers(side)
+        mu = PAD_FRICTION * float(p.getDynamicsInfo(body.id, link, physicsClientId=self.client)[1])
+        limit = mu * 2 * GRIP_FORCE
+        cid, offset = self._fix(self.robot.id, self.robot.palm[side], body.id, link, limit)
         slip = self.scene.faults.grasp_slip
         slips_at = None
         if slip > 0 and self.rng.random() < slip:
             slips_at = self.time + float(self.rng.uniform(0.5, 2.0))
         nested = self._take_nested(body) if link < 0 and body.nests else []
-        self.grasps[side] = Grasp(cid, body, slips_at, link, offset, nested)
+        self.grasps[side] = Grasp(cid, body, slips_at, link, offset, nested, limit)
         return body
 
-    def _touch_robot(self, body: Body, link: int, collide: bool) -> None:
-        """Let a held thing collide with the robot again, or not. A drawer's handle
-        takes its drawer along: the fingers around the handle touch its front."""
-        mask = -1 if collide else ~ROBOT_GROUP
-        links = [link] if link < 0 else [bodies.DRAWER_LINK, bodies.HANDLE_LINK]
-        for k in links:
-            p.setCollisionFilterGroupMask(body.id, k, DYNAMIC_GROUP, mask,
-                                          physicsClientId=self.client)
+    def _pads_touch(self, side: str, g: Grasp) -> bool:
+        """Whether both pads of ``side`` still touch what they hold (within PAD_GAP:
+        a pad pressing on a thing flickers in and out of PyBullet's contact list)."""
+        return all(p.getClosestPoints(self.robot.id, g.body.id, PAD_GAP, pad, g.link,
+                                      physicsClientId=self.client)
+                   for pad in self.robot.pads[side])
 
     def _torn(self, side: str, g: Grasp) -> bool:
-        """Whether the held thing was pulled out of the hand: a grasp holds with a
-        bounded force, so what is stuck (a drawer at the end of its travel) or
+        """Whether the held thing was pulled out of the hand: the assist holds with
+        what friction can, so what is stuck (a drawer at the end of its travel) or
         caught stays behind, and the hand loses it."""
         palm = self._link_pose(self.robot.id, self.robot.palm[side])
         expected, _ = p.multiplyTransforms(*palm, *g.offset)
@@ -292,10 +325,8 @@ class Simulation:
         if g is None:
             return None
         p.removeConstraint(g.constraint, physicsClientId=self.client)
-        self._touch_robot(g.body, g.link, True)
-        for cid, upper in g.nested:
+        for cid, _ in g.nested:
             p.removeConstraint(cid, physicsClientId=self.client)
-            self._touch_robot(upper, -1, True)
         return g.body
 
     def _take_nested(self, lowest: Body) -> list[tuple[int, Body]]:
@@ -309,7 +340,6 @@ class Simulation:
             lower = pile.pop()
             for upper in [b for b in rest if self._nests_on(b, lower)]:
                 cid, _ = self._fix(lower.id, -1, upper.id, -1, 50.0)
-                self._touch_robot(upper, -1, False)
                 out.append((cid, upper))
                 rest.remove(upper)
                 pile.append(upper)

@@ -36,7 +36,7 @@ from . import manipulation, navigation
 from .collision import together
 from .demonstration import Recorder
 from .perception import FOV, render
-from .robot import GRIPPER_CLOSED, GRIPPER_HOLDING, GRIPPER_OPEN, READY
+from .robot import GRIPPER_OPEN, READY
 from .teach_commands import (
     COMMANDS,
     Drive,
@@ -224,11 +224,9 @@ class Teacher:
         if open:
             self.sim.release(rec.side)
             self.sim.robot.command_gripper(rec.side, GRIPPER_OPEN)
+            self.sim.settle(manipulation.GRIP_TIME)
         else:
-            self.sim.grasp(rec.side)
-            self.sim.robot.command_gripper(rec.side, GRIPPER_CLOSED if
-                                           self.sim.held(rec.side) is None else GRIPPER_HOLDING)
-        self.sim.settle(manipulation.GRIP_TIME)
+            manipulation.grip(self.sim, rec.side)
         held = self.sim.held(rec.side)
         return held.name if held else None
 

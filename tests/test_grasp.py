@@ -1,0 +1,142 @@
+"""Grasps held by the fingers: the pads stop at what they close on and hold it by
+their contacts; a grasp-assist constraint forms only while both pads press on it
+from opposite sides, and the robot tells an empty grasp from its gripper's
+opening, as the PR2 does."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from conftest import PROGRAMS
+from roboflow.procedures.library import Library
+from roboflow.worlds.sim.bullet import p
+from roboflow.worlds.sim.robot import GRIPPER_EMPTY
+from roboflow.worlds.sim.world import SimWorld
+
+LIBRARY = Library.load(PROGRAMS / "library")
+TABLE_TOP = 0.72  # m, the blocks scene's table
+
+
+@pytest.fixture
+def world() -> Iterator[SimWorld]:
+    w = SimWorld("blocks", 1, LIBRARY)
+    w.look_at({"pose": "table"})
+    yield w
+    w.close()
+
+
+def test_the_robot_has_no_phantom_mass() -> None:
+    """Frames without an <inertial> (tool frames, the gripper's gap joint, camera
+    frames) weigh nothing: PyBullet would hang 1 kg with a 1 kg m^2 inertia on each."""
+    with SimWorld("blocks", 1) as world:
+        sim = world.sim
+        for side in "rl":
+            for link in [sim.robot.palm[side], *sim.robot.pads[side]]:
+                mass, _, inertia = p.getDynamicsInfo(sim.robot.id, link,
+                                                     physicsClientId=sim.client)[:3]
+                assert mass < 1.5 and max(inertia) < 0.1, (side, link, mass, inertia)
+
+
+def test_a_lifted_block_is_touched_by_both_pads_and_nothing_else_of_the_robot(
+        world: SimWorld) -> None:
+    sim = world.sim
+    lifted: list[set[str]] = []
+    names = {v: k for k, v in sim.robot.link.items()}
+    step = sim.step
+
+    def watched(n: int = 1) -> None:
+        step(n)
+        g = sim.grasps.get("r")
+        if g is None:
+            return
+        bottom = sim.position(g.body)[2] - g.body.size[2] / 2
+        if bottom > TABLE_TOP + 0.03:  # in the air, away from the table
+            touching = p.getContactPoints(sim.robot.id, g.body.id, physicsClientId=sim.client)
+            lifted.append({names[cp[3]] for cp in touching})
+            others = [b for b in sim.bodies.values() if b is not g.body and
+                      p.getContactPoints(g.body.id, b.id, physicsClientId=sim.client)]
+            assert not others, others
+
+    sim.step = watched  # type: ignore[method-assign]
+    assert world.manipulate({"action": "block_into_box"}) == "success"
+    assert len(lifted) > 10  # sampled all the way from the table to the box
+    pads = {"r_gripper_l_finger_link", "r_gripper_r_finger_link"}
+    assert all(touched == pads for touched in lifted), lifted
+
+
+def test_a_tool_point_above_the_block_lifts_nothing(world: SimWorld) -> None:
+    action = LIBRARY.actions["block_into_box"]
+    closing = next(k for k, pose in enumerate(action.poses) if pose.gripper == "closed")
+    grasp = action.poses[closing]
+    # 4.5 cm above the block's top: the pads' ends are clear above it
+    above = grasp.model_copy(update={"position": (grasp.position[0], grasp.position[1],
+                                                  0.045)})
+    poses = list(action.poses)
+    poses[closing] = above
+    world.library.actions["block_above"] = action.model_copy(
+        update={"name": "block_above", "poses": tuple(poses)})
+    block = next(b for b in world.sim.bodies.values() if b.role == "object"
+                 and world.sim.position(b)[1] < -0.0)
+    before = {b.name: world.sim.position(b) for b in world.sim.bodies.values()
+              if b.role == "object"}
+    outcome = world.manipulate({"action": "block_above"})
+    assert outcome == "failed" and outcome.cause == "grasp", (outcome, outcome.detail)
+    assert "nothing grasped" in (outcome.detail or "")
+    assert world.sim.held("r") is None and not world.sim.grasps
+    after = {b.name: world.sim.position(b) for b in world.sim.bodies.values()
+             if b.role == "object"}
+    assert all(np.linalg.norm(after[n] - before[n]) < 0.01 for n in before), block.name
+    assert world.sim.robot.gripper_opening("r") > GRIPPER_EMPTY  # opened again after
+
+
+def _holding_a_block(world: SimWorld) -> int:
+    """Take a block up with the fingers (block_into_box's poses up to the lift, as
+    an action that ends holding it); the id of the block held."""
+    action = LIBRARY.actions["block_into_box"]
+    lift = next(k for k, pose in enumerate(action.poses) if pose.gripper == "closed") + 1
+    world.library.actions["pick_block"] = action.model_copy(update={
+        "name": "pick_block", "poses": action.poses[:lift + 1], "effects": (),
+        "holding": None})
+    assert world.manipulate({"action": "pick_block"}) == "success"
+    g = world.sim.grasps["r"]
+    assert world.sim.robot.feels_held("r")
+    return g.body.id
+
+
+def test_the_grasp_assist_breaks_when_a_pad_comes_off_and_forms_only_with_both(
+        world: SimWorld) -> None:
+    sim = world.sim
+    block = _holding_a_block(world)
+    assert p.getNumConstraints(physicsClientId=sim.client) == 1
+    # one finger opens: that pad comes off, and the assist lets go at once
+    p.setJointMotorControl2(sim.robot.id, sim.robot.fingers["r"][0], p.POSITION_CONTROL,
+                            targetPosition=0.5, force=20.0, physicsClientId=sim.client)
+    sim.step(12)
+    assert "r" not in sim.grasps
+    assert p.getNumConstraints(physicsClientId=sim.client) == 0
+    # one pad still on the block: no grasp forms again
+    touching = {cp[3] for cp in p.getContactPoints(sim.robot.id, block,
+                                                   physicsClientId=sim.client)}
+    assert sim.grasp("r") is None, touching
+    assert p.getNumConstraints(physicsClientId=sim.client) == 0
+
+
+def test_the_grasp_assist_holds_what_friction_can_and_no_more(world: SimWorld) -> None:
+    sim = world.sim
+    block = _holding_a_block(world)
+    limit = sim.grasps["r"].limit
+    assert 10.0 < limit < 100.0  # friction 1 times both pads' 20 N
+
+    def pull(force: float, seconds: float) -> None:
+        for _ in range(round(seconds * 120)):
+            p.applyExternalForce(block, -1, [force, 0.0, 0.0], [0.0, 0.0, 0.0], p.LINK_FRAME,
+                                 physicsClientId=sim.client)
+            sim.step(1)
+
+    pull(0.5 * limit, 0.5)
+    assert "r" in sim.grasps  # half of it: held
+    pull(3.0 * limit, 0.5)
+    assert "r" not in sim.grasps  # three times it: torn out of the hand
