@@ -415,7 +415,7 @@ def test_grasp_slip_is_also_a_run_option() -> None:
 
 def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
     """As a tabletop segmenter sees them: the pile is named after its lowest object
-    and is as tall as both."""
+    and is as tall as the two nested."""
 
     with SimWorld("stack_cups", seed=1, library=LIBRARY) as world:
         cups = sorted((b for b in world.sim.bodies.values() if b.role == "object"),
@@ -425,6 +425,11 @@ def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
         p.resetBasePositionAndOrientation(upper.id, [x, y, z + lower.size[2] + 0.002],
                                           [0, 0, 0, 1], physicsClientId=world.sim.client)
         world.sim.settle(0.5)
+        # the upper cup sank into the lower one (they nest): the pile reaches from
+        # the lower one's bottom to the upper one's rim
+        tall = world.sim.position(upper)[2] + upper.size[2] / 2 \
+            - (world.sim.position(lower)[2] - lower.size[2] / 2)
+        assert tall < lower.size[2] + 0.6 * upper.size[2]
         world.look_at({"pose": "table"})
         detections = world.camera.look()
         # the upper cup stands right over the lower one: the pile is the detection
@@ -434,24 +439,32 @@ def test_objects_standing_on_one_another_are_seen_as_one_pile() -> None:
         others = {nearest_body(world, d).name: d for d in detections if d is not pile}
     assert len(detections) == 2 and set(others) == {cups[0].name}
     assert float(np.linalg.norm(np.array(pile.position[:2]) - at)) < 0.015
-    assert pile.size[2] == pytest.approx(lower.size[2] + upper.size[2], abs=0.02)
+    assert pile.size[2] == pytest.approx(tall, abs=0.015)
     assert others[cups[0].name].size[2] == pytest.approx(cups[0].size[2], abs=0.01)
 
 
 @pytest.mark.parametrize("nests", [True, False])
 def test_a_pile_of_nesting_cups_comes_up_whole_with_its_lowest_cup(nests: bool) -> None:
-    """Paper cups nest: the pile taken by its lowest cup comes along into the box.
-    Cups that do not nest: here (seed 0) the upper one falls off on the way."""
+    """Paper cups nest: the pile taken by its lowest cup comes along into the box,
+    the upper cup inside it, held by nothing but its walls. Solid cups do not
+    nest: stood on one another, the upper one is 9 cm up, not the 3.8 cm the
+    stacking was shown with, and the robot, looking again, sees that it failed."""
     varied = scene(json.loads((SCENES / "stack_cups_box.json").read_text()),
                    objects__0__nests=nests)
     with SimWorld(varied, seed=0, library=LIBRARY) as world:
-        for action in ("stack_cup", "pile_into_box"):
-            world.look_at({"pose": "table"})
-            assert perform(world, f'Op(Manipulate(action="{action}"), [s, f, f, f])') \
-                == "success"
+        world.look_at({"pose": "table"})
+        stacked = perform(world, 'Op(Manipulate(action="stack_cup"), [s, f, f, f])')
+        if not nests:
+            assert stacked == "failed"
+            return
+        assert stacked == "success"
+        world.look_at({"pose": "table"})
+        assert perform(world, 'Op(Manipulate(action="pile_into_box"), [s, f, f, f])') \
+            == "success"
         box = world.sim.bodies["box"]
         cups = [b for b in world.sim.bodies.values() if b.role == "object"]
-        assert sum(world.sim.inside(b, box) for b in cups) == (2 if nests else 1)
+        assert sum(world.sim.inside(b, box) for b in cups) == 2
+        assert p.getNumConstraints(physicsClientId=world.sim.client) == 0  # let go
 
 
 def test_arm_motions_start_and_stop_smoothly() -> None:

@@ -66,7 +66,7 @@ def pr2_source_urdf() -> Path:
     raise AssetError(f"{_PACKAGE} is installed but has no {_URDF}: reinstall it")
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(tempfile.gettempdir(),
                                                             f"roboflow-{os.getuid()}")
     path = Path(base) / "roboflow"
@@ -135,7 +135,7 @@ def pr2_planar_urdf() -> Path:
     start = text.index(">", text.index("<robot")) + 1
     text = text[:start] + _PLANAR + text[start:]
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    path = _cache_dir() / f"pr2_planar_{digest}.urdf"
+    path = cache_dir() / f"pr2_planar_{digest}.urdf"
     if not path.exists():
         atomic_write_text(path, text)
     return path

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .bullet import p
+from .cups import CUP_ROLLING, CUP_SPINNING, cup_mesh
 from .scene import Container, Drawer, Obstacle, Placed, Table, Wall
 
 Box = tuple[tuple[float, float, float], tuple[float, float, float]]  # half extents, offset
@@ -24,7 +25,7 @@ class Body:
     size: tuple[float, float, float] = (0.0, 0.0, 0.0)
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     kind: str = ""
-    nests: bool = False  # stood on another of its kind, it comes up with it
+    nests: bool = False  # a hollow cup: another of its kind nests in it
 
 
 def _quat(yaw: float) -> Sequence[float]:
@@ -177,6 +178,11 @@ def movable(client: int, obj: Placed) -> Body:
                                      physicsClientId=client)
         vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2],
                                   rgbaColor=rgba, physicsClientId=client)
+    elif obj.shape == "cylinder" and obj.nests:  # a hollow cup (cups.py)
+        mesh = str(cup_mesh(round(sx, 4), round(sz, 4)))
+        col = p.createCollisionShape(p.GEOM_MESH, fileName=mesh, physicsClientId=client)
+        vis = p.createVisualShape(p.GEOM_MESH, fileName=mesh, rgbaColor=rgba,
+                                  physicsClientId=client)
     elif obj.shape == "cylinder":
         col = p.createCollisionShape(p.GEOM_CYLINDER, radius=sx / 2, height=sz,
                                      physicsClientId=client)
@@ -190,6 +196,9 @@ def movable(client: int, obj: Placed) -> Body:
                              physicsClientId=client)
     p.changeDynamics(body, -1, lateralFriction=obj.friction, spinningFriction=0.001,
                      rollingFriction=0.0005, physicsClientId=client)
+    if obj.shape == "cylinder" and obj.nests:
+        p.changeDynamics(body, -1, spinningFriction=CUP_SPINNING, rollingFriction=CUP_ROLLING,
+                         physicsClientId=client)
     return Body(body, obj.name, "object", shape=obj.shape, size=obj.size, color=obj.color,
                 kind=obj.kind, nests=obj.nests)
 

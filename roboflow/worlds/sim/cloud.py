@@ -70,6 +70,10 @@ IN_FRONT = 0.15  # m: how far beyond a footprint what stands in front of it may 
 NEIGHBOUR_JUMP = 0.025  # m: neighbouring pixels further apart than this are not connected
 HUE_JUMP = 0.12  # chromaticity (r, g, b over their sum) between two things' colours
 DARK = 60  # r + g + b (of 765) below which a pixel's hue is too noisy to tell
+RIM_ROUND = 0.75  # width over length: a rim's two halves together are round
+RIM_LEVEL = 0.01  # m: and both reach up to the rim
+MIN_CONTAINER_SPAN = 0.12  # m: an open-topped thing narrower than this is one to pick
+# up (a cup, a mug), not a container to put things in
 EIGHT = np.ones((3, 3), dtype=bool)  # a pixel's 8-connected neighbours
 
 
@@ -497,6 +501,40 @@ def _parts(candidates: np.ndarray, least: int, edge: np.ndarray | None = None
     return out
 
 
+def _rims_joined(parts: list[np.ndarray], points: np.ndarray, rgb: np.ndarray
+                 ) -> list[np.ndarray]:
+    """The parts of one surface, with those that are one open thing seen over its
+    rim joined: the depth jumps at a cup's rim from its near outer wall to its far
+    inner wall, which the edges cut apart. Two parts of one colour are one thing
+    when they touch in the image, reach up to one height (the rim) and together
+    make a round footprint narrower than a container (a cup's near and far
+    halves). Two things side by side, or one behind the other, make an oblong
+    one; one standing on the other reaches higher."""
+    if len(parts) < 2:
+        return parts
+    flat = points.reshape(-1, 3)
+    hues = [_hue(rgb, pixels) for pixels in parts]
+    tops = [float(np.percentile(flat[np.flatnonzero(pixels), 2], 98)) for pixels in parts]
+    near = [_grown(pixels, 2) for pixels in parts]
+    joined = list(parts)
+    alive = [True] * len(parts)
+    for a in range(len(parts)):
+        for b in range(a + 1, len(parts)):
+            if not (alive[a] and alive[b]) or abs(tops[a] - tops[b]) > RIM_LEVEL \
+                    or not (near[a] & joined[b]).any() \
+                    or float(np.linalg.norm(hues[a] - hues[b])) > HUE_JUMP:
+                continue
+            union = joined[a] | joined[b]
+            box = _min_area_box(flat[np.flatnonzero(union), :2])
+            if box is None:
+                continue
+            _, (length, width), _, _ = box
+            if length < MIN_CONTAINER_SPAN and width >= RIM_ROUND * length:
+                joined[a], alive[b] = union, False
+                near[a] = near[a] | near[b]
+    return [pixels for pixels, keep in zip(joined, alive, strict=True) if keep]
+
+
 def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
                   surfaces: Sequence[Surface], owner: np.ndarray,
                   mine: np.ndarray | None = None, edge: np.ndarray | None = None,
@@ -553,7 +591,8 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
     edge = edges(points, rgb) if edge is None else edge
     for i in range(len(surfaces)):
-        parts.extend((i, pixels) for pixels in _parts(support == i, MIN_CLUSTER_PIXELS, edge))
+        parts.extend((i, pixels) for pixels in
+                     _rims_joined(_parts(support == i, MIN_CLUSTER_PIXELS, edge), points, rgb))
     out: list[Cluster] = []
     walls = _containers(points, rgb, surfaces, owner, parts)
     used = {id(px) for _, members, _ in walls for px in members}
@@ -772,7 +811,7 @@ def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: 
     local = (p[:, :2] - (cx, cy)) @ rot.T
     inner = (np.abs(local[:, 0]) < 0.3 * length) & (np.abs(local[:, 1]) < 0.3 * width)
     if open_top is None:
-        open_top = bool(inner.sum() >= 5 and tall > 0.04
+        open_top = bool(inner.sum() >= 5 and tall > 0.04 and length >= MIN_CONTAINER_SPAN
                         and np.median(heights[inner]) < base + 0.6 * tall)
     vs, us = np.divmod(flat, pixels.shape[1])
     color = rgb.reshape(-1, 3)[flat].mean(axis=0) / 255.0

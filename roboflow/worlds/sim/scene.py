@@ -93,9 +93,9 @@ class ObjectSpec(_Model):
     yaw: float = 0.0
     jitter: Jitter = Jitter()
     kind: str = Field("object", description="a free-form category, e.g. 'paper_cup'")
-    nests: bool = Field(False, description="standing on another of its kind, it nests in "
-                                           "it: it comes up when that one is taken "
-                                           "(paper cups)")
+    nests: bool = Field(False, description="a hollow tapered cup (round objects): another "
+                                           "of its kind nests in it, and comes up in it "
+                                           "when it is taken (paper cups)")
     appear_at: float | None = Field(None, ge=0, description="inserted at this sim time (s)")
     appear_at_op: int | None = Field(
         None, ge=1, description="inserted just before the world performs its N-th operation")

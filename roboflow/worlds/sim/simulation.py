@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,8 +64,6 @@ class Grasp:
     link: int = -1  # what of the body is held: its base, or a drawer's handle
     offset: tuple[Sequence[float], Sequence[float]] = ((0, 0, 0), (0, 0, 0, 1))
     """Where the held thing is in the palm's frame, as grasped."""
-    nested: list[tuple[int, Body]] = field(default_factory=list)
-    """What nests on the held thing, come up with it, and the constraints that hold it."""
     limit: float = 0.0
     """N: the most the assist holds with, what friction can hold."""
 
@@ -121,8 +119,9 @@ class Simulation:
         self.carried: dict[str, Attached] = {}
         """What the robot believes each hand holds, as it saw it before the grasp (the
         arm planner's memory: it attaches it to the hand)."""
-        self.blockages: list[tuple[float, float]] = []
-        """Where the base ran into something the map did not know (navigation's memory)."""
+        self.blockages: list[tuple[float, float, float]] = []
+        """What the base found in its way that the map did not know: centres and
+        radii (navigation's memory)."""
         self._collision_groups()
         self.settle()
 
@@ -300,8 +299,7 @@ class Simulation:
         slips_at = None
         if slip > 0 and self.rng.random() < slip:
             slips_at = self.time + float(self.rng.uniform(0.5, 2.0))
-        nested = self._take_nested(body) if link < 0 and body.nests else []
-        self.grasps[side] = Grasp(cid, body, slips_at, link, offset, nested, limit)
+        self.grasps[side] = Grasp(cid, body, slips_at, link, offset, limit)
         return body
 
     def _pads_touch(self, side: str, g: Grasp) -> bool:
@@ -325,34 +323,7 @@ class Simulation:
         if g is None:
             return None
         p.removeConstraint(g.constraint, physicsClientId=self.client)
-        for cid, _ in g.nested:
-            p.removeConstraint(cid, physicsClientId=self.client)
         return g.body
-
-    def _take_nested(self, lowest: Body) -> list[tuple[int, Body]]:
-        """Nested cups come up with the lowest one, as a pile of paper cups does: a
-        fixed constraint to each object nesting on it, and on those, up the pile;
-        like the lowest, they are held, so they no longer collide with the robot.
-        At rest a pile stays loose, so what is knocked falls off it."""
-        out: list[tuple[int, Body]] = []
-        pile, rest = [lowest], [b for b in self.bodies.values() if b is not lowest]
-        while pile:
-            lower = pile.pop()
-            for upper in [b for b in rest if self._nests_on(b, lower)]:
-                cid, _ = self._fix(lower.id, -1, upper.id, -1, 50.0)
-                out.append((cid, upper))
-                rest.remove(upper)
-                pile.append(upper)
-        return out
-
-    def _nests_on(self, upper: Body, lower: Body) -> bool:
-        """``upper`` stands on ``lower``, centred on it, and both are of one nesting kind."""
-        if not (upper.role == lower.role == "object" and lower.nests and upper.nests
-                and lower.kind == upper.kind):
-            return False
-        up, low = self.position(upper), self.position(lower)
-        return bool(abs((up[2] - upper.size[2] / 2) - (low[2] + lower.size[2] / 2)) < 0.02
-                    and math.dist(up[:2], low[:2]) < lower.size[0] / 2)
 
     def held(self, side: str) -> Body | None:
         g = self.grasps.get(side)

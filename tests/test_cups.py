@@ -1,0 +1,66 @@
+"""Paper cups that behave: hollow and tapered, so that they really nest, with no
+constraint between them; a pile of them stands still; a knocked-over cup stops."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from roboflow.worlds.sim import cups
+from roboflow.worlds.sim.bullet import p
+from roboflow.worlds.sim.world import SimWorld
+
+PILE_DRIFT = 0.008  # m in 5 s: the nested walls jitter by 2-6 mm, and do not walk away
+
+
+def _drop_onto(world: SimWorld, upper: int, lower: int, height: float) -> None:
+    """Let ``upper`` fall from 1 cm above the rim of ``lower``."""
+    sim = world.sim
+    at = p.getBasePositionAndOrientation(lower, physicsClientId=sim.client)[0]
+    p.resetBasePositionAndOrientation(upper, [at[0], at[1], at[2] + height + 0.01],
+                                      [0, 0, 0, 1], physicsClientId=sim.client)
+    sim.settle(1.5)
+
+
+def test_three_hollow_cups_nest_with_no_constraint_between_them() -> None:
+    with SimWorld("stack_cups", 1) as world:  # three cups, 6 cm wide, 9 cm tall
+        sim = world.sim
+        pile = [b for b in sim.bodies.values() if b.role == "object"]
+        assert len(pile) == 3 and all(b.nests for b in pile)
+        height = pile[0].size[2]
+        _drop_onto(world, pile[1].id, pile[0].id, height)
+        _drop_onto(world, pile[2].id, pile[1].id, height)
+        assert p.getNumConstraints(physicsClientId=sim.client) == 0
+        z = [sim.position(b)[2] for b in pile]
+        steps = np.diff(z)
+        # each sank into the one below: far less than a cup's height above it
+        assert np.all(steps > 0.5 * cups.pitch(0.06, height)), steps
+        assert np.all(steps < 0.6 * height), steps  # stood on the rim: a full height
+        xy = np.array([sim.position(b)[:2] for b in pile])
+        assert np.max(np.linalg.norm(xy - xy[0], axis=1)) < 0.005  # centred in each other
+        # the pile stands: in 5 s no cup moves more than a few millimetres
+        before = [sim.position(b) for b in pile]
+        sim.settle(5.0)
+        drift = [float(np.linalg.norm(sim.position(b) - a)) for b, a in
+                 zip(pile, before, strict=True)]
+        assert max(drift) < PILE_DRIFT, drift
+        # and the camera sees one cup, as tall as the pile
+        world.look_at({"pan": 0.0, "tilt": 0.6})
+        seen = [d for d in world.camera.look() if math.dist(d.position[:2], xy[0]) < 0.05]
+        assert len(seen) == 1 and seen[0].role == "object" and seen[0].shape == "cylinder"
+        assert abs(seen[0].size[2] - (height + z[2] - z[0])) < 0.015, seen[0].size
+
+
+def test_a_knocked_over_cup_rolls_a_little_and_stops() -> None:
+    with SimWorld("stack_cups", 1) as world:
+        sim = world.sim
+        cup = next(b for b in sim.bodies.values() if b.role == "object")
+        r = cup.size[0] / 2
+        start = [-1.0, -1.0, r + 0.001]  # on the floor, behind the robot
+        p.resetBasePositionAndOrientation(cup.id, start, p.getQuaternionFromEuler(
+            (math.pi / 2, 0, 0)), physicsClientId=sim.client)
+        p.resetBaseVelocity(cup.id, [0, 1.0, 0], [-1.0 / r, 0, 0], physicsClientId=sim.client)
+        sim.settle(6.0)  # knocked at 1 m/s
+        assert math.dist(sim.position(cup)[:2], start[:2]) < 0.5
+        assert np.linalg.norm(p.getBaseVelocity(cup.id, physicsClientId=sim.client)[0]) < 0.01
