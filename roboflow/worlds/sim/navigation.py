@@ -1,7 +1,7 @@
 """Navigate: plan a collision-free path for the base and drive it under physics.
 
 The map is an occupancy grid of the scene's known static geometry (walls,
-tables, cabinets, known obstacles). A* finds a path on the map inflated by the
+tables, cabinets, boxes and bins, known obstacles). A* finds a path on the map inflated by the
 base's inscribed radius (half its width), line-of-sight shortcuts smooth it,
 and the base's real footprint, a 0.67 m square turned as the base turns along
 the way, is checked at every 5 cm of it. Where the square does not fit, the
@@ -55,8 +55,8 @@ class Grid:
         self.occupied = np.zeros(self.shape, dtype=bool)
         known = {o.name for o in sim.scene.obstacles if o.known}
         for body in sim.bodies.values():
-            if body.role in ("wall", "table", "drawer") or (body.role == "obstacle"
-                                                             and body.name in known):
+            if body.role in ("wall", "table", "drawer", "container") or (
+                    body.role == "obstacle" and body.name in known):
                 lo, hi = p.getAABB(body.id, -1, physicsClientId=sim.client)
                 if body.role == "drawer":  # and the drawer itself, as far as it opens
                     dlo, dhi = p.getAABB(body.id, 0, physicsClientId=sim.client)
