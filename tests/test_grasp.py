@@ -140,3 +140,19 @@ def test_the_grasp_assist_holds_what_friction_can_and_no_more(world: SimWorld) -
     assert "r" in sim.grasps  # half of it: held
     pull(3.0 * limit, 0.5)
     assert "r" not in sim.grasps  # three times it: torn out of the hand
+
+
+def test_an_action_shown_holding_something_fails_when_the_hand_holds_nothing(
+        world: SimWorld) -> None:
+    """The second half of block_into_box (from the lift: shown holding the block)
+    with an empty hand: the robot feels it holds nothing, and does not start."""
+    action = LIBRARY.actions["block_into_box"]
+    lift = next(k for k, pose in enumerate(action.poses) if pose.gripper == "closed") + 1
+    world.library.actions["drop_block"] = action.model_copy(update={
+        "name": "drop_block", "poses": action.poses[lift:], "effects": ()})
+    assert action.poses[lift].gripper == "closed"
+    arm = world.sim.robot.arm_angles("r")
+    outcome = world.manipulate({"action": "drop_block"})
+    assert outcome == "failed" and outcome.cause == "grasp"
+    assert "holds nothing" in (outcome.detail or "")
+    assert np.allclose(world.sim.robot.arm_angles("r"), arm, atol=1e-3)  # nothing moved

@@ -119,6 +119,10 @@ class SimWorld:
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
         if matched is None:
             return Outcome("not_found", found.reason(action.landmarks, threshold), "perception")
+        if action.poses and action.poses[0].gripper == "closed" \
+                and not self.sim.robot.feels_held(action.arm):
+            return Outcome("failed", "the hand holds nothing (it held something when the "
+                                     "action was shown)", "grasp")
         plan = manipulation.plan(self.sim, action, matched, self.known(), self.last_detections)
         if isinstance(plan, str):
             return Outcome("unreachable", plan, "reach")
