@@ -1,7 +1,7 @@
 """Goal rates on seeds the programs were not shown: docs/evaluation.md, Unseen seeds.
 
 Every scenario of ``programs/scenarios/`` that reaches its goal is run again over
-seeds 10 to 29 of its scene, with the same ``vary`` and the default perception
+seeds 10 to 29 of its scene (``--seeds A..B`` for others), with the same ``vary`` and the default perception
 noise, by ``roboflow eval`` (one scenarios file per program, in a temporary
 folder). Prints, per program and scenario, how many runs reached the goal, and
 the reasons of the runs that did not (their last outcome other than success).
@@ -21,17 +21,17 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
-SEEDS = range(10, 30)
+SEEDS = "10..29"
 FIVE_CUPS = {"name": "five cups", "scene": "stack_cups", "vary": {
     "objects.0.count": 5, "objects.0.min_spacing": 0.13,
     "objects.0.region": {"min": [0.46, -0.32], "max": [0.66, 0.30]}},
     "expect": {"goal": True}}
 
 
-def _sweep(program: str, scenarios: list[dict[str, Any]], workers: int, out: Path
-           ) -> list[dict[str, Any]]:
+def _sweep(program: str, scenarios: list[dict[str, Any]], seeds: range, workers: int,
+           out: Path) -> list[dict[str, Any]]:
     runs = [{**{k: v for k, v in s.items() if k != "seed"}, "name": f"{s['name']} @{seed}",
-             "seed": seed, "expect": {}} for s in scenarios for seed in SEEDS]
+             "seed": seed, "expect": {}} for s in scenarios for seed in seeds]
     path = out / f"{program}.json"
     path.write_text(json.dumps({"scenarios": runs}), encoding="utf-8")
     report = out / f"{program}.report.json"
@@ -48,7 +48,13 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--only", nargs="*", help="these programs only")
     parser.add_argument("--extra", action="store_true", help="and five cups")
+    parser.add_argument("--seeds", default=SEEDS, help=f"A..B (default {SEEDS})")
     args = parser.parse_args()
+    try:
+        first, last = (int(x) for x in args.seeds.split(".."))
+    except ValueError:
+        parser.error(f"--seeds is A..B, two whole numbers, not {args.seeds!r}")
+    seeds = range(first, last + 1)
     with tempfile.TemporaryDirectory() as tmp:
         for file in sorted((ROOT / "programs" / "scenarios").glob("*.json")):
             program = file.stem
@@ -60,7 +66,7 @@ def main() -> None:
                 scenarios.append(FIVE_CUPS)
             if not scenarios:
                 continue
-            runs = _sweep(program, scenarios, args.workers, Path(tmp))
+            runs = _sweep(program, scenarios, seeds, args.workers, Path(tmp))
             for s in scenarios:
                 mine = [r for r in runs if r["name"].rsplit(" @", 1)[0] == s["name"]]
                 goal = sum(1 for r in mine if r.get("goal"))

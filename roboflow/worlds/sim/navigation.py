@@ -62,8 +62,9 @@ class Grid:
                     dlo, dhi = p.getAABB(body.id, 0, physicsClientId=sim.client)
                     lo, hi = np.minimum(lo, dlo), np.maximum(hi, dhi)
                 self.mark_box(lo[:2], hi[:2])
-        self.known = self.occupied.copy()
-        """The map as it was known: what the laser sees near it is no news."""
+        self.known_near = self.inflate(self.occupied, KNOWN_NEAR)
+        """Within KNOWN_NEAR of the map as it was known: what the laser sees there
+        is no news (worked out once: the laser is read at 20 Hz)."""
         for x, y, radius in sim.blockages:
             self.mark_disc((x, y), radius, update=False)
         self.free = ~self.inflate(self.occupied, self.inflation)
@@ -131,8 +132,7 @@ class Grid:
         """The laser hits that are not near anything the map knew."""
         if not len(hits):
             return hits
-        near = self.inflate(self.known, KNOWN_NEAR)
-        return np.asarray(hits[~near[self.cells(hits)]])
+        return np.asarray(hits[~self.known_near[self.cells(hits)]])
 
     def nearest_free(self, c: Cell, limit: int = 12) -> Cell | None:
         """The start or goal itself when free, else the nearest free cell nearby
