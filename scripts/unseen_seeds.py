@@ -1,12 +1,12 @@
 """Goal rates on seeds the programs were not shown: docs/evaluation.md, Unseen seeds.
 
 Every scenario of ``programs/scenarios/`` that reaches its goal is run again over
-seeds 10 to 29 of its scene (``--seeds A..B`` for others), with the same ``vary``
-and the default perception noise, by ``roboflow eval`` (one scenarios file per program, in a temporary
-folder). Prints, per program and scenario, how many runs reached the goal, and
-the reasons of the runs that did not (their last outcome other than success).
-``--extra`` adds the five-cup stacking (the stacking region widened to hold
-them).
+seeds 10 to 29 of its scene (``--seeds A..B`` for others), with the same
+``vary`` and the default perception noise, by ``roboflow eval`` (one scenarios
+file per program, in a temporary folder). Prints, per program and scenario, how
+many runs reached the goal, and the reasons of the runs that did not (their
+last outcome other than success). ``--extra`` adds the five-cup stacking (the
+stacking region widened to hold them).
 """
 
 from __future__ import annotations
