@@ -46,6 +46,11 @@ SIDE_UP = 0.02  # m above the middle of what is taken from the side
 UPRIGHT = rot_to_quat(pin.utils.rpyToMatrix(np.pi / 2, 0.0, 0.0)).tolist()
 DRAWER_PULL = 0.2  # m the drawer is opened by
 PUSH_ON = 0.008  # m the hand pushing a drawer closed goes on past where it stops
+TABLE_TILT = 0.7
+"""rad the head tilts down to look at a table: the image's lower edge then meets the
+table 42 cm in front of the robot. At 0.6 it met it at 53 cm and cut off the near
+side of a cup standing 50 cm in front: perception saw the cup up to 2.5 cm
+narrower and its middle up to 1.6 cm away, and a cup put on it missed."""
 RAISED = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])  # right hand up, in front
 
 
@@ -54,6 +59,13 @@ TOP_DEPTH = 0.015
 from 1.2 cm above the tool point to 3 cm below it, so they take the top 4.5 cm of
 it; deeper, the inner links of the fingers, which slope in towards the pads, meet
 a cup's rim first and tip the cup over."""
+DROP_CLEAR = -0.01
+"""m from the rim of the cup below to the bottom of a cup let go into it: 1 cm
+inside, where the gap between them is 6 mm all round. Let go 2.5 cm inside (4.6
+mm of gap) a cup a few millimetres off pushed on the lower cup's wall and stuck
+there, wedged; let go 1 cm above the rim, a tilted cup landed on it and tipped
+the pile over. Three cups, seeds 10 to 29, the head tilted 0.6: 13, 8 and 18 of
+20 piles for 2.5 cm inside, 1 cm above and 1 cm inside."""
 ANY = "*"  # what a demonstration grasps: anything (perception names no bodies)
 Step = tuple[object, str | None]  # where the gripper goes (None: stays), then close/open
 
@@ -165,21 +177,28 @@ def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: 
     t.save_action(name, description)
 
 
+def stack_steps(first: dict[str, Any], onto: dict[str, Any]) -> list[Step]:
+    """The hand's way to put the cup ``first`` on ``onto`` (a cup or a pile), both
+    detections: high above both between picking and placing, so that what is
+    carried passes over the other cups and piles."""
+    a, b = np.array(first["position"]), np.array(onto["position"])
+    b_top = b + [0, 0, onto["size"][2] / 2]
+    half = first["size"][2] / 2
+    # let go of it just inside the rim of the one below (DROP_CLEAR): it sinks in,
+    # and the taper guides it to the middle
+    drop = 2 * half - TOP_DEPTH + DROP_CLEAR
+    return [(a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (from_above(first), "close"),
+            (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
+            (b_top + [0, 0, drop + 0.05], None), (b_top + [0, 0, drop], "open"),
+            (b_top + [0, 0, half + 0.25], None)]
+
+
 def demonstrate_stack(t: Teacher, name: str, description: str) -> None:
     """Pick up the cup furthest to the right and put it on top of the cup nearest it."""
     seen = [d for d in t.start_action("r") if d["role"] == "object"]
     first = min(seen, key=lambda d: d["position"][1])
     onto = nearest([d for d in seen if d is not first], first["position"])
-    a, b = np.array(first["position"]), np.array(onto["position"])
-    b_top = b + [0, 0, onto["size"][2] / 2]
-    half = first["size"][2] / 2
-    # high above both cups between picking and placing, so that what is carried
-    # passes over the other cups and piles
-    demonstrate(t, "r", DOWN, [
-        (a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (from_above(first), "close"),
-        (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
-        (b_top + [0, 0, half + 0.06], None), (b_top + [0, 0, half + 0.01], "open"),
-        (b_top + [0, 0, half + 0.25], None)], grasps=ANY)
+    demonstrate(t, "r", DOWN, stack_steps(first, onto), grasps=ANY)
     t.save_action(name, description)
 
 
@@ -297,7 +316,7 @@ def record_blocks(out: Path) -> None:
     """The blocks scene: the head pose looking at the table, the start location,
     and putting a block into the box."""
     with teaching("blocks", 1, out) as t:
-        t.world.look_at({"pan": 0.0, "tilt": 0.6})
+        t.world.look_at({"pan": 0.0, "tilt": TABLE_TILT})
         t.save_head_pose("table")
         t.save_location("start")
         demonstrate_block_into_box(t)

@@ -29,7 +29,7 @@ FIVE_CUPS = {"name": "five cups", "scene": "stack_cups", "vary": {
 
 
 def _sweep(program: str, scenarios: list[dict[str, Any]], seeds: range, workers: int,
-           out: Path) -> list[dict[str, Any]]:
+           out: Path, library: Path | None) -> list[dict[str, Any]]:
     runs = [{**{k: v for k, v in s.items() if k != "seed"}, "name": f"{s['name']} @{seed}",
              "seed": seed, "expect": {}} for s in scenarios for seed in seeds]
     path = out / f"{program}.json"
@@ -37,7 +37,8 @@ def _sweep(program: str, scenarios: list[dict[str, Any]], seeds: range, workers:
     report = out / f"{program}.report.json"
     subprocess.run([sys.executable, "-m", "roboflow", "eval",
                     str(ROOT / "programs" / f"{program}.json"), "--scenarios", str(path),
-                    "--workers", str(workers), "--json", str(report)],
+                    "--workers", str(workers), "--json", str(report),
+                    *(["--library", str(library)] if library else [])],
                    check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     runs_out: list[dict[str, Any]] = json.loads(report.read_text(encoding="utf-8"))["runs"]
     return runs_out
@@ -49,6 +50,8 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", help="these programs only")
     parser.add_argument("--extra", action="store_true", help="and five cups")
     parser.add_argument("--seeds", default=SEEDS, help=f"A..B (default {SEEDS})")
+    parser.add_argument("--library", type=Path, help="the procedure library (default: "
+                        "programs/library)")
     args = parser.parse_args()
     try:
         first, last = (int(x) for x in args.seeds.split(".."))
@@ -66,7 +69,7 @@ def main() -> None:
                 scenarios.append(FIVE_CUPS)
             if not scenarios:
                 continue
-            runs = _sweep(program, scenarios, seeds, args.workers, Path(tmp))
+            runs = _sweep(program, scenarios, seeds, args.workers, Path(tmp), args.library)
             for s in scenarios:
                 mine = [r for r in runs if r["name"].rsplit(" @", 1)[0] == s["name"]]
                 goal = sum(1 for r in mine if r.get("goal"))

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 
+from conftest import PROGRAMS
+from roboflow.procedures.library import Library
 from roboflow.worlds.sim import cups
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.world import SimWorld
@@ -64,3 +66,22 @@ def test_a_knocked_over_cup_rolls_a_little_and_stops() -> None:
         sim.settle(6.0)  # knocked at 1 m/s
         assert math.dist(sim.position(cup)[:2], start[:2]) < 0.5
         assert np.linalg.norm(p.getBaseVelocity(cup.id, physicsClientId=sim.client)[0]) < 0.01
+
+
+def test_the_table_pose_sees_every_cup_of_the_stacking_scene_whole() -> None:
+    """The library's head pose for a table keeps a cup at the front of the stacking
+    region inside the image: cut off by the image's lower edge, it was seen up to
+    2.5 cm narrower and its middle 1.6 cm off (seeds 12 and 29, tilt 0.6)."""
+    library = Library.load(PROGRAMS / "library")
+    for seed in (12, 29):
+        with SimWorld("stack_cups", seed, library) as world:
+            world.look_at({"pose": "table"})
+            seen = world.camera.look()
+            base = world.sim.base_transform()
+            for cup in (b for b in world.sim.bodies.values() if b.role == "object"):
+                at = base.actInv(world.sim.position(cup))
+                d = min(seen, key=lambda d: math.dist(d.position[:2], at[:2]))
+                assert math.dist(d.position[:2], at[:2]) < 0.009, (seed, cup.name, d)
+                assert min(d.size[:2]) > cup.size[0] - 0.012, (seed, cup.name, d.size)
+            assert all(c.bbox[3] < world.camera.last.clusters[0].mask.shape[0]
+                       for c in world.camera.last.clusters), "a cluster meets the lower edge"

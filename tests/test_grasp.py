@@ -5,6 +5,7 @@ opening, as the PR2 does."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -13,6 +14,8 @@ import pytest
 from conftest import PROGRAMS
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim.bullet import p
+from roboflow.worlds.sim.manipulation import symmetry
+from roboflow.worlds.sim.perception import Detection
 from roboflow.worlds.sim.robot import GRIPPER_EMPTY
 from roboflow.worlds.sim.world import SimWorld
 
@@ -156,3 +159,27 @@ def test_an_action_shown_holding_something_fails_when_the_hand_holds_nothing(
     assert outcome == "failed" and outcome.cause == "grasp"
     assert "holds nothing" in (outcome.detail or "")
     assert np.allclose(world.sim.robot.arm_angles("r"), arm, atol=1e-3)  # nothing moved
+
+
+def test_a_block_behind_the_drawer_s_front_seen_in_part_is_taken_as_square() -> None:
+    """The drawer's front hides the near side of a block close behind it: seen 5 by
+    2.8 cm, it is still the square block the action was shown on, so the grasp is
+    not turned by a quarter (it was, and the fingers closed on nothing)."""
+    lm = LIBRARY.actions["block_out_of_drawer"].landmarks[1]
+    assert lm.name == "block"
+    part = Detection("block1", "box", (0.05, 0.028, 0.053), lm.color, (0.54, -0.25, 0.5),
+                     400, "object", yaw=math.pi / 2)
+    assert part.symmetry == math.pi  # oblong, as seen
+    assert symmetry(lm, part) == math.pi / 2
+    long = Detection("block1", "box", (0.09, 0.045, 0.05), lm.color, (0.54, -0.25, 0.5),
+                     400, "object", yaw=math.pi / 2)
+    assert symmetry(lm, long) == math.pi  # longer than the landmark: oblong indeed
+    with SimWorld("drawer_full", 11, LIBRARY) as world:
+        world.look_at({"pose": "cabinet"})
+        assert world.manipulate({"action": "open_drawer"}) == "success"
+        world.look_at({"pose": "cabinet"})  # the block is seen 5 by 2.8 cm (seed 11)
+        outcome = world.manipulate({"action": "block_out_of_drawer"})
+        assert outcome == "success", outcome.detail
+        sim = world.sim
+        block = next(b for b in sim.bodies.values() if b.role == "object")
+        assert sim.inside(block, sim.bodies["box"])

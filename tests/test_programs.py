@@ -48,11 +48,12 @@ def _library_with_scene_locations() -> Library:
 
 
 KNOWN_MISSES: dict[tuple[str, str], str] = {
-    ("take_block_out_of_drawer", "block at another place"):
-        "the block stands by the drawer's front, which hides all of it but a 2 cm "
-        "sliver from the head camera; the grasp aimed at the sliver leaves the "
-        "fingers no room by the front wall, so the planner answers unreachable "
-        "(issue 14: it needs a grasp that knows the rest of the block is hidden)",
+    ("blocks_into_box", "five blocks"):
+        "every block ends in the box (the goal holds), but the last look sees the box "
+        "packed with five blocks in pieces, a wall as a cylinder and a block in it as "
+        "standing outside; the grasp of that block is unreachable, so the program ends "
+        "in failure (seed 1 only: five blocks reach the goal and end in success on "
+        "seeds 10 to 29)",
 }
 """Scenarios whose expectation is right and which the robot does not meet yet, with
 why: the test fails when one of them starts to pass (take it off the list) or

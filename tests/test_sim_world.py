@@ -135,7 +135,8 @@ def test_lookat_forms_move_the_head_and_always_succeed() -> None:
         assert perform(world, "Op(LookAt(pan=0.5, tilt=0.3), [s])") == "success"
         assert np.allclose(world.sim.robot.head_angles(), (0.5, 0.3), atol=0.02)
         assert perform(world, 'Op(LookAt(pose="table"), [s])') == "success"
-        assert np.allclose(world.sim.robot.head_angles(), (0.0, 0.6), atol=0.02)
+        table = LIBRARY.head_poses["table"]
+        assert np.allclose(world.sim.robot.head_angles(), (table.pan, table.tilt), atol=0.02)
         assert perform(world, "Op(LookAt(target=[0.63, -0.3, 0.77]), [s])") == "success"
         cam = world.sim.camera_pose()
         ray = cam.actInv(np.array([0.63, -0.3, 0.77]))

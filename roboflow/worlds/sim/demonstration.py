@@ -55,7 +55,7 @@ class Recorder:
     def _yaw(self, d: Detection) -> float:
         """The yaw of a detection's frame relative to the robot base now."""
         rot = self.sim.base_transform().rotation
-        return frame_yaw(d, math.atan2(rot[1, 0], rot[0, 0]), None)
+        return frame_yaw(d, math.atan2(rot[1, 0], rot[0, 0]), None, d.symmetry)
 
     def landmark_name(self, d: Detection) -> str:
         return d.name.rstrip("0123456789") or d.name

@@ -39,7 +39,7 @@ from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing, together
 from .kinematics import quat_to_rot
 from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
-from .perception import Detection
+from .perception import SQUARE, Detection
 from .robot import GRIPPER_OPEN, TUCKED
 from .simulation import TIME_STEP, Simulation
 
@@ -158,10 +158,12 @@ def _wrap(angle: float, period: float = 2 * math.pi) -> float:
     return (angle + period / 2) % period - period / 2
 
 
-def frame_yaw(seen: Detection, base_yaw: float, demonstrated: float | None) -> float:
+def frame_yaw(seen: Detection, base_yaw: float, demonstrated: float | None,
+              period: float | None) -> float:
     """The yaw of a landmark's frame relative to the robot base (see the module
-    docstring); ``demonstrated`` None: the one the demonstration records."""
-    period = seen.symmetry
+    docstring); ``demonstrated`` None: the one the demonstration records.
+    ``period``: the turn the object looks the same after (:func:`symmetry`; None
+    for a round one)."""
     if period is None:
         return demonstrated or 0.0
     seen_yaw = _wrap(seen.yaw - base_yaw, period)
@@ -193,8 +195,25 @@ def action_frame(base: pin.SE3, landmark: Landmark, seen: Detection, turn: int =
     if landmark.yaw is None:
         return landmark_frame(base, seen, 0.0)
     base_yaw = math.atan2(base.rotation[1, 0], base.rotation[0, 0])
-    step = seen.symmetry or ROUND_TURN
-    return landmark_frame(base, seen, frame_yaw(seen, base_yaw, landmark.yaw) + turn * step)
+    period = symmetry(landmark, seen)
+    step = period or ROUND_TURN
+    return landmark_frame(base, seen, frame_yaw(seen, base_yaw, landmark.yaw, period)
+                          + turn * step)
+
+
+def symmetry(landmark: Landmark, seen: Detection) -> float | None:
+    """The turn the object matched to ``landmark`` looks the same after: the seen
+    object's symmetry, except that a square landmark seen oblong but no longer
+    than it is was seen in part (a block behind the front of a drawer, its near
+    side hidden) and is square still. Taken as oblong, a block seen 5 by 2.8 cm
+    had its grasp turned by a quarter, the fingers closing along the side the
+    camera saw short and 1.3 cm off, and they closed on nothing."""
+    period = seen.symmetry
+    length, width = landmark.size[0], landmark.size[1]
+    if period == math.pi and length - width < SQUARE * length \
+            and seen.size[0] <= length * (1 + SQUARE):
+        return math.pi / 2
+    return period
 
 
 TURNS = (0, 1, -1, 2)  # the frames tried of what an action takes, in order
