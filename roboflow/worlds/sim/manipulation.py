@@ -268,11 +268,10 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection],
         if not isinstance(found, str):
             return found
         first = first or found
-        object_taken = next((d for lm, d in zip(action.landmarks, matched, strict=True)
-                             if lm.name == taken), None)
-        if taken is None or object_taken is None or object_taken.symmetry == math.pi \
-                and turn == 1:
-            break
+        pair = next(((lm, d) for lm, d in zip(action.landmarks, matched, strict=True)
+                     if lm.name == taken), None)
+        if taken is None or pair is None or symmetry(*pair) == math.pi and turn == 1:
+            break  # an oblong thing turned by a half is the same again
     return first or "no plan"
 
 
