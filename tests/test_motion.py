@@ -171,3 +171,32 @@ def test_a_held_cup_never_enters_the_torso_when_the_arm_folds_for_driving() -> N
         # never inside the torso or the base, nor within a centimetre of them (folded
         # in straight joint lines, the cup ended 1.9 cm inside the torso)
         assert not near or min(near) > 0.01, min(near)
+
+
+def test_an_arm_that_starts_touching_the_table_moves_off_it_first(world: SimWorld) -> None:
+    """A fingertip within the margin of the table (after a grasp low on it) is a
+    start in collision; the plan begins with a short move to a free posture near
+    it, as MoveIt's start-state adapter does, instead of giving up."""
+    sim = world.sim
+    arm = sim.arms["r"]
+    checker = collision.ArmCollision("r", sim.robot.posture(), world.arm_map)
+    free = _posture(world, [0.55, -0.25, 0.95])
+    # lower the hand until the margin kept from the table is breached
+    start = None
+    for z in np.arange(0.90, 0.70, -0.005):
+        q = _posture(world, [0.55, -0.25, float(z)])
+        if checker.collides(q):
+            start = q
+            break
+    assert start is not None
+    found = motion.plan_path(checker, arm, start, free)
+    assert isinstance(found, motion.Path), found
+    assert np.array_equal(found.waypoints[0], start)  # from where the arm is
+    first_free = found.waypoints[1]
+    assert not checker.collides(first_free)
+    assert float(np.max(np.abs(first_free - start))) <= motion.ESCAPE + 1e-9
+    # deep in the table there is no free posture near it: still refused, saying why
+    deep = _posture(world, [0.55, -0.25, 0.70])
+    assert checker.collides(deep)
+    refused = motion.plan_path(checker, arm, deep, free)
+    assert isinstance(refused, str) and refused.startswith("the arm starts in collision")

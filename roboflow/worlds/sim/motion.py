@@ -11,6 +11,10 @@ A motion between two arm postures is, in order of preference:
    the machine is), within ``BUDGET`` seconds of planning; no path within it
    is ``unreachable``, with what was in the way.
 
+A start that collides (within the margins kept from everything, as a fingertip
+left on the table) is left first by a short move to a free posture near it
+(:func:`_escape`).
+
 Approach and retreat are straight lines of the hand (:func:`hand_line`): the
 hand's path in Cartesian space, followed by IK a centimetre at a time, each
 posture checked.
@@ -66,6 +70,8 @@ ARRIVED_HELD = 0.1  # rad, when the hand holds something that holds it (a drawer
 # the drawer lets the hand move along its runners only, so where the grasp is not
 # quite where it was planned the joints cannot all reach their targets
 SEED = 1  # OMPL's random seed, for every plan
+ESCAPE = 0.05  # rad per joint, at most: how far a free posture near a colliding start is
+ESCAPE_TRIES = 60  # postures sampled at each of three distances
 
 
 @dataclass
@@ -94,6 +100,26 @@ def line_free(checker: ArmCollision, a: np.ndarray, b: np.ndarray) -> bool:
     return not any(checker.collides(a + (b - a) * k / n) for k in range(n + 1))
 
 
+def _escape(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray
+            ) -> np.ndarray | None:
+    """A free posture near ``start``, which collides: the nearest of those sampled
+    within ESCAPE radians of it (within a quarter, a half, then all of it), or
+    None. An arm that ended a motion touching something, a fingertip on the table
+    after a grasp low on it, is within the margins kept from everything, and a
+    plan from there would never start; MoveIt's start-state adapter frees it the
+    same way, by a short move to a free posture nearby."""
+    rng = np.random.default_rng(SEED)
+    for reach in (ESCAPE / 4, ESCAPE / 2, ESCAPE):
+        near = start + rng.uniform(-reach, reach, (ESCAPE_TRIES, len(start)))
+        bounded = arm._bounded  # continuous joints (forearm roll, wrist roll) wrap
+        near[:, bounded] = np.clip(near[:, bounded], arm.lower[bounded], arm.upper[bounded])
+        free = [q for q in near if not checker.collides(q)]
+        if free:
+            best: np.ndarray = min(free, key=lambda q: float(np.max(np.abs(q - start))))
+            return best
+    return None
+
+
 def _in_the_way(checker: ArmCollision, q: np.ndarray) -> str:
     contact = checker.contact(q)
     return "" if contact is None else f" ({contact[0]} against {contact[1]})"
@@ -109,10 +135,15 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
     goal = _unwrapped(start, np.asarray(goal, dtype=float), continuous)
     if checker.collides(goal):
         return "the goal posture collides" + _in_the_way(checker, goal)
+    first: list[np.ndarray] = []  # where the arm is, when a free posture near it starts
     if checker.collides(start):
-        return "the arm starts in collision" + _in_the_way(checker, start)
+        free = _escape(checker, arm, start)
+        if free is None:
+            return "the arm starts in collision" + _in_the_way(checker, start)
+        first, start = [start], free
     if line_free(checker, start, goal):
-        return Path([start, goal], False, time.perf_counter() - t0, checker.checks - checks0)
+        return Path([*first, start, goal], False, time.perf_counter() - t0,
+                    checker.checks - checks0)
     lower = np.where(continuous, np.minimum(start, goal) - np.pi, arm.lower)
     upper = np.where(continuous, np.maximum(start, goal) + np.pi, arm.upper)
     waypoints: list[np.ndarray] | None = None
@@ -130,7 +161,7 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
     seconds = time.perf_counter() - t0
     if waypoints is None:
         return f"no collision-free path found in {budget:.1f} s of planning"
-    return Path(waypoints, True, seconds, checker.checks - checks0)
+    return Path([*first, *waypoints], True, seconds, checker.checks - checks0)
 
 
 def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
