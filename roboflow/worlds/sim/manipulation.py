@@ -39,7 +39,7 @@ from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing, together
 from .kinematics import quat_to_rot
 from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
-from .perception import SQUARE, Detection
+from .perception import SQUARE, Detection, is_square
 from .robot import GRIPPER_OPEN, TUCKED
 from .simulation import TIME_STEP, Simulation
 
@@ -210,8 +210,7 @@ def symmetry(landmark: Landmark, seen: Detection) -> float | None:
     camera saw short and 1.3 cm off, and they closed on nothing."""
     period = seen.symmetry
     length, width = landmark.size[0], landmark.size[1]
-    if period == math.pi and length - width < SQUARE * length \
-            and seen.size[0] <= length * (1 + SQUARE):
+    if period == math.pi and is_square(length, width) and seen.size[0] <= length * (1 + SQUARE):
         return math.pi / 2
     return period
 

@@ -40,6 +40,11 @@ MIN_PIXELS = 25
 ROUND_FILL = 0.86  # an object whose footprint fills less of its box is round (a disc: pi/4)
 ROUND_CONTAINER_FILL = 0.7  # a container's: walls seen at a slant cut its corners off
 SQUARE = 0.15  # a footprint whose sides differ by less than this fraction is square
+
+
+def is_square(length: float, width: float) -> bool:
+    """Whether a footprint ``length`` by ``width`` (the longer first) is square."""
+    return length - width < SQUARE * length
 LABELS = {("object", "box"): "block", ("object", "cylinder"): "cylinder",
           ("container", "box"): "box", ("container", "cylinder"): "bin",
           ("handle", "box"): "handle"}
@@ -74,7 +79,7 @@ class Detection:
         if self.round:
             return None
         length, width = self.size[0], self.size[1]
-        return math.pi / 2 if length - width < SQUARE * length else math.pi
+        return math.pi / 2 if is_square(length, width) else math.pi
 
     def to_json(self) -> dict[str, object]:
         return {"name": self.name, "shape": self.shape, "size": list(self.size),
