@@ -13,7 +13,7 @@ import pytest
 
 from conftest import PROGRAMS
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import collision, motion
+from roboflow.worlds.sim import arm_plan, collision, motion
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.robot import READY
 from roboflow.worlds.sim.world import SimWorld
@@ -200,3 +200,35 @@ def test_an_arm_that_starts_touching_the_table_moves_off_it_first(world: SimWorl
     assert checker.collides(deep)
     refused = motion.plan_path(checker, arm, deep, free)
     assert isinstance(refused, str) and refused.startswith("the arm starts in collision")
+
+
+def test_what_the_hand_lets_go_of_stays_in_the_scene_where_it_was_let_go(
+        world: SimWorld) -> None:
+    """Once the hand opens, what it held is an obstacle where the hand left it (as
+    MoveIt detaches a placed object into the world), so the arm going on does not
+    sweep through it: the cup just put on a pile, which the last look did not see."""
+    sim = world.sim
+    arm = sim.arms["r"]
+    at_a = [0.55, -0.35, 0.95]
+    q_a, q_b = _posture(world, at_a), _posture(world, [0.55, 0.15, 0.95])
+    planner = arm_plan.Planner("r", arm, sim.base_transform(), sim.robot.posture(),
+                               list(world.arm_map))
+    check = planner.checker(None)
+    # a post held (in this test) beside the hand, so that it is let go of where
+    # the straight line to B would take the arm through it
+    middle = sim.base_transform().act(arm.fk((q_a + q_b) / 2).translation)
+    post = collision.Thing("post", coal.Box(0.06, 0.06, 0.3), pin.SE3(np.eye(3), middle))
+    held = collision.Attached("post", post.geometry, check.hand(q_a).inverse() * post.pose)
+    steps = [arm_plan.Step(pin.SE3(DOWN, np.array(at_a)), "open", q_a, None),
+             arm_plan.Step(arm.fk(q_b), "", q_b, None)]
+    found = arm_plan.plan_action(planner, steps, q_a, lambda _c, q, _h: q, held)
+    assert not isinstance(found, str), found
+    motions, _back = found
+    placed = [t for t in planner.things if t.name == "placed post"]
+    assert len(placed) == 1
+    assert np.allclose(placed[0].pose.translation, post.pose.translation, atol=1e-6)
+    with_it = planner.checker(None)
+    to_b = motions[1].waypoints
+    assert np.allclose(to_b[-1], q_b)
+    assert not motion.line_free(with_it, to_b[0], q_b)  # straight, it hits the post
+    assert all(motion.line_free(with_it, a, b) for a, b in zip(to_b, to_b[1:], strict=False))

@@ -6,8 +6,9 @@ planning scene of :mod:`.collision` before anything moves, so an action the
 arm cannot do is ``unreachable`` with the reason, and leaves the world as it
 was. Along the way the scene changes as the demonstration says it will: what
 the hand closes on is attached to the hand from then on (and no longer an
-obstacle), and what it lets go of is left out (it is no longer where it was
-seen; a later look will tell where it is).
+obstacle), and what it lets go of is where the hand let it go (as MoveIt
+detaches a placed object into the world at the pose it was released at), so
+the arm going away does not sweep through the cup it just put on a pile.
 
 Each pose's posture is an IK solution that collides with nothing; IK restarts
 until it finds one. Between poses the arm takes :func:`.motion.plan_path`:
@@ -102,6 +103,16 @@ class Planner:
                                       self.touchable if touching else (), held)
             self._checkers[key] = kept
         return kept[1]
+
+    def place(self, held: Attached, q: np.ndarray) -> str:
+        """Leave ``held`` in the scene where the hand at ``q`` lets it go, as an
+        obstacle from then on; its name there. (It can only fall from there, onto
+        what it was put on: the planner does not guess where it comes to rest.)"""
+        name = f"placed {held.name}"
+        pose = self.checker(held).hand(q) * held.in_hand
+        self.things.append(Thing(name, held.geometry, pose))
+        self._checkers.clear()  # each was built without it
+        return name
 
     def path(self, held: Attached | None, without: Sequence[str], a: np.ndarray,
              b: np.ndarray) -> list[np.ndarray] | str:
@@ -296,7 +307,8 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
     to begin with; ``handle``: whether that is a drawer's handle."""
     motions: list[Motion] = []
     q = np.asarray(start, dtype=float)
-    gone: list[str] = []  # what the hand let go of
+    gone: list[str] = []  # what the hand took (no longer where it was seen)
+    placed = ""  # what the hand let go of last: the way out of it may touch it
     after = ""  # what the gripper did last: "closed", "open" or ""
     previous: np.ndarray | None = None
     for k, step in enumerate(steps, start=1):
@@ -305,7 +317,7 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
         check = planner.checker(held, without=gone)
         where = step.name or f"pose {k}"
         # out of the last grasp or release, straight
-        out = _out_of(planner, after, q, held, gone, handle)
+        out = _out_of(planner, after, q, held, [*gone, placed], handle)
         if isinstance(out, str):
             return f"{where}: {out}"
         way += out
@@ -347,9 +359,11 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
                 held = motions[-1].attach = _attach(check, q, step.on)
             gone += together(planner.things, [step.on.name])
         elif opening:
+            if held is not None:
+                placed = planner.place(held, q)
             held, handle = None, False
         previous = q
-    out = _out_of(planner, after, q, held, gone)
+    out = _out_of(planner, after, q, held, [*gone, placed])
     if isinstance(out, str):
         return f"going back: {out}"
     back = [q, *out]
