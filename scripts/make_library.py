@@ -28,7 +28,8 @@ import pinocchio as pin
 from roboflow.worlds.sim.bodies import HANDLE_LINK
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import rot_to_quat
-from roboflow.worlds.sim.manipulation import move_arm
+from roboflow.worlds.sim.manipulation import move_arm, tuck
+from roboflow.worlds.sim.scene import load_scene, vary_scene
 from roboflow.worlds.sim.teach import Teacher, library_teacher
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,14 +67,21 @@ mm of gap) a cup a few millimetres off pushed on the lower cup's wall and stuck
 there, wedged; let go 1 cm above the rim, a tilted cup landed on it and tipped
 the pile over. Three cups, seeds 10 to 29, the head tilted 0.6: 13, 8 and 18 of
 20 piles for 2.5 cm inside, 1 cm above and 1 cm inside."""
+OVER_PILE = 0.15
+"""m from the top of a pile to the tool over it, less half a cup: the carried cup
+clears it by 10 cm. At 25 cm the hand over a pile of three on the robot's left
+was out of the right arm's reach."""
+PILE_SHOWN = 3  # cups in the pile the stacking action is shown on
 ANY = "*"  # what a demonstration grasps: anything (perception names no bodies)
 Step = tuple[object, str | None]  # where the gripper goes (None: stays), then close/open
 
 
 @contextmanager
-def teaching(scene: str, seed: int, out: Path) -> Iterator[Teacher]:
-    """A teacher on a fresh world of ``scene``, saving into ``out``."""
-    t = library_teacher(scene, seed, out)
+def teaching(scene: str, seed: int, out: Path, vary: dict[str, Any] | None = None
+             ) -> Iterator[Teacher]:
+    """A teacher on a fresh world of ``scene`` (changed by ``vary``, as a scenario's
+    ``vary`` does), saving into ``out``."""
+    t = library_teacher(vary_scene(load_scene(scene), vary or {}), seed, out)
     try:
         yield t
     finally:
@@ -180,25 +188,39 @@ def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: 
 def stack_steps(first: dict[str, Any], onto: dict[str, Any]) -> list[Step]:
     """The hand's way to put the cup ``first`` on ``onto`` (a cup or a pile), both
     detections: high above both between picking and placing, so that what is
-    carried passes over the other cups and piles."""
+    carried passes over the other cups and piles, and straight up out of the
+    pile after letting go."""
     a, b = np.array(first["position"]), np.array(onto["position"])
     b_top = b + [0, 0, onto["size"][2] / 2]
     half = first["size"][2] / 2
     # let go of it just inside the rim of the one below (DROP_CLEAR): it sinks in,
     # and the taper guides it to the middle
     drop = 2 * half - TOP_DEPTH + DROP_CLEAR
+    over = b_top + [0, 0, half + OVER_PILE]
     return [(a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (from_above(first), "close"),
-            (a + [0, 0, 0.25], None), (b_top + [0, 0, half + 0.25], None),
+            (a + [0, 0, 0.25], None), (over, None),
             (b_top + [0, 0, drop + 0.05], None), (b_top + [0, 0, drop], "open"),
-            (b_top + [0, 0, half + 0.25], None)]
+            (b_top + [0, 0, drop + 0.05], None), (over, None)]
 
 
 def demonstrate_stack(t: Teacher, name: str, description: str) -> None:
-    """Pick up the cup furthest to the right and put it on top of the cup nearest it."""
-    seen = [d for d in t.start_action("r") if d["role"] == "object"]
-    first = min(seen, key=lambda d: d["position"][1])
-    onto = nearest([d for d in seen if d is not first], first["position"])
-    demonstrate(t, "r", DOWN, stack_steps(first, onto), grasps=ANY)
+    """Put the cup furthest to the right on top of a pile of PILE_SHOWN cups.
+
+    The demonstrator first makes the pile, guiding the arm cup by cup from the
+    left without saving those demonstrations, so that the saved action's second
+    landmark is a pile: a replay then puts each cup on the pile rather than
+    starting another one beside it (taught on a single cup, five cups ended as
+    two piles, which a grasp of the top cup cannot join)."""
+    def cups() -> list[dict[str, Any]]:
+        return sorted((d for d in t.start_action("r") if d["role"] == "object"),
+                      key=lambda d: d["position"][1])  # right to left
+
+    for _ in range(PILE_SHOWN - 1):
+        seen = cups()
+        demonstrate(t, "r", DOWN, stack_steps(seen[-2], seen[-1]), grasps=ANY)
+        assert tuck(t.sim, "r", t.world.known()) is None, "the arm could not be folded"
+    seen = cups()
+    demonstrate(t, "r", DOWN, stack_steps(seen[0], seen[-1]), grasps=ANY)
     t.save_action(name, description)
 
 
@@ -370,11 +392,11 @@ def record_bottle(out: Path) -> None:
 
 
 def record_stack(out: Path) -> None:
-    """Cups on a table: put one on top of another; then, with two cups stacked,
-    put the pile into the box."""
-    with teaching("stack_cups", 1, out) as t:
+    """Cups on a table: put one on top of a pile of three; then, with two cups
+    stacked, put the pile into the box."""
+    with teaching("stack_cups", 1, out, {"objects.0.count": PILE_SHOWN + 1}) as t:
         t.world.look_at({"pose": "table"})
-        demonstrate_stack(t, "stack_cup", "Put a cup on top of another cup.")
+        demonstrate_stack(t, "stack_cup", "Put a cup on top of another cup or a pile.")
     with teaching("stack_cups_box", 1, out) as t:
         t.world.look_at({"pose": "table"})
         assert t.replay("stack_cup") == "success", "the cups were not stacked"

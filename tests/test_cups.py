@@ -11,6 +11,7 @@ from conftest import PROGRAMS
 from roboflow.procedures.library import Library
 from roboflow.worlds.sim import cups
 from roboflow.worlds.sim.bullet import p
+from roboflow.worlds.sim.scene import load_scene, vary_scene
 from roboflow.worlds.sim.world import SimWorld
 
 PILE_DRIFT = 0.008  # m in 5 s: the nested walls jitter by 2-6 mm, and do not walk away
@@ -52,6 +53,37 @@ def test_three_hollow_cups_nest_with_no_constraint_between_them() -> None:
         seen = [d for d in world.camera.look() if math.dist(d.position[:2], xy[0]) < 0.05]
         assert len(seen) == 1 and seen[0].role == "object" and seen[0].shape == "cylinder"
         assert abs(seen[0].size[2] - (height + z[2] - z[0])) < 0.015, seen[0].size
+
+
+def test_a_pile_of_five_cups_let_go_one_by_one_stands() -> None:
+    """Five cups, each let go upright 1 cm inside the rim of the pile's top cup
+    (where the robot lets a cup go), make a pile that stands by itself. At the
+    solver's 10 iterations it jittered in its walls and tipped over (0 of 6 seeds);
+    a scene with cups that nest runs at ``PILE_ITERATIONS``."""
+    scene = vary_scene(load_scene("stack_cups"), {
+        "objects.0.count": 5, "objects.0.min_spacing": 0.13,
+        "objects.0.region": {"min": [0.46, -0.32], "max": [0.66, 0.30]}})
+    with SimWorld(scene, 1) as world:
+        sim = world.sim
+        pile = [b for b in sim.bodies.values() if b.role == "object"]
+        height = pile[0].size[2]
+        bottom = sim.position(pile[0])
+        for lower, upper in zip(pile, pile[1:], strict=False):
+            top = sim.position(lower)[2] + height / 2
+            p.resetBasePositionAndOrientation(
+                upper.id, [bottom[0], bottom[1], top - 0.01 + height / 2], [0, 0, 0, 1],
+                physicsClientId=sim.client)
+            sim.settle(1.5)
+        sim.settle(3.0)
+        z = np.array([sim.position(b)[2] for b in pile])
+        assert np.all(np.diff(z) > 0.5 * cups.pitch(0.06, height)), np.diff(z)
+        assert np.all(np.diff(z) < 0.6 * height), np.diff(z)  # nested, not on a rim
+        xy = np.array([sim.position(b)[:2] for b in pile])
+        assert np.max(np.linalg.norm(xy - bottom[:2], axis=1)) < 0.01  # upright, in place
+        tilt = [math.degrees(math.acos(min(1.0, p.getMatrixFromQuaternion(
+            p.getBasePositionAndOrientation(b.id, physicsClientId=sim.client)[1])[8])))
+            for b in pile]
+        assert max(tilt) < 5.0, tilt
 
 
 def test_a_knocked_over_cup_rolls_a_little_and_stops() -> None:

@@ -40,6 +40,14 @@ if TYPE_CHECKING:
     from .collision import Attached
 
 TIME_STEP = 1.0 / 120.0
+SOLVER_ITERATIONS = 10
+PILE_ITERATIONS = 50
+"""Solver iterations in a scene with cups that nest. At 10, a pile of nested cups
+jitters in its walls and, four or five cups tall, tips over by itself: five cups
+let go one by one into a pile, each centred and upright, stood in 0 of 6 seeds at
+10 iterations, 4 at 30 and 5 at 50. Contacts between 32 wall slices make each
+iteration dear (a five-cup run takes 2.2 times the wall time), so other scenes
+keep 10."""
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
 GRASP_TORN = 0.03  # m the held thing may be pulled from where the hand holds it
 PAD_GAP = 0.002  # m: a pad this near what it holds still touches it
@@ -82,8 +90,10 @@ class Simulation:
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         # collisionFilterMode=0: two bodies collide when each one's group is in the
         # other's mask (Bullet's own rule; PyBullet's default needs only one way).
-        p.setPhysicsEngineParameter(numSolverIterations=10, deterministicOverlappingPairs=1,
-                                    collisionFilterMode=0, physicsClientId=c)
+        piles = any(o.nests for o in scene.objects)
+        p.setPhysicsEngineParameter(
+            numSolverIterations=PILE_ITERATIONS if piles else SOLVER_ITERATIONS,
+            deterministicOverlappingPairs=1, collisionFilterMode=0, physicsClientId=c)
         self.steps = 0
         self.on_progress: Callable[[float], None] | None = None
         """Called with the simulated time about twice a simulated second (debuggers)."""

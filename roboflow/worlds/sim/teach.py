@@ -37,6 +37,7 @@ from .collision import together
 from .demonstration import Recorder
 from .perception import FOV, render
 from .robot import GRIPPER_OPEN, READY
+from .scene import Scene
 from .teach_commands import (
     COMMANDS,
     Drive,
@@ -279,8 +280,9 @@ class Teacher:
                     "side": self.recorder.side, "poses": len(self.recorder.poses)}}
 
 
-def library_teacher(scene: str, seed: int, library_dir: Path) -> Teacher:
-    """A teacher on a fresh world of ``scene``, saving into ``library_dir``."""
+def library_teacher(scene: Scene | str, seed: int, library_dir: Path) -> Teacher:
+    """A teacher on a fresh world of ``scene`` (a scene, or its name), saving into
+    ``library_dir``."""
     library = Library.load(library_dir) if library_dir.is_dir() else Library()
     return Teacher(SimWorld(scene, seed, library), library_dir)
 
