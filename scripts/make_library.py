@@ -67,10 +67,18 @@ mm of gap) a cup a few millimetres off pushed on the lower cup's wall and stuck
 there, wedged; let go 1 cm above the rim, a tilted cup landed on it and tipped
 the pile over. Three cups, seeds 10 to 29, the head tilted 0.6: 13, 8 and 18 of
 20 piles for 2.5 cm inside, 1 cm above and 1 cm inside."""
-OVER_PILE = 0.15
-"""m from the top of a pile to the tool over it, less half a cup: the carried cup
-clears it by 10 cm. At 25 cm the hand over a pile of three on the robot's left
-was out of the right arm's reach."""
+CARRY = 0.2
+"""m over the middle of the cup it took where the hand carries it from: the held
+cup hangs 8 cm over the table. From there to over the pile the planner takes it
+around the cups and piles the robot saw, so the hand goes no higher than it
+must. With the hand 20 cm over the pile between taking and letting go, as
+first shown, a pile of four at the table's far left (x 0.63, y 0.21) was out of
+the right arm's reach, or put its upper arm against the torso: 5 of 20 five-cup
+runs."""
+INTO_BOX = 0.08
+"""m over the middle of the box where the hand lets a pile go, 3 cm over its rim:
+the pile's foot 6 cm over the box's floor. Let go 7 cm higher, a pile fell 13 cm
+and spilled (a pile of three ended 14 cm from where the demonstration's did)."""
 PILE_SHOWN = 3  # cups in the pile the stacking action is shown on
 ANY = "*"  # what a demonstration grasps: anything (perception names no bodies)
 Step = tuple[object, str | None]  # where the gripper goes (None: stays), then close/open
@@ -187,20 +195,18 @@ def demonstrate_push(t: Teacher, side: str, name: str, description: str, shift: 
 
 def stack_steps(first: dict[str, Any], onto: dict[str, Any]) -> list[Step]:
     """The hand's way to put the cup ``first`` on ``onto`` (a cup or a pile), both
-    detections: high above both between picking and placing, so that what is
-    carried passes over the other cups and piles, and straight up out of the
-    pile after letting go."""
+    detections: down onto the cup, up to CARRY, to just over the pile (the
+    planner takes what is carried around the other cups and piles), down into
+    it, and straight up out of it after letting go."""
     a, b = np.array(first["position"]), np.array(onto["position"])
     b_top = b + [0, 0, onto["size"][2] / 2]
     half = first["size"][2] / 2
     # let go of it just inside the rim of the one below (DROP_CLEAR): it sinks in,
     # and the taper guides it to the middle
     drop = 2 * half - TOP_DEPTH + DROP_CLEAR
-    over = b_top + [0, 0, half + OVER_PILE]
-    return [(a + [0, 0, 0.25], None), (a + [0, 0, 0.1], None), (from_above(first), "close"),
-            (a + [0, 0, 0.25], None), (over, None),
+    return [(a + [0, 0, 0.1], None), (from_above(first), "close"), (a + [0, 0, CARRY], None),
             (b_top + [0, 0, drop + 0.05], None), (b_top + [0, 0, drop], "open"),
-            (b_top + [0, 0, drop + 0.05], None), (over, None)]
+            (b_top + [0, 0, drop + 0.05], None)]
 
 
 def demonstrate_stack(t: Teacher, name: str, description: str) -> None:
@@ -328,7 +334,7 @@ def demonstrate_pile_into_box(t: Teacher) -> None:
     # in short steps, the fingers straight at the lowest cup
     demonstrate(t, "r", SIDE, [(o + [-0.14, 0, 0], None), (o + [-0.075, 0, 0], None),
                                 (o + [-0.01, 0, 0], "close"), (lift, None), *carry,
-                                (box + [0, 0, 0.15], "open"), (over, None)],
+                                (box + [0, 0, INTO_BOX], "open"), (over, None)],
                 grasps=ANY)
     t.save_action("pile_into_box", "Take a pile of cups by its lowest cup and put it "
                   "into the box.")

@@ -117,3 +117,48 @@ def test_the_table_pose_sees_every_cup_of_the_stacking_scene_whole() -> None:
                 assert min(d.size[:2]) > cup.size[0] - 0.012, (seed, cup.name, d.size)
             assert all(c.bbox[3] < world.camera.last.clusters[0].mask.shape[0]
                        for c in world.camera.last.clusters), "a cluster meets the lower edge"
+
+
+LEAN = math.radians(10.0)
+
+
+def test_a_cup_goes_on_a_leaning_pile_where_its_top_is_seen() -> None:
+    """A pile's top is where the camera sees its rim, not over the middle of what
+    it sees of the pile: the rim of a pile of two leaning 10 degrees is seen 1.4
+    mm from where it is, the middle of the pile 3.9 mm. (The pile is held where it
+    leans: made static. Leaning 12 degrees, a pile of three was seen as two
+    things, its near wall and its far rim, and the nearer was taken for it.)"""
+    library = Library.load(PROGRAMS / "library")
+    scene = vary_scene(load_scene("stack_cups"), {"objects.0.count": 3})
+    with SimWorld(scene, 1, library) as world:
+        sim = world.sim
+        *pile, single = [b for b in sim.bodies.values() if b.role == "object"]
+        height = pile[0].size[2]
+        # the pile in the middle of the table, the single cup 20 cm to its left
+        for b, y in ((pile[0], -0.05), (single, 0.15)):
+            p.resetBasePositionAndOrientation(b.id, [0.6, y, sim.position(b)[2]], [0, 0, 0, 1],
+                                              physicsClientId=sim.client)
+        for lower, upper in zip(pile, pile[1:], strict=False):
+            _drop_onto(world, upper.id, lower.id, height)
+        foot = sim.position(pile[0]) - [0.0, 0.0, height / 2]
+        lean = p.getQuaternionFromEuler((LEAN, 0.0, 0.0))  # its top towards the right
+        turn = np.array(p.getMatrixFromQuaternion(lean)).reshape(3, 3)
+        for b in pile:
+            at, orientation = p.getBasePositionAndOrientation(b.id, physicsClientId=sim.client)
+            p.resetBasePositionAndOrientation(
+                b.id, foot + turn @ (np.array(at) - foot),
+                p.multiplyTransforms((0, 0, 0), lean, (0, 0, 0), orientation)[1],
+                physicsClientId=sim.client)
+            p.changeDynamics(b.id, -1, mass=0.0, physicsClientId=sim.client)
+        top = pile[-1]
+        rim = sim.position(top) + turn @ [0.0, 0.0, height / 2]
+        world.look_at({"pose": "table"})
+        seen = min(world.camera.look(), key=lambda d: math.dist(d.position[:2], foot[:2]))
+        off_top, off_middle = (math.dist(at[:2], rim[:2]) for at in (seen.top, seen.position))
+        assert off_top < 0.0025 and off_top < off_middle / 2, (off_top, off_middle)
+        outcome = world.manipulate({"action": "stack_cup"})
+        assert outcome == "success", outcome.detail
+        # it went into the top cup, along the pile's axis
+        inside = sim.position(single) - sim.position(top)
+        assert 0.0 < inside[2] < 0.6 * height, inside
+        assert np.linalg.norm(inside[:2] - turn[:2, 2] / turn[2, 2] * inside[2]) < 0.006, inside

@@ -47,14 +47,7 @@ def _library_with_scene_locations() -> Library:
     return library
 
 
-KNOWN_MISSES: dict[tuple[str, str], str] = {
-    ("blocks_into_box", "five blocks"):
-        "every block ends in the box (the goal holds), but the last look sees the box "
-        "packed with five blocks in pieces, a wall as a cylinder and a block in it as "
-        "standing outside; the grasp of that block is unreachable, so the program ends "
-        "in failure (seed 1 only: five blocks reach the goal and end in success on "
-        "seeds 10 to 29)",
-}
+KNOWN_MISSES: dict[tuple[str, str], str] = {}
 """Scenarios whose expectation is right and which the robot does not meet yet, with
 why: the test fails when one of them starts to pass (take it off the list) or
 another one misses."""

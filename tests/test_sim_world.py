@@ -471,6 +471,34 @@ def test_a_pile_of_nesting_cups_comes_up_whole_with_its_lowest_cup(nests: bool) 
         assert p.getNumConstraints(physicsClientId=world.sim.client) == 0  # let go
 
 
+def test_a_side_grasp_shown_low_on_a_pile_of_two_takes_a_pile_of_three_whole() -> None:
+    """pile_into_box was shown on a pile of two, its fingers 6 cm over the pile's
+    foot. They keep that height over the foot of what they take
+    (``manipulation.pose_target``): kept as far below the top, they took a pile
+    of three by its middle cup and left the lowest behind (and came 3 cm lower
+    at a single cup, where the forearm met the table: the scenario *one cup*)."""
+    varied = scene(json.loads((SCENES / "stack_cups_box.json").read_text()),
+                   objects__0__count=3,
+                   objects__0__region={"min": [0.48, -0.1], "max": [0.64, 0.22]})
+    # seed 2: kept under the top, the grasp takes two cups of three, and the robot,
+    # looking again, does not see the lowest left behind (over seeds 10 to 29 the
+    # three-cup scenario reached its goal 9 times of 20 so, 15 now)
+    with SimWorld(varied, seed=2, library=LIBRARY) as world:
+        sim = world.sim
+        cups = [b for b in sim.bodies.values() if b.role == "object"]
+        foot = sim.position(cups[0])
+        for lower, upper in zip(cups, cups[1:], strict=False):  # each 1 cm into the one below
+            top = sim.position(lower)[2] + lower.size[2] / 2
+            p.resetBasePositionAndOrientation(
+                upper.id, [foot[0], foot[1], top - 0.01 + upper.size[2] / 2], [0, 0, 0, 1],
+                physicsClientId=sim.client)
+            sim.settle(1.5)
+        world.look_at({"pose": "table"})
+        outcome = world.manipulate({"action": "pile_into_box"})
+        assert outcome == "success", outcome.detail
+        assert all(sim.inside(b, sim.bodies["box"]) for b in cups)
+
+
 def test_arm_motions_start_and_stop_smoothly() -> None:
     from roboflow.worlds.sim.motion import ACCELERATION, VELOCITY, timed
 

@@ -126,6 +126,7 @@ class Cluster:
     bbox: tuple[int, int, int, int]  # u0, v0, u1, v1 in the image
     mask: np.ndarray = field(repr=False, compare=False)  # HxW bool: its pixels
     handle: bool = False  # a handle on a vertical face (surface is then -1)
+    middle: tuple[float, float] | None = None  # x y of its top's middle (None: the centre's)
 
     @property
     def role(self) -> str:
@@ -816,12 +817,31 @@ def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: 
     vs, us = np.divmod(flat, pixels.shape[1])
     color = rgb.reshape(-1, 3)[flat].mean(axis=0) / 255.0
     return Cluster(
+        middle=None if open_top else _top_middle(p, top),
         centre=(float(cx), float(cy), base + tall / 2),
         size=(float(length), float(width), float(tall)), yaw=float(yaw),
         color=(float(color[0]), float(color[1]), float(color[2])), pixels=len(flat),
         open_top=open_top, fill=float(fill), surface=index,
         bbox=(int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1),
         mask=pixels)
+
+
+TOP_BAND = 0.02  # m below its top: the points of a thing's top (a cup's rim)
+TOP_POINTS = 20  # fewer: its top is too little seen to say where its middle is
+
+
+def _top_middle(p: np.ndarray, top: float) -> tuple[float, float] | None:
+    """Where the middle of a thing's top is (x y), from its points within TOP_BAND
+    of its top: what is put on it goes there. Of an upright thing it is the
+    middle of its footprint; a pile of four cups leaning 9 degrees has its top
+    rim 3.5 cm off that, and a cup let go over the footprint's middle landed on
+    the rim and fell. (Not of a box, whose top is its walls' rim and what sticks
+    out of it: a drop goes to the middle of the box.)"""
+    band = p[p[:, 2] >= top - TOP_BAND, :2]
+    if len(band) < TOP_POINTS:
+        return None
+    found = _min_area_box(band)
+    return None if found is None else found[0]
 
 
 def _min_area_box(xy: np.ndarray) -> tuple[tuple[float, float], tuple[float, float], float,

@@ -113,8 +113,7 @@ class Recorder:
                 if near:
                     ended = min(near, key=lambda d: (d.role != "object",
                                                      math.dist(d.position[:2], tool[:2])))
-                    top = np.array(ended.position) + [0.0, 0.0, ended.size[2] / 2]
-                    rel = landmark_frame(base, at, self._yaw(at)).actInv(top)
+                    rel = landmark_frame(base, at, self._yaw(at)).actInv(ended.top)
                     out.append(Effect(landmark=names[str(taken)], frame=names[body],
                                       top=tuple(round(float(v), 4) for v in rel),
                                       inside=is_inside(ended, after)))

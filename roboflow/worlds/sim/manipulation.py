@@ -14,9 +14,14 @@ The paper's conditions, in order (Sec. III-B):
    where it ended then, relative to the landmark it was let go at; the hand
    holding something or not), else ``failed`` (post-conditions).
 
-Landmark frames are the top centre of the object as it is seen, turned by the
+Landmark frames are the top centre of the object as it is seen (where the
+camera saw the middle of its top: a leaning pile's rim), turned by the
 object's yaw, so a pose demonstrated relative to a block follows the block as it
-lies, and one on top of a cup goes on top of a pile of cups. A square block
+lies, and one on top of a cup goes on top of a pile of cups. A pose shown in the
+lower half of an object (not a handle) keeps its height over the object's
+bottom instead (:func:`pose_target`): a side grasp low on a pile takes it by its
+lowest cup however tall the pile is, and on a single cup it does not put the
+forearm in the table. A square block
 looks the same turned by a quarter, an oblong one by a half, a round one by any
 angle: of the yaws the object may have, the frame takes the one nearest the
 yaw demonstrated (relative to the robot), and a round object's frame keeps the
@@ -176,8 +181,22 @@ def landmark_frame(base: pin.SE3, seen: Detection, yaw: float | None = 0.0) -> p
     """The frame a pose is relative to: the top centre of what was seen, turned by
     ``yaw`` relative to the robot base. The top, so that what was put on a cup is
     put on top of a pile of them, and what was dropped into a box clears its rim."""
-    top = np.array(seen.position) + [0.0, 0.0, seen.size[2] / 2]
-    return pin.SE3(base.rotation @ pin.utils.rpyToMatrix(0.0, 0.0, yaw or 0.0), top)
+    return pin.SE3(base.rotation @ pin.utils.rpyToMatrix(0.0, 0.0, yaw or 0.0), seen.top)
+
+
+def pose_target(frame: pin.SE3, rel: pin.SE3, shown: float, seen: Detection) -> pin.SE3:
+    """Where a pose ``rel`` demonstrated in a landmark's ``frame`` (its top centre)
+    goes on the object ``seen`` matched to it (the landmark ``shown`` metres
+    tall): above the middle of what it was shown on, as far below the top;
+    below it, as far over the bottom. What the hand takes low, by the lowest cup
+    of a pile or at a bottle's foot, is taken there on a taller or shorter one;
+    what it puts on top goes on top. A handle is taken at its bar as under its
+    top: it is seen a few millimetres taller or shorter from one look to the
+    next, and kept over its bottom, the fingers met the bar off its middle (a
+    closed drawer opened 18 times in 20, not 20)."""
+    if rel.translation[2] >= -shown / 2 or seen.role != "object":
+        return frame * rel
+    return frame * pin.SE3(np.eye(3), np.array([0.0, 0.0, shown - seen.size[2]])) * rel
 
 
 ROUND_TURN = math.pi / 4  # rad: the turns tried of a round object's frame
@@ -282,10 +301,12 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
     frames = {lm.name: action_frame(base, lm, d, turns.get(lm.name, 0))
               for lm, d in zip(action.landmarks, matched, strict=True)}
     seen_as = {lm.name: d for lm, d in zip(action.landmarks, matched, strict=True)}
+    shown = {lm.name: lm for lm in action.landmarks}
     steps = []
     for k, pose in enumerate(action.poses, start=1):
         rel = pin.SE3(quat_to_rot(np.array(pose.orientation)), np.array(pose.position))
-        target = rel if pose.frame == "base" else base_inv * frames[pose.frame] * rel
+        target = rel if pose.frame == "base" else base_inv * pose_target(
+            frames[pose.frame], rel, shown[pose.frame].size[2], seen_as[pose.frame])
         where = "the base" if pose.frame == "base" else pose.frame
         steps.append(Step(target, pose.gripper,
                           np.array(pose.seed) if len(pose.seed) == 7 else None,
@@ -464,7 +485,7 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
         for d in after:
             if unchanged(d, before) or (e.inside and not is_inside(d, after)):
                 continue
-            top = np.array(d.position) + [0.0, 0.0, d.size[2] / 2]
+            top = d.top
             off = float(np.linalg.norm((top - expected)[:2]))
             if e.inside or abs(top[2] - expected[2]) <= EFFECT_HEIGHT:
                 best = min(best, off)

@@ -65,6 +65,15 @@ class Detection:
     bbox: tuple[int, int, int, int] = (0, 0, 0, 0)  # pixels u0, v0, u1, v1 in the image
     yaw: float = 0.0  # of its longer side in the world, in (-pi/2, pi/2]
     fill: float = 1.0  # of its footprint's box its footprint covers
+    middle: tuple[float, float] | None = None  # x y of its top's middle, if not over position
+
+    @property
+    def top(self) -> np.ndarray:
+        """The middle of its top (world frame): where what is put on it goes, and
+        what a pose relative to it is relative to. Over its centre, unless its top
+        was seen elsewhere (a leaning pile's rim)."""
+        x, y = self.middle if self.middle is not None else self.position[:2]
+        return np.array([x, y, self.position[2] + self.size[2] / 2])
 
     @property
     def round(self) -> bool:
@@ -235,5 +244,7 @@ def describe(clusters: list[cloud.Cluster], base: pin.SE3) -> list[Detection]:
             shape=f"open_{shape}" if c.role == "container" else shape,
             size=c.size, color=c.color,
             position=tuple(float(v) for v in base.act(np.array(c.centre))),  # type: ignore[arg-type]
-            pixels=c.pixels, role=c.role, bbox=c.bbox, yaw=yaw, fill=c.fill))
+            pixels=c.pixels, role=c.role, bbox=c.bbox, yaw=yaw, fill=c.fill,
+            middle=None if c.middle is None else tuple(  # type: ignore[arg-type]
+                float(v) for v in base.act(np.array([*c.middle, c.top]))[:2])))
     return out
