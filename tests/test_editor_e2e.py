@@ -173,6 +173,9 @@ def test_undo_redo_copy_paste_and_help(page: Page, server: str) -> None:
     open_program(page, server, "blocks_into_box")
     expect(page.get_by_test_id("box-find")).to_be_visible()
     page.get_by_test_id("box-find").click()
+    # copy once the click has selected the box: pressed before, Ctrl+C copied
+    # nothing and no box was pasted (once, in a clean-clone run of dc50348)
+    expect(page.locator(".react-flow__node.selected")).to_have_count(1)
     page.keyboard.press("Control+c")
     page.keyboard.press("Control+v")
     expect(page.get_by_test_id("box-find2")).to_be_visible()
