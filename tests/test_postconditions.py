@@ -89,6 +89,31 @@ def test_a_block_taken_back_out_of_the_box_is_a_failed_effect() -> None:
     assert outcome.detail.startswith("block did not end inside a container"), outcome.detail
 
 
+def test_a_block_in_a_far_corner_of_the_box_is_in_the_box() -> None:
+    """Into a container means anywhere in it: the block moved, once let go, to the
+    corner of the box furthest from where it landed (more than half the box's
+    narrower side away, which bounded the check before) is still a success."""
+    def to_corner(world: SimWorld) -> None:
+        box = world.sim.bodies["box"]
+        pos, quat = p.getBasePositionAndOrientation(box.id, physicsClientId=world.sim.client)
+        rot = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        (name,) = in_box(world)
+        here = world.sim.position(world.sim.bodies[name])
+        corners = [np.array(pos) + rot @ np.array([i * (box.size[0] / 2 - 0.04),
+                                                   j * (box.size[1] / 2 - 0.04), 0.0])
+                   for i in (-1, 1) for j in (-1, 1)]
+        corner = max(corners, key=lambda c: float(np.linalg.norm((c - here)[:2])))
+        assert np.linalg.norm((corner - here)[:2]) > min(box.size[:2]) / 2
+        move(world, name, corner[0], corner[1], 0.8)
+
+    with SimWorld("blocks", seed=1, library=LIBRARY) as world:
+        world.look_at({"pose": "table"})
+        with after_acting(to_corner, world):
+            outcome = manipulate(world, "block_into_box")
+        assert len(in_box(world)) == 1
+    assert outcome == "success", outcome.detail
+
+
 def test_something_left_where_the_moved_thing_stood_is_a_failed_effect() -> None:
     """As when the top of a pile comes up and its lowest cup stays: the block is in
     the box, but another stands where it stood (moved there after the motion)."""

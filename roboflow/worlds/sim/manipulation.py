@@ -469,7 +469,10 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
     (not there before acting) whose top is within EFFECT_HEIGHT of the place and
     within EFFECT_NEAR across, or half the target's narrower side. What ended
     inside a container must be seen inside one, over the same place, at any height
-    (a block dropped into a box may land on another). And what was moved away
+    (a block dropped into a box may land on another), or anywhere else inside
+    that container (a pile let go in it may lie down: a pile of three lay with
+    its rim 12 to 16 cm from where the demonstration's pile of two stood, in the
+    box, and was called a failure). And what was moved away
     must have left its place: nothing may stand there still (the lowest cup of a
     pile left behind when the rest came up)."""
     if action.holding is True and not holding:
@@ -489,6 +492,8 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
             off = float(np.linalg.norm((top - expected)[:2]))
             if e.inside or abs(top[2] - expected[2]) <= EFFECT_HEIGHT:
                 best = min(best, off)
+        if best > near and e.inside and _new_inside(frame, p.sizes[e.frame], before, after):
+            best = 0.0  # elsewhere in that container
         if best > near:
             where = "inside a container " if e.inside else ""
             seen = "nothing new there" if best == math.inf else f"the nearest {best:.2f} m off"
@@ -498,6 +503,21 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
         if left is not None:
             return ("effect", f"{e.landmark} did not leave its place: {left} is still there")
     return None
+
+
+def _new_inside(frame: pin.SE3, size: tuple[float, float, float],
+                before: Sequence[Detection], after: Sequence[Detection]) -> bool:
+    """Whether something new is seen ``after`` the action inside the container an
+    effect is relative to (seen before it at ``frame``, of ``size``): the
+    container seen nearest there, within a quarter of its narrower side."""
+    near = min(size[:2]) / 4
+    boxes = [(math.dist(d.top[:2], frame.translation[:2]), d) for d in after
+             if d.role == "container"]
+    best = min(boxes, key=lambda b: b[0], default=None)
+    if best is None or best[0] > near:
+        return False
+    box = best[1]
+    return any(d is not box and not unchanged(d, before) and is_inside(d, [box]) for d in after)
 
 
 def _left_behind(e: Effect, p: Plan, expected: np.ndarray, after: Sequence[Detection]
