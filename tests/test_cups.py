@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from conftest import PROGRAMS
 from roboflow.procedures.library import Library
@@ -86,17 +87,22 @@ def test_a_pile_of_five_cups_let_go_one_by_one_stands() -> None:
         assert max(tilt) < 5.0, tilt
 
 
-def test_a_knocked_over_cup_rolls_a_little_and_stops() -> None:
-    with SimWorld("stack_cups", 1) as world:
+@pytest.mark.parametrize("scene", ["stack_cups", "trash_cleanup"])  # hollow; solid
+def test_a_knocked_over_cup_rolls_a_little_and_stops(scene: str) -> None:
+    """Rolling and wobbling as one let go in the hand hit the floor (seed 13 of
+    trash_cleanup, traced): with no rolling resistance of the floor a solid cup
+    rolled on 4 m in 8 s, and once off the edge of the floor."""
+    with SimWorld(scene, 1) as world:
         sim = world.sim
         cup = next(b for b in sim.bodies.values() if b.role == "object")
-        r = cup.size[0] / 2
-        start = [-1.0, -1.0, r + 0.001]  # on the floor, behind the robot
+        assert cup.kind.endswith("cup")
+        start = [-1.0, -1.0, cup.size[0] / 2 + 0.001]  # on the floor, behind the robot
         p.resetBasePositionAndOrientation(cup.id, start, p.getQuaternionFromEuler(
-            (math.pi / 2, 0, 0)), physicsClientId=sim.client)
-        p.resetBaseVelocity(cup.id, [0, 1.0, 0], [-1.0 / r, 0, 0], physicsClientId=sim.client)
-        sim.settle(6.0)  # knocked at 1 m/s
-        assert math.dist(sim.position(cup)[:2], start[:2]) < 0.5
+            (-1.56, -0.17, -2.16)), physicsClientId=sim.client)
+        p.resetBaseVelocity(cup.id, [0.5, 0.61, 0.0], [-21.3, 10.9, -0.3],
+                            physicsClientId=sim.client)
+        sim.settle(6.0)  # knocked at 0.8 m/s
+        assert math.dist(sim.position(cup)[:2], start[:2]) < 0.8
         assert np.linalg.norm(p.getBaseVelocity(cup.id, physicsClientId=sim.client)[0]) < 0.01
 
 

@@ -91,7 +91,19 @@ def floor(client: int, size: tuple[float, float], rgba: Sequence[float]) -> int:
     vis = p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices,
                               normals=[[0.0, 0.0, 1.0]] * len(vertices), rgbaColor=list(rgba),
                               physicsClientId=client)
-    return int(p.createMultiBody(0.0, col, vis, [0, 0, 0], physicsClientId=client))
+    body = int(p.createMultiBody(0.0, col, vis, [0, 0, 0], physicsClientId=client))
+    p.changeDynamics(body, -1, rollingFriction=FLOOR_ROLLING, physicsClientId=client)
+    return body
+
+
+FLOOR_ROLLING = 0.005
+"""m: the floor's rolling resistance (Bullet adds each body's rolling friction
+times the other's sliding friction). A cup dropped from the hand, a solid cylinder
+where a real cup is a cone that rolls in a circle about its apex, rolled on 4 m
+in 8 s at PyBullet's default (0; once off the edge of the floor), and stops after
+0.6 m with this. On the floor only: a cup's own rolling friction also acts where
+the pads hold it, and raised on the cup it changed which grasps of trash_cleanup
+held (one cup, seeds 10 to 29: 15 of 20 reached the goal, 20 before)."""
 
 
 @dataclass(frozen=True)
