@@ -6,6 +6,7 @@ forced outcome, rewind) and run it on the simulated PR2. Screenshots go to docs/
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import sys
 from collections.abc import Iterator
@@ -65,6 +66,25 @@ def open_program(page: Page, server: str, name: str) -> None:
     shown): a click while the first check's answer re-draws the boxes can be lost."""
     page.goto(f"{server}/?program={name}")
     expect(page.get_by_test_id("rf-text")).to_contain_text("main {")
+
+
+def select(page: Page, testid: str, tries: int = 5) -> None:
+    """Click a box until it is selected. On a loaded machine a click while the
+    editor re-draws its boxes (the validator's answer) is lost: in clean-clone
+    runs the click on `find` selected nothing (dc50348), and after a redo Delete
+    removed nothing (55fa507), a fault of the editor's to fix (issue 16)."""
+    box = page.get_by_test_id(testid)
+    for _ in range(tries):
+        box.click()
+        try:
+            expect(box).to_have_class(SELECTED, timeout=2_000)
+            return
+        except AssertionError:
+            continue
+    expect(box).to_have_class(SELECTED)
+
+
+SELECTED = re.compile(r"\bselected\b")
 
 
 def drop(page: Page, testid: str, x: float, y: float) -> None:
@@ -172,10 +192,7 @@ def test_build_fig8a_save_reload_and_debug(page: Page, server: str) -> None:
 def test_undo_redo_copy_paste_and_help(page: Page, server: str) -> None:
     open_program(page, server, "blocks_into_box")
     expect(page.get_by_test_id("box-find")).to_be_visible()
-    page.get_by_test_id("box-find").click()
-    # copy once the click has selected the box: pressed before, Ctrl+C copied
-    # nothing and no box was pasted (once, in a clean-clone run of dc50348)
-    expect(page.locator(".react-flow__node.selected")).to_have_count(1)
+    select(page, "box-find")  # copy once it is selected
     page.keyboard.press("Control+c")
     page.keyboard.press("Control+v")
     expect(page.get_by_test_id("box-find2")).to_be_visible()
@@ -183,6 +200,7 @@ def test_undo_redo_copy_paste_and_help(page: Page, server: str) -> None:
     expect(page.get_by_test_id("box-find2")).to_have_count(0)
     page.keyboard.press("Control+Shift+z")
     expect(page.get_by_test_id("box-find2")).to_be_visible()
+    select(page, "box-find2")  # delete once it is selected
     page.keyboard.press("Delete")
     expect(page.get_by_test_id("box-find2")).to_have_count(0)
     page.keyboard.press("?")
