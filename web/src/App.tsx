@@ -17,6 +17,7 @@ import {
 import { CallStack, Controls, RobotView, Trace, type WorldChoice } from "./debugger";
 import { Help, Inspector, Palette, ProblemList, paletteItems } from "./panels";
 import { TeachPanel, type TeachState } from "./teach";
+import { appendSteps } from "./trace";
 import { useMovingLayer } from "./viewport";
 import type { Pos, Problem, ProgramFile, Registry, SessionState, TraceRecord } from "./types";
 
@@ -387,7 +388,7 @@ export default function App() {
       const msg = JSON.parse(m.data);
       if (msg.type === "state" && msg.data && "graph" in msg.data) setSstate(msg.data);
       else if (msg.type === "state") setSstate((s) => (s ? { ...s, ...msg.data } : s));
-      else if (msg.type === "steps") setTrace((t) => [...t, ...msg.records]);
+      else if (msg.type === "steps") setTrace((t) => appendSteps(t, msg.records));
       else if (msg.type === "error") setSstate((s) => (s ? { ...s, error: msg.data.error, running: false } : s));
       if (msg.type === "progress" || (msg.type === "state" && msg.data?.running === false)) {
         const now = Date.now();
