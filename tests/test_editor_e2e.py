@@ -106,7 +106,7 @@ def wire(page: Page, source: str, target: str) -> None:
 
 
 def rename(page: Page, box: str, to: str) -> None:
-    page.get_by_test_id(f"box-{box}").click()
+    select(page, f"box-{box}")
     field = page.get_by_test_id("node-name")
     field.fill(to)
     field.press("Enter")
