@@ -10,7 +10,7 @@ import pytest
 
 from conftest import PROGRAMS
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import cups
+from roboflow.worlds.sim import cups, manipulation
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.scene import load_scene, vary_scene
 from roboflow.worlds.sim.world import SimWorld
@@ -58,9 +58,11 @@ def test_three_hollow_cups_nest_with_no_constraint_between_them() -> None:
 
 def test_a_pile_of_five_cups_let_go_one_by_one_stands() -> None:
     """Five cups, each let go upright 1 cm inside the rim of the pile's top cup
-    (where the robot lets a cup go), make a pile that stands by itself. At the
-    solver's 10 iterations it jittered in its walls and tipped over (0 of 6 seeds);
-    a scene with cups that nest runs at ``PILE_ITERATIONS``."""
+    (where the robot lets a cup go), make a pile that stands by itself, for as
+    long as a five-cup run takes. At the solver's 10 iterations it jittered in its
+    walls and tipped over (0 of 6 seeds); a scene with cups that nest runs at
+    ``PILE_ITERATIONS``. Without friction anchors on the cups it crept over in
+    tens of seconds (a pile of four fell in 16 s)."""
     scene = vary_scene(load_scene("stack_cups"), {
         "objects.0.count": 5, "objects.0.min_spacing": 0.13,
         "objects.0.region": {"min": [0.46, -0.32], "max": [0.66, 0.30]}})
@@ -75,7 +77,7 @@ def test_a_pile_of_five_cups_let_go_one_by_one_stands() -> None:
                 upper.id, [bottom[0], bottom[1], top - 0.01 + height / 2], [0, 0, 0, 1],
                 physicsClientId=sim.client)
             sim.settle(1.5)
-        sim.settle(3.0)
+        sim.settle(30.0)
         z = np.array([sim.position(b)[2] for b in pile])
         assert np.all(np.diff(z) > 0.5 * cups.pitch(0.06, height)), np.diff(z)
         assert np.all(np.diff(z) < 0.6 * height), np.diff(z)  # nested, not on a rim
@@ -131,7 +133,8 @@ LEAN = math.radians(10.0)
 def test_a_cup_goes_on_a_leaning_pile_where_its_top_is_seen() -> None:
     """A pile's top is where the camera sees its rim, not over the middle of what
     it sees of the pile: the rim of a pile of two leaning 10 degrees is seen 1.4
-    mm from where it is, the middle of the pile 3.9 mm. (The pile is held where it
+    mm from where it is, the middle of the pile 2.8 mm (3.9 before the cups had
+    friction anchors, which nest them a little differently). (The pile is held where it
     leans: made static. Leaning 12 degrees, a pile of three was seen as two
     things, its near wall and its far rim, and the nearer was taken for it.)"""
     library = Library.load(PROGRAMS / "library")
@@ -161,10 +164,52 @@ def test_a_cup_goes_on_a_leaning_pile_where_its_top_is_seen() -> None:
         world.look_at({"pose": "table"})
         seen = min(world.camera.look(), key=lambda d: math.dist(d.position[:2], foot[:2]))
         off_top, off_middle = (math.dist(at[:2], rim[:2]) for at in (seen.top, seen.position))
-        assert off_top < 0.0025 and off_top < off_middle / 2, (off_top, off_middle)
+        assert off_top < 0.0025 and off_top < off_middle, (off_top, off_middle)
         outcome = world.manipulate({"action": "stack_cup"})
         assert outcome == "success", outcome.detail
         # it went into the top cup, along the pile's axis
         inside = sim.position(single) - sim.position(top)
         assert 0.0 < inside[2] < 0.6 * height, inside
         assert np.linalg.norm(inside[:2] - turn[:2, 2] / turn[2, 2] * inside[2]) < 0.006, inside
+
+
+MOVED = (0.006, -0.006)  # m: the pile moved after the robot looked (8.5 mm; 6 mm of room)
+
+
+@pytest.mark.parametrize("looks", [True, False])
+def test_a_cup_is_let_go_where_a_look_over_the_pile_sees_it(looks: bool,
+                                                            monkeypatch: pytest.MonkeyPatch
+                                                            ) -> None:
+    """Holding the cup over the pile, the robot looks once more and lets go where
+    the held cup and the pile's rim are seen in one view (:mod:`.placing`): the
+    pile moved 8.5 mm after the look the plan was made on, more than the cup's
+    room to go in, and the cup still nests. Without that look it meets the rim."""
+    library = Library.load(PROGRAMS / "library")
+    scene = vary_scene(load_scene("stack_cups"), {"objects.0.count": 2})
+    with SimWorld(scene, 1, library) as world:
+        sim = world.sim
+        run = manipulation.execute
+
+        def moved_then_run(sim_: object, plan: manipulation.Plan, things: object = (),
+                           look: object = None) -> object:
+            pile = plan.steps[5].on  # pose 6 lets the cup go on the pile
+            assert pile is not None
+            body = min((b for b in sim.bodies.values() if b.role == "object"),
+                       key=lambda b: math.dist(sim.position(b)[:2], pile.position[:2]))
+            at, turn = p.getBasePositionAndOrientation(body.id, physicsClientId=sim.client)
+            p.resetBasePositionAndOrientation(body.id, [at[0] + MOVED[0], at[1] + MOVED[1],
+                                                        at[2]], turn, physicsClientId=sim.client)
+            return run(sim, plan, things, look if looks else None)  # type: ignore[arg-type]
+
+        monkeypatch.setattr(manipulation, "execute", moved_then_run)
+        world.look_at({"pose": "table"})
+        outcome = world.manipulate({"action": "stack_cup"})
+        lower, upper = sorted((b for b in sim.bodies.values() if b.role == "object"),
+                              key=lambda b: sim.position(b)[2])
+        rise = sim.position(upper) - sim.position(lower)
+        nested = 0.0 < rise[2] < 0.6 * lower.size[2] and np.linalg.norm(rise[:2]) < 0.004
+        if looks:
+            assert outcome == "success", outcome.detail
+            assert nested, rise
+        else:
+            assert not nested, rise

@@ -42,8 +42,8 @@ def after_acting(disturb: Callable[[SimWorld], None], world: SimWorld) -> Iterat
     """Run ``disturb`` when the arm has finished its motion, before the robot looks."""
     execute = manipulation.execute
 
-    def disturbed(sim: Any, plan: Any, things: Any = ()) -> Any:
-        failure = execute(sim, plan, things)
+    def disturbed(sim: Any, plan: Any, things: Any = (), look: Any = None) -> Any:
+        failure = execute(sim, plan, things, look)
         disturb(world)
         sim.settle(0.5)
         return failure

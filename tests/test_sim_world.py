@@ -496,7 +496,7 @@ def test_a_side_grasp_shown_low_on_a_pile_of_two_takes_a_pile_of_three_whole() -
         world.look_at({"pose": "table"})
         outcome = world.manipulate({"action": "pile_into_box"})
         assert outcome == "success", outcome.detail
-        assert all(sim.inside(b, sim.bodies["box"]) for b in cups)
+        assert sim.inside_all(cups, sim.bodies["box"]) == {b.name for b in cups}
 
 
 def test_arm_motions_start_and_stop_smoothly() -> None:

@@ -72,6 +72,7 @@ class Step:
     seed: np.ndarray | None
     on: Detection | None
     name: str = ""  # how a reason names it: "pose 2 of block_into_box (relative to block)"
+    frame: str = ""  # the landmark it is relative to ("": the base)
 
 
 @dataclass

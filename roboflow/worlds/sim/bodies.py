@@ -209,8 +209,13 @@ def movable(client: int, obj: Placed) -> Body:
     p.changeDynamics(body, -1, lateralFriction=obj.friction, spinningFriction=0.001,
                      rollingFriction=0.0005, physicsClientId=client)
     if obj.shape == "cylinder" and obj.nests:
+        # friction anchors: Bullet corrects the drift of a contact held by static
+        # friction. Without them a pile of four cups, let go centred and upright,
+        # crept over until it fell, in 16 s (seed 1) and leaning 24 degrees in 20 s
+        # (seed 2); a cup nested in a five-cup run leant 9 degrees in 16 s, with
+        # nothing touching the pile. With them both piles stand within 0.2 degrees.
         p.changeDynamics(body, -1, spinningFriction=CUP_SPINNING, rollingFriction=CUP_ROLLING,
-                         physicsClientId=client)
+                         frictionAnchor=1, physicsClientId=client)
     return Body(body, obj.name, "object", shape=obj.shape, size=obj.size, color=obj.color,
                 kind=obj.kind, nests=obj.nests)
 

@@ -817,7 +817,7 @@ def _describe(points: np.ndarray, rgb: np.ndarray, pixels: np.ndarray, surface: 
     vs, us = np.divmod(flat, pixels.shape[1])
     color = rgb.reshape(-1, 3)[flat].mean(axis=0) / 255.0
     return Cluster(
-        middle=None if open_top else _top_middle(p, top),
+        middle=None if open_top else top_middle(p, top),
         centre=(float(cx), float(cy), base + tall / 2),
         size=(float(length), float(width), float(tall)), yaw=float(yaw),
         color=(float(color[0]), float(color[1]), float(color[2])), pixels=len(flat),
@@ -830,7 +830,7 @@ TOP_BAND = 0.02  # m below its top: the points of a thing's top (a cup's rim)
 TOP_POINTS = 20  # fewer: its top is too little seen to say where its middle is
 
 
-def _top_middle(p: np.ndarray, top: float) -> tuple[float, float] | None:
+def top_middle(p: np.ndarray, top: float) -> tuple[float, float] | None:
     """Where the middle of a thing's top is (x y), from its points within TOP_BAND
     of its top: what is put on it goes there. Of an upright thing it is the
     middle of its footprint; a pile of four cups leaning 9 degrees has its top

@@ -31,8 +31,8 @@ demonstrated one.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -40,6 +40,7 @@ from scipy.optimize import linear_sum_assignment
 
 from roboflow.procedures.library import Action, Effect, Landmark
 
+from . import placing
 from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing, together
 from .kinematics import quat_to_rot
@@ -85,8 +86,9 @@ def similarity(landmark: Landmark, seen: Detection) -> float:
 
 
 def is_inside(seen: Detection, detections: Sequence[Detection]) -> bool:
-    """Whether a detection stands inside a detected container (within its walls,
-    below its rim, and smaller than it)."""
+    """Whether a detection stands inside a detected container: within its walls,
+    its foot below the rim, and smaller than it. (Its foot, not its middle: a
+    pile of three cups standing upright in a 10 cm box rises 10 cm over the rim.)"""
     for c in detections:
         if c.role != "container" or c is seen or c.size[0] <= seen.size[0] \
                 or c.size[1] <= seen.size[1]:
@@ -95,7 +97,7 @@ def is_inside(seen: Detection, detections: Sequence[Detection]) -> bool:
         along = dx * math.cos(c.yaw) + dy * math.sin(c.yaw)
         across = -dx * math.sin(c.yaw) + dy * math.cos(c.yaw)
         if abs(along) < c.size[0] / 2 and abs(across) < c.size[1] / 2 \
-                and seen.position[2] < c.position[2] + c.size[2] / 2:
+                and seen.position[2] - seen.size[2] / 2 < c.position[2] + c.size[2] / 2:
             return True
     return False
 
@@ -237,6 +239,11 @@ def symmetry(landmark: Landmark, seen: Detection) -> float | None:
 TURNS = (0, 1, -1, 2)  # the frames tried of what an action takes, in order
 
 
+Replan = Callable[[Sequence[Step]], "tuple[list[Motion], list[np.ndarray]] | str"]
+"""The rest of an action's motion planned again through ``steps``, from the arm's
+posture now and with what the hand holds now, and back: or why there is none."""
+
+
 @dataclass
 class Plan:
     """An action's motion, planned whole (:mod:`.arm_plan`), and the frames and
@@ -248,6 +255,8 @@ class Plan:
     base: pin.SE3  # where the robot's base was
     frames: dict[str, pin.SE3] = field(default_factory=dict)  # landmark -> its frame (world)
     sizes: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # as matched
+    steps: list[Step] = field(default_factory=list)  # the poses as planned, one per motion
+    replan: Replan | None = None  # the motion from a step on again, from where the arm is
 
     def drop_moves(self, base: pin.SE3) -> list[np.ndarray]:
         """How far (world frame) each release was moved from where it was
@@ -311,12 +320,13 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
         steps.append(Step(target, pose.gripper,
                           np.array(pose.seed) if len(pose.seed) == 7 else None,
                           seen_as.get(pose.frame),
-                          f"pose {k} of {action.name} (relative to {where})"))
+                          f"pose {k} of {action.name} (relative to {where})",
+                          "" if pose.frame == "base" else pose.frame))
     side = action.arm
     # the hand may touch what the action is on, and the drawer of a handle it takes
     handles = [d.name for d in matched if d.role == "handle"]
-    problem = planner(sim, side, things, {d.name for d in matched} | together(things, handles),
-                      seen)
+    touchable = {d.name for d in matched} | together(things, handles)
+    problem = planner(sim, side, things, touchable, seen)
     tucked = is_tucked(sim, side)
     start = np.array(TUCKED[side]) if tucked else sim.robot.arm_angles(side)
 
@@ -332,8 +342,18 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
     if isinstance(found, str):
         return found if found.startswith("pose ") else f"{action.name}, {found}"
     motions, back = found
+
+    def replan(rest: Sequence[Step]) -> tuple[list[Motion], list[np.ndarray]] | str:
+        done = steps[:len(steps) - len(rest)]
+        gone = together(things, [s.on.name for s in done
+                                 if s.gripper == "closed" and s.on is not None])
+        again = planner(sim, side, [t for t in things if not t.of(gone)], touchable, seen)
+        return plan_action(again, rest, sim.robot.arm_angles(side), home,
+                           sim.carried.get(side))
+
     return Plan(side, motions, back, base, frames,
-                {lm.name: d.size for lm, d in zip(action.landmarks, matched, strict=True)})
+                {lm.name: d.size for lm, d in zip(action.landmarks, matched, strict=True)},
+                steps, replan)
 
 
 def move_arm(sim: Simulation, side: str, target: np.ndarray) -> bool:
@@ -396,15 +416,23 @@ Failure = tuple[str, str]
 """Why an action failed: its cause (one of roboflow.lang.CAUSES) and a short detail."""
 
 
-def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = ()) -> Failure | None:
+def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = (),
+            look: Callable[[], np.ndarray] | None = None) -> Failure | None:
     """Run the planned motion; None when it finished unblocked and every grasp
     held, else why not. After a failure the arm goes back on a path planned
-    afresh among ``things``."""
+    afresh among ``things``. ``look``: the camera's points now (world frame),
+    to check a cup over a pile before letting go of it (:func:`look_before_release`)."""
     side = p.side
     failure: Failure | None = None
     feels = sim.robot.feels_held
     holding = feels(side)
-    for k, motion in enumerate(p.motions, start=1):
+    motions, back = list(p.motions), p.back
+    for k in range(1, len(motions) + 1):
+        if look is not None and holding and motions[k - 1].gripper == "open":
+            better = look_before_release(sim, p, motions, k - 1, look)
+            if better is not None:
+                motions[k - 1:], back = better
+        motion = motions[k - 1]
         within = ARRIVED_HELD if motion.constrained else (
             ARRIVED_GRASP if motion.gripper == "closed" else ARRIVED)
         waypoints = motion.waypoints
@@ -440,11 +468,53 @@ def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = ()) -> Failure |
     if not holding:  # an action may end holding what it picked up
         sim.robot.command_gripper(side, GRIPPER_OPEN)
     if failure is None:
-        if not follow(sim, side, p.back):
+        if not follow(sim, side, back):
             failure = ("motion", "the arm was blocked on its way back")
     else:
-        reach(sim, side, p.back[-1], things)
+        reach(sim, side, back[-1], things)
     return failure
+
+
+def look_before_release(sim: Simulation, p: Plan, motions: Sequence[Motion], k: int,
+                        look: Callable[[], np.ndarray]
+                        ) -> tuple[list[Motion], list[np.ndarray]] | None:
+    """The rest of the motion from ``motions[k]`` (a release) on, with the release
+    moved to where one look says the held cup goes on the pile (:mod:`.placing`);
+    None where it stays as planned: the hand does not hold a round thing over
+    the round thing it is let go on, the look says nothing sure, or no motion
+    goes there. Every pose from there on relative to the pile moves alike (the
+    hand rises out of the cup it let go)."""
+    steps = p.steps
+    if p.replan is None or len(steps) != len(motions):
+        return None
+    on, frame = steps[k].on, p.frames.get(steps[k].frame)
+    closed = [j for j in range(k) if motions[j].gripper == "closed"]
+    grasp = steps[closed[-1]] if closed else None  # where the hand closed on what it holds
+    if on is None or frame is None or grasp is None or grasp.on is None:
+        return None
+    taken, taken_frame = grasp.on, p.frames.get(grasp.frame)
+    if taken_frame is None or not (on.role == taken.role == "object" and on.round
+                                   and taken.round):
+        return None
+    arm, base = sim.arms[p.side], sim.base_transform()
+    tool = base * arm.fk(sim.robot.arm_angles(p.side))
+    release = base * arm.fk(motions[k].waypoints[-1])
+    if not placing.hovers(tool.translation, release.translation):
+        return None
+    # where the cup's bottom is in the hand, as the demonstration held it
+    in_tool = (taken_frame.inverse() * p.base * grasp.target).actInv(
+        np.array([0.0, 0.0, -taken.size[2]]))
+    held = placing.Held(max(taken.size[:2]), taken.size[2], tool.act(in_tool))
+    shift = placing.release_shift(look(), tool.translation, held, frame.translation)
+    if shift is None:
+        return None
+    move = p.base.rotation.T @ np.array([*shift, 0.0])  # base frame
+    # each pose's IK seeded by the posture planned for it, a few millimetres away
+    rest = [replace(s, seed=m.waypoints[-1], target=pin.SE3(
+        s.target.rotation, s.target.translation + (move if s.frame == steps[k].frame else 0.0)))
+        for s, m in zip(steps[k:], motions[k:], strict=True)]
+    found = p.replan(rest)
+    return None if isinstance(found, str) else (found[0], found[1])
 
 
 EFFECT_HEIGHT = 0.03  # m: how far the top of what was moved may end from where it did

@@ -203,16 +203,34 @@ class Camera:
         self.rng = np.random.default_rng([seed, 0x5E45])
         self.last: cloud.Perceived | None = None  # the last look's surfaces and clusters
 
-    def look(self) -> list[Detection]:
-        """What the camera sees now (see the module docstring)."""
+    def _image(self) -> tuple[np.ndarray, np.ndarray, pin.SE3]:
+        """One image as the sensor gives it: colour, depth (with its noise) and the
+        camera's pose in the base frame (with its pointing error)."""
         sim = self.sim
         frame = render(sim, segmentation=False)  # the sensor has no segmentation mask
-        base = sim.base_transform()
-        camera = base.inverse() * sim.camera_pose() * self.sensor.pointing(self.rng)
-        seen = cloud.perceive(frame.rgb, self.sensor.depth(frame.depth, self.rng), camera,
-                              FOV, self.sensor.depth_sigma, robot_boxes(sim))
+        camera = sim.base_transform().inverse() * sim.camera_pose() \
+            * self.sensor.pointing(self.rng)
+        return frame.rgb, self.sensor.depth(frame.depth, self.rng), camera
+
+    def look(self) -> list[Detection]:
+        """What the camera sees now (see the module docstring)."""
+        rgb, depth, camera = self._image()
+        seen = cloud.perceive(rgb, depth, camera, FOV, self.sensor.depth_sigma,
+                              robot_boxes(self.sim))
         self.last = seen
-        return without_drawers(describe(seen.clusters, base), sim.scene.drawers)
+        return without_drawers(describe(seen.clusters, self.sim.base_transform()),
+                               self.sim.scene.drawers)
+
+    def points(self) -> np.ndarray:
+        """The points of one look (N x 3, world frame) less the robot's own: what a
+        hand about to let go checks where it is against (:mod:`.placing`)."""
+        _, depth, camera = self._image()
+        points = cloud.back_project(depth, camera, FOV)
+        keep = np.isfinite(depth) & ~cloud.self_mask(points, robot_boxes(self.sim), camera,
+                                                     FOV, depth)
+        base = self.sim.base_transform()
+        return np.asarray(np.asarray(points[keep], dtype=float) @ base.rotation.T
+                          + base.translation)
 
 
 def without_drawers(detections: list[Detection], drawers: Sequence[Drawer]) -> list[Detection]:

@@ -347,13 +347,35 @@ class Simulation:
                 and (d.shape is None or b.shape == d.shape)
                 and (d.kind is None or b.kind == d.kind)]
 
+    def _within_walls(self, obj: Body, container: Body) -> bool:
+        cpos, opos = self.position(container), self.position(obj)
+        sx, sy, _ = container.size
+        return bool(abs(opos[0] - cpos[0]) < sx / 2 and abs(opos[1] - cpos[1]) < sy / 2)
+
     def inside(self, obj: Body, container: Body) -> bool:
-        """True when ``obj``'s centre lies within the container's walls."""
-        cpos = self.position(container)
-        opos = self.position(obj)
-        sx, sy, sz = container.size
-        return bool(abs(opos[0] - cpos[0]) < sx / 2 and abs(opos[1] - cpos[1]) < sy / 2
-                    and cpos[2] - 0.01 < opos[2] < cpos[2] + sz + 0.05)
+        """True when ``obj``'s centre lies within the container's walls, no more than
+        5 cm over its rim."""
+        cpos, opos = self.position(container), self.position(obj)
+        return self._within_walls(obj, container) \
+            and bool(cpos[2] - 0.01 < opos[2] < cpos[2] + container.size[2] + 0.05)
+
+    def inside_all(self, objs: Sequence[Body], container: Body) -> set[str]:
+        """The names of those of ``objs`` in the container: inside it
+        (:meth:`inside`), or within its walls and resting on one that is. A pile
+        of three cups standing upright in a 10 cm box has its top cup's centre 5
+        to 6 cm over the rim, nested in the cup below."""
+        found = {o.name for o in objs if self.inside(o, container)}
+        grew = True
+        while grew:
+            grew = False
+            for o in objs:
+                if o.name in found or not self._within_walls(o, container):
+                    continue
+                if any(p.getContactPoints(o.id, q.id, physicsClientId=self.client)
+                       for q in objs if q.name in found):
+                    found.add(o.name)
+                    grew = True
+        return found
 
     def in_drawer(self, obj: Body, drawer: Body) -> bool:
         c = self.client
@@ -374,7 +396,7 @@ class Simulation:
             if isinstance(pred, Inside):
                 box = self.bodies[pred.inside]
                 objs = self._matching(pred.objects)
-                if not all(self.inside(o, box) for o in objs) or len(objs) < pred.min_count:
+                if len(self.inside_all(objs, box)) < len(objs) or len(objs) < pred.min_count:
                     return False
             elif isinstance(pred, InDrawer):
                 drawer = self.bodies[pred.in_drawer]

@@ -126,7 +126,7 @@ class SimWorld:
         plan = manipulation.plan(self.sim, action, matched, self.known(), self.last_detections)
         if isinstance(plan, str):
             return Outcome("unreachable", plan, "reach")
-        failure = manipulation.execute(self.sim, plan, self.known())
+        failure = manipulation.execute(self.sim, plan, self.known(), self.camera.points)
         if failure is None and (action.effects or action.holding is not None):
             before = self.last_detections  # post-conditions: look again
             self.last_detections = self.camera.look()
