@@ -354,3 +354,25 @@ def test_open_a_call_box_and_come_back_by_the_breadcrumb(page: Page, server: str
     page.get_by_test_id("frame-1").click()
     expect(page.get_by_test_id("box-go")).to_be_visible()
     page.get_by_test_id("stop").click()
+
+
+def test_a_program_is_loaded_once_when_the_editor_opens(page: Page, server: str) -> None:
+    """The editor fetched the program a second time once React Flow was ready, and
+    that late answer put the view back on `main`: a double-click into a callee made
+    just before it was undone (clean-clone CI of 76891f4)."""
+    from roboflow.lang import Document, dump_document, parse
+
+    text = 'main { go -> Op(LookAt(pose="table"), [yes]) yes -> Success }'
+    doc = dump_document(Document(parse(text), name="once"))
+    assert httpx.put(f"{server}/api/programs/once", json=doc).status_code == 201
+    fetched: list[str] = []
+    page.on(
+        "request",
+        lambda r: fetched.append(r.url)
+        if r.method == "GET" and r.url.endswith("/api/programs/once")
+        else None,
+    )
+    open_program(page, server, "once")
+    page.wait_for_load_state("networkidle")
+    page.wait_for_timeout(500)
+    assert len(fetched) == 1, fetched

@@ -30,6 +30,10 @@ type Conflict = { mine: ProgramFile };
 
 export default function App() {
   const flow = useReactFlow();
+  // React Flow hands out a new instance once its viewport is ready; `open` reads it
+  // through a ref so that it stays one function and the first load runs once.
+  const flowRef = useRef(flow);
+  flowRef.current = flow;
   const [registry, setRegistry] = useState<Registry | null>(null);
   const [programs, setPrograms] = useState<{ name: string; valid: boolean | null }[]>([]);
   const [scenes, setScenes] = useState<{ name: string; description: string; default: boolean }[]>([]);
@@ -98,13 +102,13 @@ export default function App() {
         else localStorage.removeItem(DRAFT(n));
       } else setDraftOffer(null);
       window.setTimeout(() => {
-        if (s.program.graphs.some((g) => g.nodes.length)) flow.fitView(FIT);
-        else flow.setViewport({ x: 80, y: 60, zoom: 1 });
+        if (s.program.graphs.some((g) => g.nodes.length)) flowRef.current.fitView(FIT);
+        else flowRef.current.setViewport({ x: 80, y: 60, zoom: 1 });
       }, 50);
     } catch (e) {
       fail(e);
     }
-  }, [flow]);
+  }, []);
 
   useEffect(() => {
     (async () => {
