@@ -127,6 +127,49 @@ def test_the_grasp_assist_breaks_when_a_pad_comes_off_and_forms_only_with_both(
     assert p.getNumConstraints(physicsClientId=sim.client) == 0
 
 
+def test_a_hand_that_loses_what_it_held_closes_on_feels_it_and_forgets_it(
+        world: SimWorld) -> None:
+    """Knocked out of the hand, the block is gone from between the pads: the
+    gripper, still told to close, shuts, the robot feels an empty hand and its arm
+    planner no longer carries the block (before, the fingers stayed where they had
+    held it, and the robot went on believing it held the block)."""
+    sim = world.sim
+    block = _holding_a_block(world)
+    assert "r" in sim.carried
+    x, y, _ = sim.position(sim.grasps["r"].body)
+    for _ in range(2):  # put 25 cm away, at rest: torn out of the hand in one step
+        p.resetBasePositionAndOrientation(block, [x, y + 0.25, TABLE_TOP + 0.03],
+                                          [0, 0, 0, 1], physicsClientId=sim.client)
+        p.resetBaseVelocity(block, [0, 0, 0], [0, 0, 0], physicsClientId=sim.client)
+        sim.step(1)
+    sim.settle(1.0)
+    assert "r" not in sim.grasps and p.getNumConstraints(physicsClientId=sim.client) == 0
+    assert sim.robot.gripper_opening("r") < GRIPPER_EMPTY
+    assert not sim.robot.feels_held("r")
+    assert "r" not in sim.carried
+
+
+def test_a_hold_whose_assist_broke_stays_while_a_pad_is_on_what_it_held(
+        world: SimWorld) -> None:
+    """With the assist gone but the block still between the pads, the fingers stay
+    where they stopped and friction carries it: the gripper does not squeeze on (that
+    pushed cups out of the hand that friction had carried)."""
+    sim = world.sim
+    block = _holding_a_block(world)
+    q = sim.robot.gripper_opening("r")
+    g = sim.grasps["r"]
+    sim.release("r")  # the assist alone goes, as when a pad lifts for a moment
+    sim.loose["r"] = (g, None)
+    sim.settle(1.0)
+    assert "r" in sim.loose and "r" not in sim.closing
+    assert abs(sim.robot.gripper_opening("r") - q) < 0.01
+    assert sim.robot.feels_held("r")
+    assert sim.position(g.body)[2] > TABLE_TOP + 0.05, "the block fell"
+    touching = {cp[3] for cp in p.getContactPoints(sim.robot.id, block,
+                                                   physicsClientId=sim.client)}
+    assert touching & set(sim.robot.pads["r"])
+
+
 def test_the_grasp_assist_holds_what_friction_can_and_no_more(world: SimWorld) -> None:
     sim = world.sim
     block = _holding_a_block(world)

@@ -46,12 +46,11 @@ from .collision import ArmCollision, Thing, together
 from .kinematics import quat_to_rot
 from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
 from .perception import SQUARE, Detection, is_square
-from .robot import GRIPPER_OPEN, TUCKED
+from .robot import GRIP_STILL, GRIP_TICK, GRIPPER_OPEN, TUCKED
 from .simulation import TIME_STEP, Simulation
 
 GRIP_TIME = 0.5  # s to open the gripper, and for what it let go to settle
 GRIP_TIMEOUT = 1.5  # s the fingers are given to close
-GRIP_STILL = 6  # controller ticks (0.1 s) the fingers must stand still to have closed
 
 
 def grip(sim: Simulation, side: str) -> bool:
@@ -64,7 +63,7 @@ def grip(sim: Simulation, side: str) -> bool:
     still = 0
     while sim.steps < limit and still < GRIP_STILL:
         robot.close_gripper(side)
-        sim.step(2)
+        sim.step(GRIP_TICK)
         still = still + 1 if robot.fingers_still(side) else 0
     if not robot.feels_held(side):
         return False

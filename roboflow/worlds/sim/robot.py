@@ -56,6 +56,8 @@ gripper gives up to 80 N)."""
 GRIP_SPEED = 0.6  # rad/s the fingers close at until they meet something
 LINKAGE = 10.0  # 1/s: how hard the closing fingers are kept alike (close_gripper)
 FINGERS_STILL = 0.05  # rad/s: fingers slower than this have stopped closing
+GRIP_STILL = 6  # controller ticks (0.1 s) the fingers must stand still to have closed
+GRIP_TICK = 2  # physics steps (at 120 Hz) per tick of the gripper's controller: 60 Hz
 HOLD_EFFORT = 50.0  # N m: a stalled gripper's fingers stay where they are
 PAD_FRICTION = 1.0  # the fingertips' rubber pads
 PAD_STIFFNESS = 1e4  # N/m, and N s/m: the pads are rubber, which gives a little. With

@@ -20,7 +20,7 @@ from . import bodies
 from .bodies import Body
 from .bullet import p, quiet_stdout
 from .kinematics import ArmKinematics, HeadKinematics
-from .robot import GRIP_FORCE, GRIPPER_OPEN, PAD_FRICTION, PR2
+from .robot import GRIP_FORCE, GRIP_STILL, GRIP_TICK, GRIPPER_OPEN, PAD_FRICTION, PR2
 from .scene import (
     Descriptor,
     DrawerClosed,
@@ -51,6 +51,7 @@ keep 10."""
 CHECK_EVERY = 6  # physics steps between checks of a running motion (20 Hz)
 GRASP_TORN = 0.03  # m the held thing may be pulled from where the hand holds it
 PAD_GAP = 0.002  # m: a pad this near what it holds still touches it
+LOST_AFTER = 0.1  # s both pads must be off what a broken hold held for it to be out of the hand
 PRESS = 0.5  # N: a pad presses on what it touches with at least this normal force
 OPPOSED = -0.7  # the cosine of the angle between the two pads' contact normals, at most
 PROGRESS_EVERY = 60  # physics steps between progress reports (0.5 s simulated)
@@ -126,6 +127,12 @@ class Simulation:
         self.arms = {s: ArmKinematics(s, scene.robot.torso) for s in "rl"}
         self.head = HeadKinematics()
         self.grasps: dict[str, Grasp] = {}
+        self.loose: dict[str, tuple[Grasp, float | None]] = {}
+        """Hands whose hold broke while their fingers stay where they stopped, what
+        they held, and since when neither pad has touched it (:meth:`_slacken`)."""
+        self.closing: dict[str, int] = {}
+        """Hands closing on because what they held left the pads, and for how many
+        controller ticks their fingers have stood still (:meth:`_close_on`)."""
         self.carried: dict[str, Attached] = {}
         """What the robot believes each hand holds, as it saw it before the grasp (the
         arm planner's memory: it attaches it to the hand)."""
@@ -178,7 +185,9 @@ class Simulation:
         before = self.steps
         for _ in range(n):
             p.stepSimulation(physicsClientId=c)
-        self.steps += n
+            self.steps += 1
+            if (self.loose or self.closing) and self.steps % GRIP_TICK == 0:
+                self._gripper_tick()
         now = self.time
         if self.on_progress and self.steps // PROGRESS_EVERY != before // PROGRESS_EVERY:
             self.on_progress(round(now, 4))
@@ -190,6 +199,7 @@ class Simulation:
                 self.robot.command_gripper(side, GRIPPER_OPEN)
             elif self._torn(side, g) or not self._pads_touch(side, g):
                 self.release(side)  # the assist breaks; friction alone holds what it can
+                self.loose[side] = (g, None)
 
     def before_operation(self, n: int) -> None:
         """Insert the objects due before the world's ``n``-th operation."""
@@ -328,7 +338,61 @@ class Simulation:
         actual, _ = self._link_pose(g.body.id, g.link)
         return math.dist(expected, actual) > GRASP_TORN
 
+    def _gripper_tick(self) -> None:
+        """One tick of the gripper's controller (60 Hz) for the hands whose hold
+        broke: how it holds on, or closes on."""
+        now = self.time
+        for side, (g, off) in list(self.loose.items()):
+            self._slacken(side, g, off, now)
+        self._close_on()
+
+    def _slacken(self, side: str, g: Grasp, off: float | None, now: float) -> None:
+        """Follow a hand whose hold broke (``off``: since when neither pad has
+        touched what it held). Its fingers stay where they stopped, as the PR2's
+        gripper holds a stalled grasp, for as long as either pad still touches what
+        they held: the fingers are one linkage, so one pad pressed on it stalls
+        both, and friction alone carries what it can. Once both have been off it
+        for LOST_AFTER, nothing stalls the fingers and the gripper, still told to
+        close, closes on (:meth:`_close_on`). Closing on at once instead pushed a
+        cup that friction carried out of the hand (trash_cleanup, seeds 10-29:
+        80 of 80 goals fell to 68)."""
+        if any(p.getClosestPoints(self.robot.id, g.body.id, PAD_GAP, pad, g.link,
+                                  physicsClientId=self.client)
+               for pad in self.robot.pads[side]):
+            self.loose[side] = (g, None)
+        elif off is None:
+            self.loose[side] = (g, now)
+        elif now - off >= LOST_AFTER:
+            del self.loose[side]
+            self.closing[side] = 0
+
+    def _close_on(self) -> None:
+        """Close on, one tick, each hand that what it held has left: until both
+        pads press on something from opposite sides, which is then held again
+        (:meth:`grasp`), or until the fingers stand still. Shut, they tell the
+        robot that the hand is empty (:meth:`PR2.feels_held`), and it forgets
+        what it carried; stopped against something they do not enclose, they
+        hold there."""
+        robot = self.robot
+        for side in list(self.closing):
+            robot.close_gripper(side)
+            if self.grasp(side) is not None:
+                del self.closing[side]
+                continue
+            still = self.closing[side] + 1 if robot.fingers_still(side) else 0
+            self.closing[side] = still
+            if still >= GRIP_STILL:
+                del self.closing[side]
+                if robot.feels_held(side):
+                    robot.hold_fingers(side)
+                else:
+                    self.carried.pop(side, None)
+
     def release(self, side: str) -> Body | None:
+        """Let go of what the hand of ``side`` holds (the grasp assist); the fingers
+        are the caller's to open or to keep closed."""
+        self.loose.pop(side, None)
+        self.closing.pop(side, None)
         g = self.grasps.pop(side, None)
         if g is None:
             return None
