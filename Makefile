@@ -14,7 +14,7 @@ EDITOR := web/dist/index.html
 CHROMIUM ?= /usr/bin/chromium
 WEB_SOURCES := $(wildcard web/src/*) web/index.html web/vite.config.ts web/tsconfig.json
 
-.PHONY: demo test test-all evaluation lint bench setup editor browser clean screenshots
+.PHONY: demo test test-all evaluation robustness lint bench setup editor browser clean screenshots
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -64,6 +64,10 @@ test-all: setup browser
 ## tests themselves write theirs outside the tree)
 screenshots: setup browser
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) ROBOFLOW_SCREENSHOTS=docs/screenshots $(PY) -m pytest tests/test_editor_e2e.py
+
+## robustness: every sample program over seeds 0-49 of its scenes: docs/robustness.md
+robustness: setup
+	$(PY) scripts/robustness.py
 
 ## evaluation: reproduce the table of docs/evaluation.md (every program, every scenario)
 evaluation: setup

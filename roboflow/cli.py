@@ -373,10 +373,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:
-    from roboflow.worlds.sim.scene import list_scenes, load_scene
+    from roboflow.worlds.sim.scene import describe, list_scenes, load_scene
 
     for name in list_scenes():
-        print(f"{name:24} {load_scene(name).description}")
+        scene = load_scene(name)
+        print(f"{name:24} {scene.description}")
+        if args.describe:
+            for line in describe(scene):
+                print(f"{'':24}   varies: {line}")
     return EXIT_SUCCESS
 
 
@@ -528,6 +532,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("scenes", help="list the scenes shipped with the simulator",
                        description="List the simulator's scenes with their descriptions.")
+    p.add_argument("--describe", action="store_true",
+                   help="also say what each scene varies with --seed, and how much")
     p.set_defaults(func=cmd_scenes)
 
     p = sub.add_parser("schema", help="print the JSON Schema of program files",

@@ -18,6 +18,8 @@ from roboflow.evaluation import (
     load_scenarios,
     seed_scenarios,
 )
+from roboflow.evaluation.failures import CLASSES, classify, count
+from roboflow.evaluation.report import wilson
 from roboflow.lang import Machine, Op, parse
 from roboflow.procedures import REGISTRY
 from roboflow.worlds import DryWorld
@@ -118,6 +120,7 @@ def test_eval_reports_runs_goal_rate_results_and_coverage(
              "--json", str(tmp_path / "r.json"), "--html", str(tmp_path / "r.html"))
     assert out.returncode == 0, out.stderr
     assert "none" in out.stdout and "expectations met 3/3" in out.stdout
+    assert "goal reached in 67% (95 % CI 21%-94%)" in out.stdout
     assert "[3/3]" in out.stderr  # progress, one line per run when not on a terminal
     report = json.loads((tmp_path / "r.json").read_text())
     assert [r["name"] for r in report["runs"]] == ["none", "one", "green, strict"]
@@ -131,6 +134,16 @@ def test_eval_reports_runs_goal_rate_results_and_coverage(
     assert one["steps"] == 5 and one["sim_time"] > 0 and one["goal"] is True
     page = (tmp_path / "r.html").read_text()
     assert "<svg" in page and "green, strict" in page and "main.find" in page
+    # the strict green run missed as its scenario expects: classed, and not counted
+    green = report["runs"][2]
+    assert green["failure"]["class"] == "perception"
+    assert (green["failure"]["node"], green["failure"]["outcome"]) == ("main.find", "not_found")
+    assert "block" in green["failure"]["detail"]
+    assert report["runs"][0]["failure"] is None and report["runs"][1]["failure"] is None
+    assert report["failures"] == dict.fromkeys(CLASSES, 0)
+    assert 'aria-label="goal rate per scenario"' in page
+    assert 'aria-label="runs that missed, by failure class"' in page
+    assert "perception: main.find not_found: block" in page
 
 
 def test_eval_exits_1_when_a_run_misses_its_expectation(
@@ -140,8 +153,44 @@ def test_eval_exits_1_when_a_run_misses_its_expectation(
     ])
     out = rf(roboflow_cmd, "eval", str(NAV), "--scenarios", scenarios, "--json", "-")
     assert out.returncode == 1
-    (wrong,) = json.loads(out.stdout)["runs"]
+    report = json.loads(out.stdout)
+    (wrong,) = report["runs"]
     assert wrong["result"] == "failure" and wrong["met"] is False
+    assert wrong["failure"]["class"] == "navigation"
+    assert report["failures"]["navigation"] == 1
+
+
+def test_the_goal_rate_s_interval_is_wilson_s() -> None:
+    assert wilson(50, 50) == pytest.approx((0.9287, 1.0), abs=1e-4)
+    assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert wilson(45, 50) == pytest.approx((0.7864, 0.9565), abs=1e-4)
+    assert wilson(0, 0) == (0.0, 1.0)
+
+
+def test_a_run_is_classed_by_what_sent_it_to_failure() -> None:
+    """The last Op that did not succeed, and ``program`` when none did or the run
+    stopped on an error; a run that reached its goal has no failure."""
+    seen = {"step": 3, "node": "main.find", "outcome": "not_found", "cause": "perception",
+            "detail": "block: best match 0.42 < 0.80"}
+    grasp = {"step": 9, "node": "main.pick", "outcome": "failed", "cause": "grasp",
+             "detail": "nothing grasped at pose 3"}
+    base = {"result": "success", "goal": True, "reasons": [seen], "error": None, "expect": {}}
+    assert classify(base) is None
+    assert classify({**base, "goal": None}) is None
+    assert classify({**base, "goal": False, "reasons": [seen, grasp]}) == {
+        "class": "grasp", "node": "main.pick", "outcome": "failed",
+        "detail": "nothing grasped at pose 3"}
+    assert classify({**base, "result": "failure", "goal": None})["class"] == "perception"
+    logic = classify({**base, "result": "failure", "goal": False, "reasons": []})
+    assert logic is not None and logic["class"] == "program"
+    assert "ended in Failure, and no operation failed" in logic["detail"]
+    stopped = classify({**base, "result": "error", "error": "step limit 100 reached"})
+    assert stopped == {"class": "program", "node": None, "outcome": None,
+                       "detail": "step limit 100 reached"}
+    runs = [{**base, "goal": False, "failure": classify({**base, "goal": False})},
+            {**base, "goal": False, "expect": {"goal": False},
+             "failure": classify({**base, "goal": False})}]
+    assert count(runs) == {**dict.fromkeys(CLASSES, 0), "perception": 1}
 
 
 @pytest.mark.parametrize("scenario, message", [

@@ -13,6 +13,7 @@ import pytest
 
 from conftest import PROGRAMS
 from roboflow.procedures.library import Library
+from roboflow.worlds.sim import goals
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.manipulation import symmetry
 from roboflow.worlds.sim.perception import Detection
@@ -225,4 +226,4 @@ def test_a_block_behind_the_drawer_s_front_seen_in_part_is_taken_as_square() -> 
         assert outcome == "success", outcome.detail
         sim = world.sim
         block = next(b for b in sim.bodies.values() if b.role == "object")
-        assert sim.inside(block, sim.bodies["box"])
+        assert goals.inside(sim, block, sim.bodies["box"])

@@ -20,7 +20,7 @@ from conftest import PROGRAMS
 from roboflow.lang import OpSite, parse
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import manipulation
+from roboflow.worlds.sim import goals, manipulation
 from roboflow.worlds.sim.bodies import DRAWER_LINK
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.world import SimWorld
@@ -64,7 +64,7 @@ def move(world: SimWorld, name: str, x: float, y: float, z: float,
 def in_box(world: SimWorld) -> list[str]:
     box = world.sim.bodies["box"]
     return [b.name for b in world.sim.bodies.values()
-            if b.role == "object" and world.sim.inside(b, box)]
+            if b.role == "object" and goals.inside(world.sim, b, box)]
 
 
 def test_an_undisturbed_action_still_succeeds() -> None:

@@ -28,6 +28,7 @@ from roboflow.lang import (
 )
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
+from roboflow.worlds.sim import goals
 from roboflow.worlds.sim.bodies import DRAWER_LINK, HANDLE_LINK, HANDLE_OUT
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import ArmKinematics
@@ -72,7 +73,7 @@ MANIP = 'Op(Manipulate(action="block_into_box"), [s, f, f, f])'
 def test_every_shipped_scene_builds(name: str) -> None:
     with SimWorld(name, seed=3) as world:
         assert world.sim.time > 0
-        assert world.sim.goal_reached() in (True, False, None)
+        assert world.goal_reached() in (True, False, None)
 
 
 def test_randomization_is_driven_by_the_seed() -> None:
@@ -193,7 +194,7 @@ def test_manipulate_success_puts_a_block_into_the_box() -> None:
         world.look_at({"pose": "table"})
         assert perform(world, MANIP) == "success"
         inside = [b for b in world.sim.bodies.values()
-                  if b.role == "object" and world.sim.inside(b, world.sim.bodies["box"])]
+                  if b.role == "object" and goals.inside(world.sim, b, world.sim.bodies["box"])]
         assert len(inside) == 1
 
 
@@ -306,7 +307,7 @@ NAV = 'Op(Navigate(location="far_room"), [s, f])'
 def test_navigate_reaches_the_far_room() -> None:
     with SimWorld("corridor", seed=0) as world:
         assert perform(world, NAV) == "success"
-        assert world.sim.goal_reached() is True
+        assert world.goal_reached() is True
 
 
 def test_navigate_fails_when_a_wall_closes_the_way() -> None:
@@ -324,7 +325,7 @@ def test_navigate_fails_when_a_wall_closes_the_way() -> None:
 def test_navigate_replans_around_an_unknown_blockage() -> None:
     with SimWorld("corridor_blocked", seed=0) as world:
         assert perform(world, NAV) == "success"
-        assert world.sim.robot.base_pose()[1] > 1.0 or world.sim.goal_reached()
+        assert world.sim.robot.base_pose()[1] > 1.0 or world.goal_reached()
 
 
 def test_navigate_fails_when_the_way_stays_blocked() -> None:
@@ -405,7 +406,7 @@ def test_objects_appear_before_a_given_operation() -> None:
         assert perform(world, "Op(LookAt(pose=\"table\"), [s])") == "success"
         assert "late" not in world.sim.bodies
         assert perform(world, MANIP) == "success"  # the 2nd operation: the block came first
-        assert world.sim.inside(world.sim.bodies["late"], world.sim.bodies["box"])
+        assert goals.inside(world.sim, world.sim.bodies["late"], world.sim.bodies["box"])
 
 
 def test_grasp_slip_is_also_a_run_option() -> None:
@@ -467,7 +468,7 @@ def test_a_pile_of_nesting_cups_comes_up_whole_with_its_lowest_cup(nests: bool) 
             == "success"
         box = world.sim.bodies["box"]
         cups = [b for b in world.sim.bodies.values() if b.role == "object"]
-        assert sum(world.sim.inside(b, box) for b in cups) == 2
+        assert sum(goals.inside(world.sim, b, box) for b in cups) == 2
         assert p.getNumConstraints(physicsClientId=world.sim.client) == 0  # let go
 
 
@@ -496,7 +497,7 @@ def test_a_side_grasp_shown_low_on_a_pile_of_two_takes_a_pile_of_three_whole() -
         world.look_at({"pose": "table"})
         outcome = world.manipulate({"action": "pile_into_box"})
         assert outcome == "success", outcome.detail
-        assert sim.inside_all(cups, sim.bodies["box"]) == {b.name for b in cups}
+        assert goals.inside_all(sim, cups, sim.bodies["box"]) == {b.name for b in cups}
 
 
 def test_arm_motions_start_and_stop_smoothly() -> None:

@@ -5,12 +5,28 @@ from __future__ import annotations
 
 import html
 import json
+import math
 from collections.abc import Sequence
 from typing import IO, Any
 
 from roboflow.lang import CALL_OUTCOMES, CAUSES, Call, Op, Program, Registry
 
+from . import failures
 from .runner import RunRecord
+
+Z95 = 1.959964  # the normal distribution's 97.5th percentile: a 95 % interval
+
+
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a rate of ``k`` in ``n``: unlike the
+    normal approximation it stays within 0 and 1 and is honest at 50 of 50 (it
+    says 93 % to 100 %, not 100 % flat)."""
+    if n == 0:
+        return 0.0, 1.0
+    p, z2 = k / n, Z95 * Z95
+    mid = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = Z95 * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return max(0.0, mid - half), min(1.0, mid + half)
 
 
 def branches(program: Program, registry: Registry) -> dict[str, list[str]]:
@@ -45,6 +61,7 @@ def build_report(program_name: str, program: Program, registry: Registry,
     total = sum(len(by) for by in coverage.values())
     return {
         **_causes(runs),
+        "failures": failures.count(runs),
         "program": program_name, "backend": backend, "workers": workers,
         "runs": runs,
         "goal_rate": (sum(1 for r in with_goal if r["goal"]) / len(with_goal)
@@ -71,9 +88,24 @@ def _causes(runs: Sequence[RunRecord]) -> dict[str, Any]:
     return {"causes": causes}
 
 
+def failure_text(f: dict[str, Any]) -> str:
+    """One run's failure as a line: its class, then what sent the run there."""
+    where = f"{f['node']} {f['outcome']}: " if f.get("node") else ""
+    return f"{f['class']}: {where}{f['detail']}"
+
+
 def _reason_text(reason: dict[str, Any]) -> str:
     return f"{reason['node']} {reason['outcome']} ({reason.get('cause') or 'other'}): " \
            f"{reason['detail']}"
+
+
+def _interval(runs: Sequence[RunRecord]) -> str:
+    """`` (95 % CI a-b %)`` for the goal rate of ``runs``; empty without goals."""
+    with_goal = [r for r in runs if r["goal"] is not None]
+    if not with_goal:
+        return ""
+    lo, hi = wilson(sum(1 for r in with_goal if r["goal"]), len(with_goal))
+    return f" (95 % CI {lo:.0%}-{hi:.0%})"
 
 
 def _goal(g: bool | None) -> str:
@@ -97,6 +129,8 @@ def print_table(report: dict[str, Any], out: IO[str]) -> None:
               file=out)
         if r["error"]:
             print(f"{'':{width}}  error: {r['error']}", file=out)
+        elif r.get("failure") is not None:
+            print(f"{'':{width}}  missed, {failure_text(r['failure'])}", file=out)
         elif not r["met"]:  # why: the world's reasons, last first
             for reason in list(reversed(r.get("reasons", [])))[:3]:
                 print(f"{'':{width}}  {_reason_text(reason)}", file=out)
@@ -107,11 +141,15 @@ def print_table(report: dict[str, Any], out: IO[str]) -> None:
     print(f"{len(runs)} runs ({report['backend']}, {report['workers']} workers) in "
           f"{report['wall_time']:.1f} s: {res['success']} success, {res['failure']} failure, "
           f"{res['error']} error; goal reached in "
-          f"{'-' if rate is None else f'{rate:.0%}'}; expectations met "
+          f"{'-' if rate is None else f'{rate:.0%}'}{_interval(runs)}; expectations met "
           f"{report['met']}/{len(runs)}; {report['sim_time']:.1f} s simulated", file=out)
     never = [f"{k}.{o}" for k, by in report["coverage"].items() for o, n in by.items() if not n]
     print(f"branches taken: {taken} of {total}"
           + (f"; never: {', '.join(never)}" if never else ""), file=out)
+    classes = {k: n for k, n in report.get("failures", {}).items() if n}
+    if classes:
+        print("runs that missed, by class: "
+              + ", ".join(f"{k} {n}" for k, n in classes.items()), file=out)
     causes = {k: n for k, n in report.get("causes", {}).items() if n}
     if causes:
         print("outcomes other than success, by cause: "
@@ -129,25 +167,53 @@ text-align:left}th{background:#f4f6fa}.num{text-align:right}.ok{color:#1e7a43}.b
 .zero{background:#fdecea}h1{font-size:20px}.summary{font-size:15px}"""
 
 
+def scenario_group(name: str) -> str:
+    """A run's scenario without its seed (``one cup @31`` is of ``one cup``)."""
+    return name.split(" @")[0]
+
+
+def _bars(rows: Sequence[tuple[str, float, str, str]], label: str) -> str:
+    """Horizontal bars: (name, fraction of the width, colour, text beside it)."""
+    if not rows:
+        return ""
+    bar, gap, left, width = 18, 6, 220, 360
+    parts = []
+    for i, (name, frac, color, text) in enumerate(rows):
+        y = i * (bar + gap)
+        w = max(1.0, width * frac)
+        parts.append(
+            f'<text x="{left - 8}" y="{y + 13}" text-anchor="end">{html.escape(name)}</text>'
+            f'<rect x="{left}" y="{y}" width="{w:.1f}" height="{bar}" fill="{color}">'
+            f'<title>{html.escape(name)}: {html.escape(text)}</title></rect>'
+            f'<text x="{left + w + 6:.1f}" y="{y + 13}">{html.escape(text)}</text>')
+    return (f'<svg width="{left + width + 120}" height="{len(rows) * (bar + gap)}" '
+            f'font-size="12" role="img" aria-label="{html.escape(label)}">{"".join(parts)}</svg>')
+
+
+def _goal_chart(runs: Sequence[RunRecord]) -> str:
+    """Goal rate per scenario (its runs over all seeds)."""
+    groups: dict[str, list[bool]] = {}
+    for r in runs:
+        if r["goal"] is not None:
+            groups.setdefault(scenario_group(r["name"]), []).append(bool(r["goal"]))
+    rows = [(name, sum(g) / len(g), "#2e9d5a" if all(g) else "#d68910",
+             f"{sum(g)} of {len(g)}") for name, g in groups.items()]
+    return _bars(rows, "goal rate per scenario")
+
+
+def _failure_chart(counts: dict[str, int]) -> str:
+    """One bar per failure class."""
+    top = max([*counts.values(), 1])
+    return _bars([(k, n / top, "#c0392b", str(n)) for k, n in counts.items()],
+                 "runs that missed, by failure class")
+
+
 def _chart(runs: Sequence[RunRecord]) -> str:
     """Sim time per run as bars, green when the goal was reached."""
-    if not runs:
-        return ""
-    bar, gap, left, width = 18, 6, 220, 420
-    top = max(max(r["sim_time"] for r in runs), 1e-9)
-    rows = []
-    for i, r in enumerate(runs):
-        y = i * (bar + gap)
-        w = max(1.0, width * r["sim_time"] / top)
-        color = {True: "#2e9d5a", False: "#c0392b", None: "#8a94a6"}[r["goal"]]
-        rows.append(
-            f'<text x="{left - 8}" y="{y + 13}" text-anchor="end">{html.escape(r["name"])}</text>'
-            f'<rect x="{left}" y="{y}" width="{w:.1f}" height="{bar}" fill="{color}">'
-            f'<title>{html.escape(r["name"])}: {r["sim_time"]:.1f} s, {r["result"]}</title></rect>'
-            f'<text x="{left + w + 6:.1f}" y="{y + 13}">{r["sim_time"]:.1f} s</text>')
-    height = len(runs) * (bar + gap)
-    return (f'<svg width="{left + width + 80}" height="{height}" font-size="12" '
-            f'role="img" aria-label="simulated time per run">{"".join(rows)}</svg>')
+    top = max([*(r["sim_time"] for r in runs), 1e-9])
+    return _bars([(r["name"], r["sim_time"] / top,
+                   {True: "#2e9d5a", False: "#c0392b", None: "#8a94a6"}[r["goal"]],
+                   f"{r['sim_time']:.1f} s") for r in runs], "simulated time per run")
 
 
 def write_html(report: dict[str, Any], out: IO[str]) -> None:
@@ -164,6 +230,7 @@ def write_html(report: dict[str, Any], out: IO[str]) -> None:
         f"<td class=num>{r['sim_time']:.1f}</td><td class=num>{r['wall_time']:.1f}</td>"
         f"<td class={'ok' if r['met'] else 'bad'}>{'met' if r['met'] else 'not met'}</td>"
         f"<td>{e(r['error'] or '')}"
+        + (f"<div><b>{e(failure_text(r['failure']))}</b></div>" if r.get("failure") else "")
         + "".join(f"<div>{e(_reason_text(x))}</div>" for x in r.get("reasons", [])[-3:])
         + "</td></tr>" for r in runs)
     cause_rows = "".join(f"<tr><td>{e(k)}</td><td class=num>{n}</td></tr>"
@@ -181,6 +248,10 @@ def write_html(report: dict[str, Any], out: IO[str]) -> None:
         f"expectations met {report['met']}/{len(runs)}; branches taken {taken} of {total}; "
         f"{report['sim_time']:.1f} s simulated in {report['wall_time']:.1f} s "
         f"({e(report['backend'])}, {report['workers']} workers)</p>"
+        f"<h2>Goal reached, per scenario</h2>{_goal_chart(runs)}"
+        f"<h2>Runs that missed, by failure class</h2>"
+        f"<p>Not counted: runs whose scenario expects them to miss.</p>"
+        f"{_failure_chart(report.get('failures') or failures.count(runs))}"
         f"<h2>Simulated time per run</h2>{_chart(runs)}"
         f"<h2>Runs</h2><table><tr><th>scenario</th><th>scene</th><th>seed</th><th>result</th>"
         f"<th>goal</th><th>steps</th><th>sim s</th><th>wall s</th><th>expected</th>"

@@ -19,12 +19,15 @@ from roboflow.lang import Machine, RunResult, StepEvent, check_file, validate
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library, check_library
 
+from .failures import classify
 from .scenarios import Scenario, ScenarioError, apply_settings
 
 RunRecord = dict[str, Any]
 """name, scene, seed, result, goal, steps, sim_time, wall_time, error, coverage
 (``graph.node`` -> outcome -> count), reasons (the world's reason for each Op
-that did not succeed: step, node, outcome, cause, detail), expect and met."""
+that did not succeed: step, node, outcome, cause, detail), expect, met, and
+failure (why the run missed: class, node, outcome, detail; see
+:mod:`.failures`)."""
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,7 @@ def run_job(job: Job) -> RunRecord:
         "seed": scenario.seed, "result": "error", "goal": None, "steps": 0,
         "sim_time": 0.0, "wall_time": 0.0, "error": None, "coverage": {}, "reasons": [],
         "expect": scenario.expect.model_dump(exclude_none=True), "met": False,
+        "failure": None,
     }
     t0 = time.perf_counter()
     try:
@@ -103,6 +107,7 @@ def run_job(job: Job) -> RunRecord:
                            f"({Path(last.filename).name}:{last.lineno})")
     record["wall_time"] = round(time.perf_counter() - t0, 3)
     record["met"] = met(record["expect"], record["result"], record["goal"])
+    record["failure"] = classify(record)
     return record
 
 

@@ -16,41 +16,35 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from roboflow.jsonfile import JsonFileError, first_error, read_json
 
-Vec2 = tuple[float, float]
-Vec3 = tuple[float, float, float]
-Color = Annotated[tuple[float, float, float], Field(description="RGB, each 0..1")]
-Shape = Literal["box", "cylinder", "sphere"]
+from .fields import Color, Model, Shape, Vec2, Vec3
+from .goals import Goal
 
 SCENES_DIR = Path(__file__).parent / "scenes"
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class Region(_Model):
+class Region(Model):
     """An axis-aligned rectangle on a support, in world x, y."""
 
     min: Vec2
     max: Vec2
 
 
-class Count(_Model):
+class Count(Model):
     min: int = Field(ge=0, le=20)
     max: int = Field(ge=0, le=20)
 
 
-class Jitter(_Model):
+class Jitter(Model):
     color: float = Field(0.0, ge=0, le=0.5, description="+- per RGB channel")
     size: float = Field(0.0, ge=0, le=0.5, description="+- fraction of each dimension")
     yaw: float = Field(0.0, ge=0, le=math.pi, description="+- radians")
 
 
-class Table(_Model):
+class Table(Model):
     name: str
     center: Vec2
     size: Vec2 = Field(description="x, y extent of the top, metres")
@@ -60,20 +54,34 @@ class Table(_Model):
     levels: tuple[float, ...] = Field((), description="extra board heights: a shelf")
 
 
-class Wall(_Model):
+class Wall(Model):
     start: Vec2
     end: Vec2
+    ends: Vec2 = Field((0.0, 0.0), description="+- metres the start and the end move along "
+                                                "the wall with the seed: a door's width")
     thickness: float = 0.1
     height: float = 1.2
     color: Color = (0.85, 0.85, 0.8)
 
 
-class Spot(_Model):
+class Spread(Model):
+    """How far a placement varies with the seed: uniformly within ±``xy`` metres
+    along x and along y, and ±``yaw`` radians (``roboflow scenes --describe``)."""
+
+    xy: Vec2 = Field((0.0, 0.0), description="+- metres along x and along y")
+    yaw: float = Field(0.0, ge=0, le=math.pi, description="+- radians")
+
+    def __bool__(self) -> bool:
+        return any(self.xy) or self.yaw > 0
+
+
+class Spot(Model):
     on: str
     at: Vec2
+    spread: Spread = Spread()
 
 
-class ObjectSpec(_Model):
+class ObjectSpec(Model):
     """Objects to place: one at ``at``, ``count`` of them within ``region``, or one at
     a spot drawn from ``one_of``."""
 
@@ -108,7 +116,7 @@ class ObjectSpec(_Model):
         return self
 
 
-class Container(_Model):
+class Container(Model):
     name: str
     kind: Literal["open_box", "trash_can"] = "open_box"
     size: Vec3 = Field(description="outer x, y, z")
@@ -116,9 +124,10 @@ class Container(_Model):
     on: str | None = None
     color: Color = (0.3, 0.45, 0.8)
     wall: float = 0.01
+    spread: Spread = Spread()
 
 
-class Drawer(_Model):
+class Drawer(Model):
     """A cabinet with one drawer on a prismatic joint, opening along the cabinet's -x
     (its front faces the robot when yaw is 0 and the robot stands at smaller x)."""
 
@@ -139,81 +148,27 @@ class Drawer(_Model):
         return self.size[2] - self.TOP_GAP - self.drawer_height + self.BOTTOM
 
 
-class Obstacle(_Model):
+class Obstacle(Model):
     name: str
     size: Vec3
     at: Vec2
     yaw: float = 0.0
     color: Color = (0.5, 0.5, 0.5)
     known: bool = Field(True, description="on the robot's map; False: a surprise blockage")
+    spread: Spread = Spread()
 
 
-class RobotStart(_Model):
+class RobotStart(Model):
     pose: Vec3 = (0.0, 0.0, 0.0)
     torso: float = Field(0.2, ge=0.0, le=0.31)
+    spread: Spread = Spread()
 
 
-class Faults(_Model):
+class Faults(Model):
     grasp_slip: float = Field(0.0, ge=0, le=1, description="probability a grasp slips")
 
 
-class Descriptor(_Model):
-    """Which objects a goal speaks of: any field left out matches everything."""
-
-    name: str | None = None
-    shape: Shape | None = None
-    kind: str | None = None
-
-
-class Inside(_Model):
-    inside: str = Field(description="container name")
-    objects: Descriptor = Descriptor()
-    min_count: int = 0
-
-
-class InDrawer(_Model):
-    in_drawer: str
-    objects: Descriptor = Descriptor()
-    min_count: int = 1
-
-
-class DrawerClosed(_Model):
-    drawer_closed: str
-
-
-class DrawerOpen(_Model):
-    """The drawer is out by at least ``at_least`` metres."""
-
-    drawer_open: str
-    at_least: float = Field(0.15, gt=0)
-
-
-class Near(_Model):
-    near: str = Field(description="location name")
-    within: float = 0.3
-
-
-class Stacked(_Model):
-    """The matching objects stand one on another (within ``within`` m in x, y)."""
-
-    stacked: Descriptor
-    within: float = 0.04
-    min_count: int = 2
-
-
-class Held(_Model):
-    held: Descriptor
-    arm: Literal["r", "l", "any"] = "any"
-
-
-Predicate = Inside | InDrawer | DrawerClosed | DrawerOpen | Near | Held | Stacked
-
-
-class Goal(_Model):
-    all: tuple[Predicate, ...]
-
-
-class Scene(_Model):
+class Scene(Model):
     """A simulated place (see the module docstring)."""
 
     name: str
@@ -283,7 +238,7 @@ def vary_scene(scene: Scene, changes: dict[str, Any]) -> Scene:
 # -- resolving randomization ---------------------------------------------------
 
 
-class Placed(_Model):
+class Placed(Model):
     """One object with every random choice made."""
 
     name: str
@@ -298,6 +253,89 @@ class Placed(_Model):
     nests: bool = False
     appear_at: float | None = None
     appear_at_op: int | None = None
+
+
+def concrete(scene: Scene, seed: int) -> Scene:
+    """``scene`` with the robot's start, the containers, the obstacles, the spots
+    an object may be at and the ends of walls moved within their ``spread`` (a
+    wall's ``ends``) for ``seed``, the spreads spent. Drawn from a stream of its
+    own, so that the objects a seed places (:func:`resolve`) are the same with
+    spreads and without."""
+    rng = np.random.default_rng([seed, 1])
+
+    def moved(xy: Vec2, spread: Spread) -> Vec2:
+        dx, dy = spread.xy
+        return (float(xy[0] + rng.uniform(-dx, dx)), float(xy[1] + rng.uniform(-dy, dy)))
+
+    def turned(yaw: float, spread: Spread) -> float:
+        return float(yaw + rng.uniform(-spread.yaw, spread.yaw))
+
+    none = Spread()
+
+    def stretched(w: Wall) -> Wall:
+        (x0, y0), (x1, y1) = w.start, w.end
+        length = math.hypot(x1 - x0, y1 - y0)
+        ux, uy = (x1 - x0) / length, (y1 - y0) / length
+        a, b = (float(rng.uniform(-e, e)) for e in w.ends)
+        return w.model_copy(update={"start": (x0 + a * ux, y0 + a * uy),
+                                    "end": (x1 + b * ux, y1 + b * uy), "ends": (0.0, 0.0)})
+
+    walls = tuple(stretched(w) if any(w.ends) else w for w in scene.walls)
+    x, y, yaw = scene.robot.pose
+    robot = scene.robot.model_copy(update={
+        "pose": (*moved((x, y), scene.robot.spread), turned(yaw, scene.robot.spread)),
+        "spread": none})
+    containers = tuple(k.model_copy(update={"at": moved(k.at, k.spread), "spread": none})
+                       for k in scene.containers)
+    obstacles = tuple(o.model_copy(update={"at": moved(o.at, o.spread),
+                                           "yaw": turned(o.yaw, o.spread), "spread": none})
+                      for o in scene.obstacles)
+    objects = tuple(spec.model_copy(update={"one_of": tuple(
+        spot.model_copy(update={"at": moved(spot.at, spot.spread), "spread": none})
+        for spot in spec.one_of)}) for spec in scene.objects)
+    return scene.model_copy(update={"robot": robot, "containers": containers, "walls": walls,
+                                    "obstacles": obstacles, "objects": objects})
+
+
+def describe(scene: Scene) -> list[str]:
+    """What varies with the seed in ``scene``, and how much: one line each."""
+    out: list[str] = []
+
+    def spread(what: str, s: Spread) -> None:
+        if s:
+            out.append(f"{what}: ±{s.xy[0] * 100:.0f} × ±{s.xy[1] * 100:.0f} cm"
+                       + (f", ±{math.degrees(s.yaw):.0f}°" if s.yaw else ""))
+
+    spread("robot start", scene.robot.spread)
+    for i, w in enumerate(scene.walls):
+        if any(w.ends):
+            out.append(f"wall {i + 1}: its ends ±{w.ends[0] * 100:.0f} and "
+                       f"±{w.ends[1] * 100:.0f} cm along it")
+    for spec in scene.objects:
+        n = spec.count if isinstance(spec.count, int) else f"{spec.count.min} to {spec.count.max}"
+        if spec.region is not None:
+            (x0, y0), (x1, y1) = spec.region.min, spec.region.max
+            apart = "" if spec.count == 1 else f", {spec.min_spacing * 100:.0f} cm apart"
+            out.append(f"{spec.name} ({n}): anywhere in {(x1 - x0) * 100:.0f} × "
+                       f"{(y1 - y0) * 100:.0f} cm on {spec.on or 'the floor'}{apart}")
+        elif spec.one_of:
+            out.append(f"{spec.name}: at one of {len(spec.one_of)} spots "
+                       f"({', '.join(s.on for s in spec.one_of)})")
+            for i, spot in enumerate(spec.one_of):
+                spread(f"  spot {i + 1} on {spot.on}", spot.spread)
+        elif not isinstance(spec.count, int):
+            out.append(f"{spec.name}: {n} of it")
+        j = spec.jitter
+        parts = ([f"colour ±{j.color:.2f} per channel"] if j.color else []) \
+            + ([f"size ±{j.size:.0%}"] if j.size else []) \
+            + ([f"yaw ±{math.degrees(j.yaw):.0f}°"] if j.yaw else [])
+        if parts:
+            out.append(f"{spec.name}: {', '.join(parts)}")
+    for k in scene.containers:
+        spread(f"container {k.name}", k.spread)
+    for o in scene.obstacles:
+        spread(f"obstacle {o.name}", o.spread)
+    return out or ["nothing: every seed gives the same layout"]
 
 
 def support_height(scene: Scene, on: str | None, z: float | None) -> float:

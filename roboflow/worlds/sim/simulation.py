@@ -2,7 +2,7 @@
 
 Everything physical goes through :class:`Simulation`: it counts physics steps
 (simulated time), inserts objects that appear during a run, steadies grasps
-the fingers hold, and evaluates the scene's goal. No module-level client:
+the fingers hold. What a scene's goal asks of it is :mod:`.goals`'s. No module-level client:
 several simulations can live in one process.
 """
 
@@ -21,20 +21,7 @@ from .bodies import Body
 from .bullet import p, quiet_stdout
 from .kinematics import ArmKinematics, HeadKinematics
 from .robot import GRIP_FORCE, GRIP_STILL, GRIP_TICK, GRIPPER_OPEN, PAD_FRICTION, PR2
-from .scene import (
-    Descriptor,
-    DrawerClosed,
-    DrawerOpen,
-    Held,
-    InDrawer,
-    Inside,
-    Near,
-    Placed,
-    Scene,
-    Stacked,
-    resolve,
-    support_height,
-)
+from .scene import Placed, Scene, concrete, resolve, support_height
 
 if TYPE_CHECKING:
     from .collision import Attached
@@ -81,6 +68,7 @@ class Simulation:
     """A scene, a robot and their physics, stepped at a fixed time step."""
 
     def __init__(self, scene: Scene, seed: int = 0, *, gui: bool = False) -> None:
+        scene = concrete(scene, seed)  # the robot, containers and obstacles placed
         self.scene = scene
         self.seed = seed
         self.rng = np.random.default_rng(seed + 1_000_003)
@@ -403,91 +391,14 @@ class Simulation:
         g = self.grasps.get(side)
         return g.body if g else None
 
-    # -- goal ---------------------------------------------------------------------
+    # -- drawers ------------------------------------------------------------------
 
-    def _matching(self, d: Descriptor) -> list[Body]:
-        return [b for b in self.bodies.values() if b.role == "object"
-                and (d.name is None or b.name == d.name or b.name.rstrip("0123456789") == d.name)
-                and (d.shape is None or b.shape == d.shape)
-                and (d.kind is None or b.kind == d.kind)]
-
-    def _within_walls(self, obj: Body, container: Body) -> bool:
-        cpos, opos = self.position(container), self.position(obj)
-        sx, sy, _ = container.size
-        return bool(abs(opos[0] - cpos[0]) < sx / 2 and abs(opos[1] - cpos[1]) < sy / 2)
-
-    def inside(self, obj: Body, container: Body) -> bool:
-        """True when ``obj``'s centre lies within the container's walls, no more than
-        5 cm over its rim."""
-        cpos, opos = self.position(container), self.position(obj)
-        return self._within_walls(obj, container) \
-            and bool(cpos[2] - 0.01 < opos[2] < cpos[2] + container.size[2] + 0.05)
-
-    def inside_all(self, objs: Sequence[Body], container: Body) -> set[str]:
-        """The names of those of ``objs`` in the container: inside it
-        (:meth:`inside`), or within its walls and resting on one that is. A pile
-        of three cups standing upright in a 10 cm box has its top cup's centre 5
-        to 6 cm over the rim, nested in the cup below."""
-        found = {o.name for o in objs if self.inside(o, container)}
-        grew = True
-        while grew:
-            grew = False
-            for o in objs:
-                if o.name in found or not self._within_walls(o, container):
-                    continue
-                if any(p.getContactPoints(o.id, q.id, physicsClientId=self.client)
-                       for q in objs if q.name in found):
-                    found.add(o.name)
-                    grew = True
-        return found
-
-    def in_drawer(self, obj: Body, drawer: Body) -> bool:
-        c = self.client
-        lo, hi = p.getAABB(drawer.id, bodies.DRAWER_LINK, physicsClientId=c)
-        opos = self.position(obj)
-        return bool(all(lo[i] - 0.005 < opos[i] < hi[i] + 0.05 for i in range(3)))
+    def drawer_box(self, drawer: Body) -> tuple[Sequence[float], Sequence[float]]:
+        """The drawer's bounds (lowest and highest corner in the world)."""
+        lo, hi = p.getAABB(drawer.id, bodies.DRAWER_LINK, physicsClientId=self.client)
+        return lo, hi
 
     def drawer_opening(self, drawer: Body) -> float:
+        """How far the drawer of ``drawer``'s cabinet is out (m)."""
         return float(p.getJointState(drawer.id, bodies.DRAWER_LINK,
                                      physicsClientId=self.client)[0])
-
-    def goal_reached(self) -> bool | None:
-        """The scene's goal, or None when the scene has none."""
-        goal = self.scene.goal
-        if goal is None:
-            return None
-        for pred in goal.all:
-            if isinstance(pred, Inside):
-                box = self.bodies[pred.inside]
-                objs = self._matching(pred.objects)
-                if len(self.inside_all(objs, box)) < len(objs) or len(objs) < pred.min_count:
-                    return False
-            elif isinstance(pred, InDrawer):
-                drawer = self.bodies[pred.in_drawer]
-                inside = [o for o in self._matching(pred.objects) if self.in_drawer(o, drawer)]
-                if len(inside) < pred.min_count:
-                    return False
-            elif isinstance(pred, DrawerClosed):
-                if self.drawer_opening(self.bodies[pred.drawer_closed]) > 0.02:
-                    return False
-            elif isinstance(pred, DrawerOpen):
-                if self.drawer_opening(self.bodies[pred.drawer_open]) < pred.at_least:
-                    return False
-            elif isinstance(pred, Near):
-                x, y, _ = self.robot.base_pose()
-                lx, ly, _ = self.scene.locations[pred.near]
-                if math.hypot(x - lx, y - ly) > pred.within:
-                    return False
-            elif isinstance(pred, Stacked):
-                objs = self._matching(pred.stacked)
-                if len(objs) < pred.min_count:
-                    return False
-                xy = np.array([self.position(o)[:2] for o in objs])
-                if np.max(np.linalg.norm(xy - xy.mean(axis=0), axis=1)) > pred.within:
-                    return False
-            elif isinstance(pred, Held):
-                sides = "rl" if pred.arm == "any" else pred.arm
-                matching = self._matching(pred.held)
-                if not any(self.held(s) in matching for s in sides):
-                    return False
-        return True

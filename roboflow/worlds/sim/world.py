@@ -16,7 +16,7 @@ import numpy as np
 from roboflow.lang import OpSite, Outcome, WorldFault
 from roboflow.procedures.library import Library, Location
 
-from . import collision, manipulation, navigation
+from . import collision, goals, manipulation, navigation
 from .perception import Camera, Detection, render
 from .png import encode_png
 from .scene import Faults, Scene, load_scene
@@ -39,6 +39,7 @@ class SimWorld:
         self.seed = seed
         self.library = add_scene_locations(library or Library(), self.scene)
         self.sim = Simulation(self.scene, seed, gui=gui)
+        self.scene = self.sim.scene  # as this seed placed it
         self.camera = Camera(self.sim, SensorModel.parse(perception_noise), seed)
         self.last_detections: list[Detection] = []
         self.last_match: dict[str, str] = {}  # landmark -> the object it was matched to
@@ -161,10 +162,14 @@ class SimWorld:
         frame = render(self.sim, width, height, overview=view == "overview")
         return encode_png(frame.rgb)
 
+    def goal_reached(self) -> bool | None:
+        """Whether the scene's goal holds now (None: the scene has none)."""
+        return goals.reached(self.sim, self.sim.scene.goal)
+
     def final_fields(self) -> dict[str, Any]:
         """What the sim world adds to the trace's final record."""
         out: dict[str, Any] = {}
-        goal = self.sim.goal_reached()
+        goal = self.goal_reached()
         if goal is not None:
             out["goal"] = goal
         out["sim_time"] = round(self.sim.time, 4)
