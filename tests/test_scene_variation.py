@@ -1,6 +1,6 @@
-"""Scenes that really vary with the seed: every shipped scene gives at least 15
-different layouts over 20 seeds, what varies stays within what its file says,
-and ``roboflow scenes --describe`` says it."""
+"""What a scene varies with the seed: spreads of the robot's start, containers,
+obstacles and spots, and the ends of walls (a door's width), drawn apart from
+the objects' own draws; ``roboflow scenes --describe`` says what varies."""
 
 from __future__ import annotations
 
@@ -11,10 +11,20 @@ import sys
 import pytest
 
 from roboflow.worlds.sim.goals import inside
-from roboflow.worlds.sim.scene import Scene, concrete, describe, list_scenes, load_scene, resolve
+from roboflow.worlds.sim.scene import (
+    Scene,
+    concrete,
+    describe,
+    list_scenes,
+    load_scene,
+    resolve,
+    vary_scene,
+)
 from roboflow.worlds.sim.simulation import Simulation
 
 CELL = 0.02  # m: two layouts differ when something stands in another 2 cm cell
+SPREAD = {"robot.spread": {"xy": [0.03, 0.03], "yaw": 0.05},
+          "containers.0.spread": {"xy": [0.03, 0.04]}}
 
 
 def _layout(scene: Scene, seed: int) -> tuple[tuple[object, ...], ...]:
@@ -32,24 +42,28 @@ def _layout(scene: Scene, seed: int) -> tuple[tuple[object, ...], ...]:
     )
 
 
-@pytest.mark.parametrize("name", list_scenes())
-def test_twenty_seeds_give_at_least_fifteen_layouts(name: str) -> None:
-    scene = load_scene(name)
-    layouts = {_layout(scene, seed) for seed in range(20)}
-    assert len(layouts) >= 15, f"{name}: {len(layouts)} layouts; {describe(scene)}"
-    starts = {tuple(round(v / CELL) for v in concrete(scene, seed).robot.pose[:2])
-              + (round(concrete(scene, seed).robot.pose[2] / 0.02),) for seed in range(20)}
-    assert len(starts) >= 15, f"{name}: the robot starts in {len(starts)} places"
+def test_spreads_and_wall_ends_give_layouts_that_objects_alone_do_not() -> None:
+    """The corridor has nothing random of its own (1 layout in 20 seeds); with its
+    partition's door ends spread and a crate spread, 20 seeds give 20."""
+    corridor = load_scene("corridor_two_crates")
+    assert len({_layout(corridor, seed) for seed in range(20)}) == 1
+    wall = next(i for i, w in enumerate(corridor.walls) if w.start == (1.0, -1.0))
+    varied = vary_scene(corridor, {f"walls.{wall}.ends": [0.05, 0.05],
+                                   "obstacles.0.spread": {"xy": [0.05, 0.1], "yaw": 0.1}})
+    assert len({_layout(varied, seed) for seed in range(20)}) == 20
 
 
 @pytest.mark.parametrize("name", list_scenes())
 def test_what_varies_stays_within_its_spread_and_leaves_the_objects_alone(name: str) -> None:
-    scene = load_scene(name)
+    scene = vary_scene(load_scene(name), {"robot.spread": SPREAD["robot.spread"]})
+    if scene.containers:
+        scene = vary_scene(scene, {"containers.0.spread": SPREAD["containers.0.spread"]})
     for seed in range(10):
         s = concrete(scene, seed)
         (x0, y0, t0), (x, y, t) = scene.robot.pose, s.robot.pose
         dx, dy = scene.robot.spread.xy
         assert abs(x - x0) <= dx and abs(y - y0) <= dy and abs(t - t0) <= scene.robot.spread.yaw
+        assert (x, y, t) != (x0, y0, t0)
         for k0, k in zip(scene.containers, s.containers, strict=True):
             assert all(abs(a - b) <= e for a, b, e in zip(k.at, k0.at, k0.spread.xy, strict=True))
         for w0, w in zip(scene.walls, s.walls, strict=True):
@@ -58,11 +72,11 @@ def test_what_varies_stays_within_its_spread_and_leaves_the_objects_alone(name: 
         assert concrete(s, seed) == s, "a concrete scene varies no more"
         # the objects' own stream: the same seed places them alike with spreads or without
         if not any(spec.one_of for spec in scene.objects):
-            assert resolve(s, seed) == resolve(scene, seed)
+            assert resolve(s, seed) == resolve(load_scene(name), seed)
 
 
-def test_a_moved_box_is_where_the_simulation_puts_it() -> None:
-    scene = load_scene("blocks")
+def test_a_moved_box_and_robot_are_where_the_simulation_puts_them() -> None:
+    scene = vary_scene(load_scene("blocks"), SPREAD)
     moved = {concrete(scene, seed).containers[0].at for seed in range(3)}
     assert len(moved) == 3
     for seed in range(3):
@@ -74,18 +88,31 @@ def test_a_moved_box_is_where_the_simulation_puts_it() -> None:
             assert (x, y) != tuple(scene.containers[0].at)
             x0, y0, _ = sim.robot.base_pose()
             assert math.dist((x0, y0), sim.scene.robot.pose[:2]) < 0.005
+            assert (x0, y0) != (0.0, 0.0)
             assert not any(inside(sim, b, box) for b in sim.bodies.values() if b.role == "object")
         finally:
             sim.close()
 
 
-def test_scenes_describe_says_what_varies() -> None:
+def test_describe_says_what_varies_and_how_much() -> None:
+    scene = vary_scene(load_scene("blocks"), SPREAD)
+    lines = describe(scene)
+    assert "robot start: ±3 × ±3 cm, ±3°" in lines
+    assert "container box: ±3 × ±4 cm" in lines
+    assert "block (3): anywhere in 12 × 26 cm on table, 9 cm apart" in lines
+    assert "block: colour ±0.04 per channel, size ±5%, yaw ±17°" in lines
+    corridor = load_scene("corridor")
+    assert describe(corridor) == ["nothing: every seed gives the same layout"]
+    wall = next(i for i, w in enumerate(corridor.walls) if w.start == (1.0, 0.6))
+    assert describe(vary_scene(corridor, {f"walls.{wall}.ends": [0.05, 0.0]})) == [
+        f"wall {wall + 1}: its ends ±5 and ±0 cm along it"]
+
+
+def test_scenes_describe_prints_it_for_every_scene() -> None:
     out = subprocess.run([sys.executable, "-m", "roboflow", "scenes", "--describe"],
                          capture_output=True, text=True, check=True).stdout
+    assert out.count("varies: ") >= len(list_scenes())
     blocks = out[out.index("blocks "):out.index("bottle ")]
-    assert "varies: robot start: ±3 × ±3 cm, ±3°" in blocks
-    assert "varies: container box: ±3 × ±4 cm" in blocks
     assert "varies: block (3): anywhere in 12 × 26 cm on table, 9 cm apart" in blocks
     corridor = out[out.index("corridor "):out.index("corridor_blocked ")]
-    assert "its ends ±0 and ±5 cm along it" in corridor
-    assert "nothing: every seed gives the same layout" not in out
+    assert "varies: nothing: every seed gives the same layout" in corridor
