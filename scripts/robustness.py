@@ -21,7 +21,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from roboflow.evaluation import Scenario, evaluate
+from roboflow.evaluation import Scenario, ScenarioError, evaluate, seed_range
 from roboflow.evaluation.failures import CLASSES, expected_to_miss
 from roboflow.evaluation.report import wilson
 
@@ -98,10 +98,9 @@ def main() -> None:
                         help="print the table; leave docs/robustness.md as it is")
     args = parser.parse_args()
     try:
-        first, last = (int(x) for x in args.seeds.split(".."))
-    except ValueError:
-        parser.error(f"--seeds is A..B, two whole numbers, not {args.seeds!r}")
-    seeds = range(first, last + 1)
+        seeds = seed_range(args.seeds)
+    except ScenarioError as exc:
+        parser.error(str(exc))
     t0 = time.perf_counter()
     results = []
     for file in sorted((ROOT / "programs" / "scenarios").glob("*.json")):

@@ -20,6 +20,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from roboflow.evaluation import ScenarioError, seed_range
+
 ROOT = Path(__file__).resolve().parent.parent
 SEEDS = "10..29"
 FIVE_CUPS = {"name": "five cups", "scene": "stack_cups", "vary": {
@@ -54,10 +56,9 @@ def main() -> None:
                         "programs/library)")
     args = parser.parse_args()
     try:
-        first, last = (int(x) for x in args.seeds.split(".."))
-    except ValueError:
-        parser.error(f"--seeds is A..B, two whole numbers, not {args.seeds!r}")
-    seeds = range(first, last + 1)
+        seeds = seed_range(args.seeds)
+    except ScenarioError as exc:
+        parser.error(str(exc))
     with tempfile.TemporaryDirectory() as tmp:
         for file in sorted((ROOT / "programs" / "scenarios").glob("*.json")):
             program = file.stem

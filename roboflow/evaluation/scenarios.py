@@ -86,6 +86,12 @@ _RANGE = re.compile(r"^\s*(-?\d+)\s*(?:\.\.\s*(-?\d+)\s*)?$")
 
 def seed_scenarios(scene: str, seeds: str) -> list[Scenario]:
     """One scenario per seed of ``A..B`` (inclusive) or of a single ``N``."""
+    return [Scenario(name=f"{scene} seed {s}", scene=scene, seed=s) for s in seed_range(seeds)]
+
+
+def seed_range(seeds: str) -> range:
+    """The seeds of ``A..B`` (inclusive) or of a single ``N``; a ScenarioError
+    that says how to write it otherwise."""
     m = _RANGE.match(seeds)
     if m is None:
         raise ScenarioError(f"--seeds {seeds!r}: write a range A..B (like 1..20) or one seed")
@@ -97,8 +103,7 @@ def seed_scenarios(scene: str, seeds: str) -> list[Scenario]:
         raise ScenarioError(f"--seeds {seeds}: the range ends before it starts")
     if last - first >= 100_000:
         raise ScenarioError(f"--seeds {seeds}: at most 100000 seeds at once")
-    return [Scenario(name=f"{scene} seed {s}", scene=scene, seed=s)
-            for s in range(first, last + 1)]
+    return range(first, last + 1)
 
 
 def apply_settings(program: Program, settings: dict[str, Any]) -> Program:
