@@ -2,8 +2,8 @@
 
 Everything physical goes through :class:`Simulation`: it counts physics steps
 (simulated time), inserts objects that appear during a run, steadies grasps
-the fingers hold. What a scene's goal asks of it is :mod:`.goals`'s. No module-level client:
-several simulations can live in one process.
+the fingers hold; :mod:`.goals` checks a scene's goal against it. No
+module-level client: several simulations can live in one process.
 """
 
 from __future__ import annotations
@@ -310,12 +310,17 @@ class Simulation:
         self.grasps[side] = Grasp(cid, body, slips_at, link, offset, limit)
         return body
 
+    def _pads_on(self, side: str, g: Grasp) -> list[bool]:
+        """For each pad of ``side``, whether it touches what ``g`` held (within
+        PAD_GAP: a pad pressing on a thing flickers in and out of PyBullet's
+        contact list)."""
+        return [bool(p.getClosestPoints(self.robot.id, g.body.id, PAD_GAP, pad, g.link,
+                                        physicsClientId=self.client))
+                for pad in self.robot.pads[side]]
+
     def _pads_touch(self, side: str, g: Grasp) -> bool:
-        """Whether both pads of ``side`` still touch what they hold (within PAD_GAP:
-        a pad pressing on a thing flickers in and out of PyBullet's contact list)."""
-        return all(p.getClosestPoints(self.robot.id, g.body.id, PAD_GAP, pad, g.link,
-                                      physicsClientId=self.client)
-                   for pad in self.robot.pads[side])
+        """Whether both pads of ``side`` still touch what they hold."""
+        return all(self._pads_on(side, g))
 
     def _torn(self, side: str, g: Grasp) -> bool:
         """Whether the held thing was pulled out of the hand: the assist holds with
@@ -344,9 +349,7 @@ class Simulation:
         close, closes on (:meth:`_close_on`). Closing on at once instead pushed a
         cup that friction carried out of the hand (trash_cleanup, seeds 10-29:
         80 of 80 goals fell to 68)."""
-        if any(p.getClosestPoints(self.robot.id, g.body.id, PAD_GAP, pad, g.link,
-                                  physicsClientId=self.client)
-               for pad in self.robot.pads[side]):
+        if any(self._pads_on(side, g)):
             self.loose[side] = (g, None)
         elif off is None:
             self.loose[side] = (g, now)
