@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import os
 import random
@@ -71,6 +72,15 @@ def workers_of(pid: int) -> list[int]:
     return out
 
 
+def gone(pid: int) -> bool:
+    """Whether the process has ended: reaped, or a zombie waiting to be. The server may
+    reap it between two reads of /proc, so a file that vanishes means gone too."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] == "Z"
+    except OSError:
+        return True
+
+
 def hung_worker(root: Path, rounds: int) -> list[Row]:
     live = LocalServer(root, "--sim-stall-timeout", "5")
     with live as url, httpx.Client(base_url=url, timeout=60) as c:
@@ -97,10 +107,13 @@ def hung_worker(root: Path, rounds: int) -> list[Row]:
                 reported = time.perf_counter() - t0
                 break
             time.sleep(0.1)
-        killed = not Path(f"/proc/{worker}").exists() or \
-            Path(f"/proc/{worker}/stat").read_text().split(") ")[1][0] == "Z"
+        # the session reports the stall first and kills its worker just after
+        waited = time.perf_counter()
+        while not (killed := gone(worker)) and time.perf_counter() - waited < 5:
+            time.sleep(0.05)
         if not killed:
-            os.kill(worker, signal.SIGKILL)
+            with contextlib.suppress(ProcessLookupError):  # ended since
+                os.kill(worker, signal.SIGKILL)
         for t in stuck:
             t.join(timeout=60)
     return [

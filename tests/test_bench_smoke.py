@@ -9,68 +9,56 @@ import sys
 from conftest import ROOT
 
 
+def bench(script: str, *args: str, timeout: float = 300) -> str:
+    """Run bench/<script> and return what it printed; a failing run fails the test with
+    the end of its stderr, so that a CI log says why."""
+    out = subprocess.run([sys.executable, str(ROOT / "bench" / script), *args],
+                         capture_output=True, text=True, timeout=timeout)
+    assert out.returncode == 0, f"bench/{script} exited {out.returncode}:\n{out.stderr[-3000:]}"
+    return out.stdout
+
+
 def test_interpreter_benchmark_runs() -> None:
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "interpreter.py"),
-         "--steps", "2000", "--ticks", "20", "--repeats", "1"],
-        capture_output=True, text=True, timeout=120, check=True,
-    )
+    stdout = bench("interpreter.py", "--steps", "2000", "--ticks", "20", "--repeats", "1",
+                   timeout=120)
     for row in ("untraced interpreter", "traced (JSON Lines", "py_trees", "parse 1000-node",
                 "validate 1000-node"):
-        assert row in out.stdout
+        assert row in stdout
 
 
 def test_sim_benchmark_runs() -> None:
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "sim.py"), "--seeds", "1", "--ik", "20",
-         "--repeats", "1"],
-        capture_output=True, text=True, timeout=300, check=True,
-    )
+    stdout = bench("sim.py", "--seeds", "1", "--ik", "20", "--repeats", "1")
     for row in ("real-time factor", "wall / bare stepSimulation", "perception pass",
                 "IK seeded"):
-        assert row in out.stdout
+        assert row in stdout
 
 
 def test_server_benchmark_runs() -> None:
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "server.py"), "--steps", "20", "--clients", "3",
-         "--client-steps", "5", "--frames", "2"],
-        capture_output=True, text=True, timeout=300, check=True,
-    )
+    stdout = bench("server.py", "--steps", "20", "--clients", "3", "--client-steps", "5",
+                   "--frames", "2")
     for row in ("dry step over HTTP p50", "concurrent sessions", "sim session creation",
                 "camera frame"):
-        assert row in out.stdout
-    [errors] = [line for line in out.stdout.splitlines() if line.startswith("errors ")]
+        assert row in stdout
+    [errors] = [line for line in stdout.splitlines() if line.startswith("errors ")]
     assert errors.endswith("ok")
 
 
 def test_eval_benchmark_runs() -> None:
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "eval.py"), "--seeds", "1..2",
-         "--scene", "corridor",
-         "--program", str(ROOT / "programs" / "navigate_with_recovery.json")],
-        capture_output=True, text=True, timeout=300, check=True,
-    )
+    stdout = bench("eval.py", "--seeds", "1..2", "--scene", "corridor", "--program",
+                   str(ROOT / "programs" / "navigate_with_recovery.json"))
     for row in ("wall time, 1 worker", "wall time, 2 workers", "speed-up 1 -> 2 workers"):
-        assert row in out.stdout
+        assert row in stdout
 
 
 def test_hardening_benchmark_runs() -> None:
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "hardening.py"), "--rounds", "3", "--watchers",
-         "3", "--steps", "3000", "--kills", "2"],
-        capture_output=True, text=True, timeout=300, check=True,
-    )
+    stdout = bench("hardening.py", "--rounds", "3", "--watchers", "3", "--steps", "3000",
+                   "--kills", "2")
     for row in ("other sessions, p99 with one hung", "hung worker killed", "3 watchers",
                 "/api/health during it", "acknowledged saves lost"):
-        assert row in out.stdout
+        assert row in stdout
 
 
 def test_perception_benchmark_runs() -> None:
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "perception.py"), "--seeds", "1", "--scenes",
-         "blocks"],
-        capture_output=True, text=True, timeout=300, check=True,
-    )
+    stdout = bench("perception.py", "--seeds", "1", "--scenes", "blocks")
     for row in ("precision", "recall", "median position error", "perception pass"):
-        assert row in out.stdout
+        assert row in stdout
