@@ -106,6 +106,24 @@ def test_perception_reads_the_image_not_the_bodies() -> None:
         assert seen == detections(scene, True)
 
 
+def test_the_head_camera_sees_at_a_start_pose_where_its_own_head_blanked_the_frame() -> None:
+    """At this start pose (2 cm back, 1.6 degrees turned) the software renderer,
+    drawing the head the camera sits in, returned a frame with no colour and no depth
+    at all, and the drawer's handle went unseen. The head camera renders without
+    the head, and the overview still draws it."""
+    drawer = vary_scene(load_scene("drawer"), {
+        "robot.pose": [-0.019914668646917807, 0.009881765078253203, -0.027243435890677382],
+        "robot.spread": {"xy": [0.0, 0.0], "yaw": 0.0}})
+    with SimWorld(drawer, 0) as world:
+        world.look_at({"pan": 0.1, "tilt": 0.8403})  # the library's "cabinet"
+        frame = render(world.sim, segmentation=False)
+        assert np.isfinite(frame.depth).mean() > 0.95 and frame.rgb.mean() > 50
+        assert [d.role for d in world.camera.look()].count("handle") >= 1
+        head = world.sim.robot.link["head_tilt_link"]
+        overview = render(world.sim, 160, 120, overview=True)
+        assert np.any((overview.mask == world.sim.robot.id) & (overview.link == head))
+
+
 def test_the_robot_sees_the_same_with_the_same_seed_and_otherwise_with_other_noise() -> None:
     """Perception is deterministic for a seed; ``none`` is a perfect sensor, and more
     noise moves what is seen (a little)."""

@@ -28,7 +28,7 @@ from roboflow.lang import (
 )
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import goals
+from roboflow.worlds.sim import goals, manipulation
 from roboflow.worlds.sim.bodies import DRAWER_LINK, HANDLE_LINK, HANDLE_OUT
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import ArmKinematics
@@ -184,6 +184,23 @@ def test_a_drawer_opens_by_its_handle_as_far_as_it_goes(travel: float, outcome: 
         opening = world.sim.drawer_opening(world.sim.bodies["cabinet"])
         assert opening == pytest.approx(0.2, abs=0.04) if outcome == "success" \
             else opening < travel + 0.04
+
+
+def test_the_idle_arm_steps_aside_when_its_fold_stands_in_the_way() -> None:
+    """Pushed shut from 2 cm to the left, the drawer is so near the torso that the
+    right forearm passes where the folded left arm is: the left arm swings out of the
+    way (it holds nothing), and the right arm closes the drawer."""
+    drawer = scene(DRAWER, drawers__0__opening=0.22,
+                   robot__pose=[0.02338, 0.00343, 0.03009],
+                   robot__spread={"xy": [0.0, 0.0], "yaw": 0.0})
+    with SimWorld(drawer, seed=0, library=LIBRARY) as world:
+        cabinet = world.sim.bodies["cabinet"]
+        assert world.sim.drawer_opening(cabinet) > 0.15
+        world.look_at({"pose": "cabinet"})
+        assert perform(world, 'Op(Manipulate(action="close_drawer"), [s, f, f, f])') \
+            == "success", why(world)
+        assert world.sim.drawer_opening(cabinet) < 0.03
+        assert not manipulation.is_tucked(world.sim, "l")
 
 
 # -- Manipulate --------------------------------------------------------------------------

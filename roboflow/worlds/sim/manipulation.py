@@ -43,10 +43,10 @@ from roboflow.procedures.library import Action, Effect, Landmark
 from . import placing
 from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing, together
-from .kinematics import quat_to_rot
+from .kinematics import arm_joint_names, quat_to_rot
 from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
 from .perception import SQUARE, Detection, is_square
-from .robot import GRIP_STILL, GRIP_TICK, GRIPPER_OPEN, TUCKED
+from .robot import GRIP_STILL, GRIP_TICK, GRIPPER_OPEN, READY, TUCKED
 from .simulation import TIME_STEP, Simulation
 
 GRIP_TIME = 0.5  # s to open the gripper, and for what it let go to settle
@@ -269,16 +269,35 @@ class Plan:
 
 
 def planner(sim: Simulation, side: str, things: Sequence[Thing],
-            touchable: Iterable[str] = (), seen: Sequence[Detection] = ()) -> Planner:
-    """A planning problem for arm ``side`` as the robot stands now, among ``things``
-    (what it knows: the map and what it saw, ``seen``); the hand may touch the
-    ``touchable`` things."""
-    return Planner(side, sim.arms[side], sim.base_transform(), sim.robot.posture(),
+            touchable: Iterable[str] = (), seen: Sequence[Detection] = (),
+            posture: dict[str, float] | None = None) -> Planner:
+    """A planning problem for arm ``side`` as the robot stands now (or would stand in
+    ``posture``), among ``things`` (what it knows: the map and what it saw, ``seen``);
+    the hand may touch the ``touchable`` things."""
+    return Planner(side, sim.arms[side], sim.base_transform(),
+                   sim.robot.posture() if posture is None else posture,
                    list(things), set(touchable), list(seen))
 
 
+def other(side: str) -> str:
+    return "l" if side == "r" else "r"
+
+
+def aside(sim: Simulation, side: str) -> dict[str, float] | None:
+    """The robot's posture with the arm other than ``side`` swung out to its side
+    (:data:`READY`), if that arm is folded and holds nothing; else None. The PR2's
+    left arm folds under the right, in front of the torso, where the right forearm
+    passes to work close to the body (a drawer pushed shut): an arm that is not in
+    use steps aside for the one that is, as its operators do."""
+    idle = other(side)
+    if not is_tucked(sim, idle) or sim.robot.feels_held(idle):
+        return None
+    return {**sim.robot.posture(), **dict(zip(arm_joint_names(idle), READY[idle], strict=True))}
+
+
 def plan(sim: Simulation, action: Action, matched: Sequence[Detection],
-         things: Sequence[Thing], seen: Sequence[Detection] = ()) -> Plan | str:
+         things: Sequence[Thing], seen: Sequence[Detection] = (),
+         posture: dict[str, float] | None = None) -> Plan | str:
     """The action's motion among ``things``, its poses placed on the matched
     objects; if there is none, why (``unreachable``).
 
@@ -290,7 +309,8 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection],
                   and p.frame != "base"), None)
     first: str | None = None
     for turn in TURNS:
-        found = _plan(sim, action, matched, things, seen, {taken: turn} if taken else {})
+        found = _plan(sim, action, matched, things, seen, {taken: turn} if taken else {},
+                      posture)
         if not isinstance(found, str):
             return found
         first = first or found
@@ -302,8 +322,8 @@ def plan(sim: Simulation, action: Action, matched: Sequence[Detection],
 
 
 def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
-          things: Sequence[Thing], seen: Sequence[Detection], turns: dict[str, int]
-          ) -> Plan | str:
+          things: Sequence[Thing], seen: Sequence[Detection], turns: dict[str, int],
+          posture: dict[str, float] | None = None) -> Plan | str:
     base = sim.base_transform()
     base_inv = base.inverse()
     frames = {lm.name: action_frame(base, lm, d, turns.get(lm.name, 0))
@@ -325,7 +345,7 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
     # the hand may touch what the action is on, and the drawer of a handle it takes
     handles = [d.name for d in matched if d.role == "handle"]
     touchable = {d.name for d in matched} | together(things, handles)
-    problem = planner(sim, side, things, touchable, seen)
+    problem = planner(sim, side, things, touchable, seen, posture)
     tucked = is_tucked(sim, side)
     start = np.array(TUCKED[side]) if tucked else sim.robot.arm_angles(side)
 

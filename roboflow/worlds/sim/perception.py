@@ -134,6 +134,8 @@ def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
     view, proj = overview_matrices(sim, width, height) if overview else _matrices(sim)
     if not floor:
         sim.show_floor(False)
+    if not overview:
+        sim.show_head(False)  # the camera is inside it (Simulation.show_head)
     try:
         _, _, rgba, depth_buf, seg = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER,
@@ -142,6 +144,8 @@ def render(sim: Simulation, width: int = WIDTH, height: int = HEIGHT, *,
     finally:
         if not floor:
             sim.show_floor(True)
+        if not overview:
+            sim.show_head(True)
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
     zb = np.asarray(depth_buf, dtype=np.float64).reshape(height, width)
     depth = FAR * NEAR / (FAR - (FAR - NEAR) * zb)

@@ -43,6 +43,7 @@ PRESS = 0.5  # N: a pad presses on what it touches with at least this normal for
 OPPOSED = -0.7  # the cosine of the angle between the two pads' contact normals, at most
 PROGRESS_EVERY = 60  # physics steps between progress reports (0.5 s simulated)
 FLOOR_RGBA = (0.92, 0.92, 0.9, 1.0)
+HEAD_LINKS = ("head_pan_link", "head_tilt_link")  # what the head camera renders without
 # Collision groups. Bullet's own put moving bodies in group 1 and static ones in
 # group 2, which collides with everything but itself; ours are clear of Bullet's
 # (1 dynamic, 2 static, 4 ... 32).
@@ -112,6 +113,9 @@ class Simulation:
         fx, fy = scene.floor
         self.floor = Body(bodies.floor(c, (fx, fy), FLOOR_RGBA), "floor", "floor")
         self.robot = PR2(c, scene.robot.pose, scene.robot.torso)
+        shapes = p.getVisualShapeData(self.robot.id, physicsClientId=c)
+        self._head_rgba = {link: next(v[7] for v in shapes if v[1] == link)
+                           for link in (self.robot.link[name] for name in HEAD_LINKS)}
         self.arms = {s: ArmKinematics(s, scene.robot.torso) for s in "rl"}
         self.head = HeadKinematics()
         self.grasps: dict[str, Grasp] = {}
@@ -150,6 +154,18 @@ class Simulation:
         it, and shading it is a third of a camera render."""
         rgba = [*FLOOR_RGBA[:3], 1.0 if visible else 0.0]
         p.changeVisualShape(self.floor.id, -1, rgbaColor=rgba, physicsClientId=self.client)
+
+    def show_head(self, visible: bool) -> None:
+        """Draw the head or not. The head camera renders without it: the camera sits
+        inside the head's meshes, which it never sees, and PyBullet's software
+        renderer, given a triangle through the camera's own plane, returned a frame
+        with no colour and no depth at all (one start pose in ten of the drawer
+        scene, 2 cm and 1.6 degrees off). A link's shapes can only be coloured
+        together: shown again, each has the colour of its first (the head's mesh)."""
+        for link, rgba in self._head_rgba.items():
+            p.changeVisualShape(self.robot.id, link,
+                                rgbaColor=rgba if visible else (0.0, 0.0, 0.0, 0.0),
+                                physicsClientId=self.client)
 
     def _add(self, body: Body) -> None:
         self.bodies[body.name] = body

@@ -9,16 +9,18 @@ passes ``config`` through untouched.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from roboflow.lang import OpSite, Outcome, WorldFault
-from roboflow.procedures.library import Library, Location
+from roboflow.procedures.library import Action, Library, Location
 
 from . import collision, goals, manipulation, navigation
 from .perception import Camera, Detection, render
 from .png import encode_png
+from .robot import READY
 from .scene import Faults, Scene, load_scene
 from .sensor import SensorModel
 from .simulation import Simulation
@@ -126,6 +128,8 @@ class SimWorld:
                                      "action was shown)", "grasp")
         plan = manipulation.plan(self.sim, action, matched, self.known(), self.last_detections)
         if isinstance(plan, str):
+            plan = self._other_arm_aside(action, matched) or plan
+        if isinstance(plan, str):
             return Outcome("unreachable", plan, "reach")
         failure = manipulation.execute(self.sim, plan, self.known(), self.camera.points)
         if failure is None and (action.effects or action.holding is not None):
@@ -138,6 +142,25 @@ class SimWorld:
         if failure is not None:
             return Outcome("failed", failure[1], failure[0])
         return Outcome("success")
+
+    def _other_arm_aside(self, action: Action, matched: Sequence[Detection]
+                         ) -> manipulation.Plan | None:
+        """The action's plan after the idle arm stepped aside (:func:`manipulation.aside`),
+        when its folded posture was what stood in the way; None when that would not
+        help (tried in planning first, so the arms stay as they are) or the arms could
+        not get there."""
+        posture = manipulation.aside(self.sim, action.arm)
+        if posture is None or isinstance(manipulation.plan(
+                self.sim, action, matched, self.known(), self.last_detections, posture), str):
+            return None
+        idle = manipulation.other(action.arm)
+        # the left arm folds under the right: a folded arm in use comes out first
+        first = [action.arm] if manipulation.is_tucked(self.sim, action.arm) else []
+        for side in (*first, idle):
+            if manipulation.reach(self.sim, side, np.array(READY[side]), self.known()):
+                return None
+        found = manipulation.plan(self.sim, action, matched, self.known(), self.last_detections)
+        return None if isinstance(found, str) else found
 
     def known(self) -> list[collision.Thing]:
         """What the robot knows around it, for its arms: the map, the drawers
