@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from roboflow.worlds.sim import cloud
+from roboflow.worlds.sim import cloud, perception
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.perception import FOV, render
 from roboflow.worlds.sim.scene import list_scenes, load_scene, vary_scene
@@ -122,6 +122,33 @@ def test_the_head_camera_sees_at_a_start_pose_where_its_own_head_blanked_the_fra
         head = world.sim.robot.link["head_tilt_link"]
         overview = render(world.sim, 160, 120, overview=True)
         assert np.any((overview.mask == world.sim.robot.id) & (overview.link == head))
+
+
+def test_what_the_image_border_cuts_is_looked_at_whole(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The box beside the cabinet, half out of the picture, is seen cut by one look:
+    round, 3 cm narrower than it is and its centre 2 cm off. The camera glances at
+    it, sees a square box where it is, and turns back to where it was asked to look."""
+    full = vary_scene(load_scene("drawer_full"), {
+        "containers.0.at": [0.48, 0.36], "containers.0.spread": {"xy": [0.0, 0.0]},
+        "robot.spread": {"xy": [0.0, 0.0], "yaw": 0.0}})
+    glances = perception.GLANCES
+
+    def box_seen(glances: int) -> list[tuple[str, float, float]]:
+        """Shape, width and distance from the truth of what is seen on the box's side."""
+        monkeypatch.setattr(perception, "GLANCES", glances)
+        with SimWorld(full, 0) as world:
+            world.look_at({"pan": -0.05, "tilt": 0.84})
+            head = world.sim.robot.head_angles()
+            truth = world.sim.position(world.sim.bodies["box"])
+            seen = [(d.shape, d.size[1], math.dist(d.position[:2], truth[:2]))
+                    for d in world.camera.look() if d.position[1] > 0.2]
+            assert np.allclose(world.sim.robot.head_angles(), head, atol=0.01)
+            return seen
+
+    [(shape, width, off)] = box_seen(0)
+    assert shape == "open_cylinder" and width < 0.14 and off > 0.015
+    [(shape, width, off)] = box_seen(glances)
+    assert shape == "open_box" and abs(width - 0.16) < 0.01 and off < 0.01
 
 
 def test_the_robot_sees_the_same_with_the_same_seed_and_otherwise_with_other_noise() -> None:

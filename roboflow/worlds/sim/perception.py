@@ -35,6 +35,9 @@ WIDTH, HEIGHT = 320, 240
 FOV = 55.0  # vertical, degrees
 NEAR, FAR = 0.05, 8.0
 MIN_PIXELS = 25
+BORDER = 2  # px: a cluster this near the image's border may be cut by it
+GLANCE_REACH = 1.3  # m from the base: what is cut and nearer is looked at whole
+GLANCES = 3  # at most this many more looks, one to each cut thing, nearest first
 
 
 ROUND_FILL = 0.86  # an object whose footprint fills less of its box is round (a disc: pi/4)
@@ -217,13 +220,42 @@ class Camera:
         return frame.rgb, self.sensor.depth(frame.depth, self.rng), camera
 
     def look(self) -> list[Detection]:
-        """What the camera sees now (see the module docstring)."""
-        rgb, depth, camera = self._image()
-        seen = cloud.perceive(rgb, depth, camera, FOV, self.sensor.depth_sigma,
-                              robot_boxes(self.sim))
+        """What the camera sees now (see the module docstring), each thing within
+        reach whole (:meth:`_whole`)."""
+        seen = self._whole(self._perceive())
         self.last = seen
         return without_drawers(describe(seen.clusters, self.sim.base_transform()),
                                self.sim.scene.drawers)
+
+    def _perceive(self) -> cloud.Perceived:
+        rgb, depth, camera = self._image()
+        return cloud.perceive(rgb, depth, camera, FOV, self.sensor.depth_sigma,
+                              robot_boxes(self.sim))
+
+    def _whole(self, seen: cloud.Perceived) -> cloud.Perceived:
+        """The view with what its border cut looked at whole. A thing the image's
+        border cuts is seen smaller than it is and its centre off its middle (a box
+        half out of the picture matched its landmark at 0.50, and the block dropped
+        into it was seen as two things beside it). As a person glances at what is at
+        the edge of their view, the head turns to centre each cut thing within reach,
+        nearest first, and what that look shows whole takes the place of what it
+        overlaps; then the head turns back, so the view is the one asked for."""
+        clusters = list(seen.clusters)
+        pending = sorted((c for c in clusters if is_cut(c)
+                          and math.hypot(c.centre[0], c.centre[1]) < GLANCE_REACH),
+                         key=lambda c: math.hypot(c.centre[0], c.centre[1]))
+        if not pending:
+            return seen
+        sim = self.sim
+        back = sim.robot.head_angles()
+        for c in pending[:GLANCES]:
+            if not any(c is o for o in clusters):
+                continue  # an earlier glance saw it whole
+            sim.turn_head(*sim.head.aim(np.array(c.centre), sim.robot.torso_height))
+            whole = [n for n in self._perceive().clusters if not is_cut(n) and overlaps(n, c)]
+            clusters = [o for o in clusters if not any(overlaps(o, n) for n in whole)] + whole
+        sim.turn_head(*back)
+        return cloud.Perceived(seen.surfaces, clusters)
 
     def points(self) -> np.ndarray:
         """The points of one look (N x 3, world frame) less the robot's own: what a
@@ -235,6 +267,25 @@ class Camera:
         base = self.sim.base_transform()
         return np.asarray(np.asarray(points[keep], dtype=float) @ base.rotation.T
                           + base.translation)
+
+
+def is_cut(c: cloud.Cluster, width: int = WIDTH, height: int = HEIGHT) -> bool:
+    """Whether the image's border may cut cluster ``c`` (it comes within
+    :data:`BORDER` pixels of it)."""
+    u0, v0, u1, v1 = c.bbox
+    return u0 <= BORDER or v0 <= BORDER or u1 >= width - BORDER or v1 >= height - BORDER
+
+
+def overlaps(a: cloud.Cluster, b: cloud.Cluster, margin: float = 0.01) -> bool:
+    """Whether two clusters (seen in two looks) are of one thing: the middle of
+    either lies within the other's footprint, ``margin`` grown."""
+    def covers(c: cloud.Cluster, x: float, y: float) -> bool:
+        dx, dy = x - c.centre[0], y - c.centre[1]
+        along = dx * math.cos(c.yaw) + dy * math.sin(c.yaw)
+        across = -dx * math.sin(c.yaw) + dy * math.cos(c.yaw)
+        return abs(along) <= c.size[0] / 2 + margin and abs(across) <= c.size[1] / 2 + margin
+
+    return covers(a, *b.centre[:2]) or covers(b, *a.centre[:2])
 
 
 def without_drawers(detections: list[Detection], drawers: Sequence[Drawer]) -> list[Detection]:

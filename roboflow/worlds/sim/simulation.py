@@ -234,6 +234,16 @@ class Simulation:
         """The tool frame of arm ``side`` in the world."""
         return self.base_transform() * self.arms[side].fk(self.robot.arm_angles(side))
 
+    def turn_head(self, pan: float, tilt: float, timeout: float = 5.0) -> bool:
+        """Turn the head to (pan, tilt) (clipped to its limits) and wait until it is
+        there, at most ``timeout`` simulated seconds; whether it got there."""
+        target = self.robot.command_head(pan, tilt)
+
+        def arrived() -> bool:
+            return bool(np.max(np.abs(np.subtract(self.robot.head_angles(), target))) < 0.01)
+
+        return self.run_until(arrived, timeout)
+
     def camera_pose(self) -> pin.SE3:
         pan, tilt = self.robot.head_angles()
         return self.base_transform() * self.head.camera(pan, tilt, self.robot.torso_height)

@@ -86,12 +86,7 @@ class SimWorld:
             pan, tilt = sim.head.aim(local, sim.robot.torso_height)
         else:
             pan, tilt = float(params["pan"]), float(params["tilt"])
-        target = sim.robot.command_head(pan, tilt)
-
-        def arrived() -> bool:
-            return bool(np.max(np.abs(np.subtract(sim.robot.head_angles(), target))) < 0.01)
-
-        sim.run_until(arrived, 5.0)
+        sim.turn_head(pan, tilt)
 
     def navigate(self, params: Any) -> Outcome:
         if "location" in params:
