@@ -42,6 +42,33 @@ def _layout(scene: Scene, seed: int) -> tuple[tuple[object, ...], ...]:
     )
 
 
+def _start_and_layout(scene: Scene, seed: int) -> tuple[object, ...]:
+    """The robot's start (to the cell and the degree) and where everything else is."""
+    x, y, yaw = concrete(scene, seed).robot.pose
+    return (round(x / CELL), round(y / CELL), round(math.degrees(yaw)), _layout(scene, seed))
+
+
+NOT_YET = {  # scenes whose seeds do not vary enough yet (issue 15), and why
+    "corridor": "nothing random of its own",
+    "corridor_blocked": "nothing random of its own",
+    "corridor_closed": "nothing random of its own",
+    "corridor_two_crates": "nothing random of its own",
+    "lab": "the object at one of three fixed spots",
+}
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.xfail(reason=NOT_YET[n], strict=True))
+    if n in NOT_YET else n for n in list_scenes()])
+def test_twenty_seeds_give_at_least_fifteen_layouts(name: str) -> None:
+    """A sweep over seeds tests a program only as far as the seeds differ: 20 seeds
+    must place the robot's start and the scene's things in 15 ways at least (2 cm
+    cells, whole degrees). The scenes that do not yet are marked, strictly: one
+    that comes to vary enough fails here until its mark is taken off."""
+    scene = load_scene(name)
+    assert len({_start_and_layout(scene, seed) for seed in range(20)}) >= 15
+
+
 def test_spreads_and_wall_ends_give_layouts_that_objects_alone_do_not() -> None:
     """The corridor has nothing random of its own (1 layout in 20 seeds); with its
     partition's door ends spread and a crate spread, 20 seeds give 20."""
