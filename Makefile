@@ -65,9 +65,9 @@ test-all: setup browser
 screenshots: setup browser
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) ROBOFLOW_SCREENSHOTS=docs/screenshots $(PY) -m pytest tests/test_editor_e2e.py
 
-## robustness: every sample program over seeds 0-49 of its scenes: docs/robustness.md
+## robustness: every sample program over seeds 0-49 of its scenes: docs/robustness.md, build/robustness.html
 robustness: setup
-	$(PY) scripts/robustness.py
+	$(PY) scripts/robustness.py --html build/robustness.html
 
 ## evaluation: reproduce the table of docs/evaluation.md (every program, every scenario)
 evaluation: setup

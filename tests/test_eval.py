@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import json
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from conftest import PROGRAMS
+from conftest import PROGRAMS, ROOT
 from roboflow.evaluation import (
     Coverage,
     ScenarioError,
@@ -254,3 +255,17 @@ def test_ray_backend_gives_the_local_backend_s_results(
     assert key == [(r["name"], r["result"], r["goal"], r["steps"], r["sim_time"], r["coverage"])
                    for r in reports["ray"]["runs"]]
     assert reports["ray"]["backend"] == "ray" and reports["local"]["goal_rate"] == 1.0
+
+
+def test_the_robustness_table_and_its_page(tmp_path: Path) -> None:
+    """scripts/robustness.py over two seeds of one program: the table's row, and
+    the page's bar of goal rate for it and one bar per failure class."""
+    page = tmp_path / "robustness.html"
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "robustness.py"), "--only",
+                           "drawer_open", "--seeds", "0..1", "--print", "--html", str(page)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "| `drawer_open` | drawer (closed drawer) | 2 / 2 | 34% – 100% | – |" in done.stdout
+    text = page.read_text(encoding="utf-8")
+    assert "<title>drawer_open | drawer (closed drawer): 2 of 2 (34% – 100%)</title>" in text
+    assert all(f"<title>{k}: 0</title>" in text for k in CLASSES)

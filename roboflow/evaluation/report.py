@@ -161,7 +161,7 @@ def write_json(report: dict[str, Any], out: IO[str]) -> None:
     out.write("\n")
 
 
-_CSS = """body{font:14px system-ui,sans-serif;margin:24px;color:#1f2633}
+CSS = """body{font:14px system-ui,sans-serif;margin:24px;color:#1f2633}
 table{border-collapse:collapse;margin:12px 0}td,th{padding:3px 10px;border-bottom:1px solid #e3e6ec;
 text-align:left}th{background:#f4f6fa}.num{text-align:right}.ok{color:#1e7a43}.bad{color:#c0392b}
 .zero{background:#fdecea}h1{font-size:20px}.summary{font-size:15px}"""
@@ -172,7 +172,7 @@ def scenario_group(name: str) -> str:
     return name.split(" @")[0]
 
 
-def _bars(rows: Sequence[tuple[str, float, str, str]], label: str) -> str:
+def bars(rows: Sequence[tuple[str, float, str, str]], label: str) -> str:
     """Horizontal bars: (name, fraction of the width, colour, text beside it)."""
     if not rows:
         return ""
@@ -198,20 +198,20 @@ def _goal_chart(runs: Sequence[RunRecord]) -> str:
             groups.setdefault(scenario_group(r["name"]), []).append(bool(r["goal"]))
     rows = [(name, sum(g) / len(g), "#2e9d5a" if all(g) else "#d68910",
              f"{sum(g)} of {len(g)}") for name, g in groups.items()]
-    return _bars(rows, "goal rate per scenario")
+    return bars(rows, "goal rate per scenario")
 
 
-def _failure_chart(counts: dict[str, int]) -> str:
+def failure_chart(counts: dict[str, int]) -> str:
     """One bar per failure class."""
     top = max([*counts.values(), 1])
-    return _bars([(k, n / top, "#c0392b", str(n)) for k, n in counts.items()],
+    return bars([(k, n / top, "#c0392b", str(n)) for k, n in counts.items()],
                  "runs that missed, by failure class")
 
 
 def _chart(runs: Sequence[RunRecord]) -> str:
     """Sim time per run as bars, green when the goal was reached."""
     top = max([*(r["sim_time"] for r in runs), 1e-9])
-    return _bars([(r["name"], r["sim_time"] / top,
+    return bars([(r["name"], r["sim_time"] / top,
                    {True: "#2e9d5a", False: "#c0392b", None: "#8a94a6"}[r["goal"]],
                    f"{r['sim_time']:.1f} s") for r in runs], "simulated time per run")
 
@@ -241,7 +241,7 @@ def write_html(report: dict[str, Any], out: IO[str]) -> None:
         + "</tr>" for key, by in report["coverage"].items())
     out.write(
         f"<!doctype html><html lang=en><meta charset=utf-8>"
-        f"<title>{e(report['program'])}: evaluation</title><style>{_CSS}</style>"
+        f"<title>{e(report['program'])}: evaluation</title><style>{CSS}</style>"
         f"<h1>{e(report['program'])}: {len(runs)} runs</h1>"
         f"<p class=summary>goal reached in <b>{'-' if rate is None else f'{rate:.0%}'}</b> of "
         f"runs; {res['success']} success, {res['failure']} failure, {res['error']} error; "
@@ -251,7 +251,7 @@ def write_html(report: dict[str, Any], out: IO[str]) -> None:
         f"<h2>Goal reached, per scenario</h2>{_goal_chart(runs)}"
         f"<h2>Runs that missed, by failure class</h2>"
         f"<p>Not counted: runs whose scenario expects them to miss.</p>"
-        f"{_failure_chart(report.get('failures') or failures.count(runs))}"
+        f"{failure_chart(report.get('failures') or failures.count(runs))}"
         f"<h2>Simulated time per run</h2>{_chart(runs)}"
         f"<h2>Runs</h2><table><tr><th>scenario</th><th>scene</th><th>seed</th><th>result</th>"
         f"<th>goal</th><th>steps</th><th>sim s</th><th>wall s</th><th>expected</th>"
