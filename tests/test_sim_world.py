@@ -203,6 +203,20 @@ def test_the_idle_arm_steps_aside_when_its_fold_stands_in_the_way() -> None:
         assert not manipulation.is_tucked(world.sim, "l")
 
 
+def test_a_drawer_pushed_as_shown_slides_on_to_closed_and_that_is_the_effect() -> None:
+    """Open 22 cm where the demonstration's was open 20: the push shown slides it
+    on to closed, past where the demonstration's stopped, and the handle is seen
+    4 cm from where the demonstration left it. What the push was for happened, and
+    the post-condition says so: the handle is as far along its runners, or further."""
+    drawer = scene(DRAWER, drawers__0__opening=0.22, robot__pose=[0.0041, 0.0078, -0.0196],
+                   robot__spread={"xy": [0.0, 0.0], "yaw": 0.0})
+    with SimWorld(drawer, seed=6, library=LIBRARY) as world:
+        world.look_at({"pose": "cabinet"})
+        assert perform(world, 'Op(Manipulate(action="close_drawer"), [s, f, f, f])') \
+            == "success", why(world)
+        assert world.sim.drawer_opening(world.sim.bodies["cabinet"]) <= goals.DRAWER_SHUT
+
+
 # -- Manipulate --------------------------------------------------------------------------
 
 

@@ -25,16 +25,26 @@ def _frame(position: Sequence[float], yaw: float) -> pin.SE3:
     return pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.asarray(position, dtype=float))
 
 
-def drawer_at(spec: Drawer, handle: Sequence[float]) -> Solid | None:
-    """The drawer of ``spec`` in the world, if a handle seen at ``handle`` is its
-    handle (in front of the cabinet's drawer, over its runners), else None."""
-    cabinet = _frame((*spec.at, 0.0), spec.yaw)
-    local = cabinet.actInv(np.asarray(handle, dtype=float))
+def opening_at(spec: Drawer, handle: Sequence[float], clip: bool = True) -> float | None:
+    """How far the drawer of ``spec`` is out, if a handle seen at ``handle`` is its
+    handle (in front of the cabinet's drawer, over its runners), else None.
+    ``clip``: within its travel; else as far as the handle's place says."""
+    local = _frame((*spec.at, 0.0), spec.yaw).actInv(np.asarray(handle, dtype=float))
     bottom = spec.size[2] - spec.TOP_GAP - spec.drawer_height
     if abs(local[1]) > spec.size[1] / 2 or not bottom < local[2] < bottom + spec.drawer_height:
         return None
-    opening = min(max(handle_closed(spec) + HANDLE_DEPTH - float(local[0]), 0.0), spec.travel)
+    out = handle_closed(spec) + HANDLE_DEPTH - float(local[0])
+    return min(max(out, 0.0), spec.travel) if clip else out
+
+
+def drawer_at(spec: Drawer, handle: Sequence[float]) -> Solid | None:
+    """The drawer of ``spec`` in the world, if a handle seen at ``handle`` is its
+    handle, else None."""
+    opening = opening_at(spec, handle)
+    if opening is None:
+        return None
     drawer = drawer_solid(spec, opening)
+    cabinet = _frame((*spec.at, 0.0), spec.yaw)
     return Solid(drawer.boxes, tuple(cabinet.act(np.array(drawer.position))), spec.yaw)
 
 

@@ -43,10 +43,12 @@ from roboflow.procedures.library import Action, Effect, Landmark
 from . import placing
 from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing, together
+from .furniture import opening_at
 from .kinematics import arm_joint_names, quat_to_rot
 from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
 from .perception import SQUARE, Detection, is_square
 from .robot import GRIP_STILL, GRIP_TICK, GRIPPER_OPEN, READY, TUCKED
+from .scene import Drawer
 from .simulation import TIME_STEP, Simulation
 
 GRIP_TIME = 0.5  # s to open the gripper, and for what it let go to settle
@@ -549,10 +551,11 @@ def unchanged(d: Detection, before: Sequence[Detection]) -> bool:
 
 
 def check_effects(action: Action, p: Plan, before: Sequence[Detection],
-                  after: Sequence[Detection], holding: bool) -> Failure | None:
+                  after: Sequence[Detection], holding: bool,
+                  drawers: Sequence[Drawer] = ()) -> Failure | None:
     """Whether what the robot sees after acting is what the demonstration did (the
     action's post-conditions); None if so, else why not. ``holding``: whether the
-    hand feels something between its fingers now.
+    hand feels something between its fingers now; ``drawers``: the map's.
 
     A moved landmark must be seen where it ended when demonstrated: something new
     (not there before acting) whose top is within EFFECT_HEIGHT of the place and
@@ -583,6 +586,8 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
                 best = min(best, off)
         if best > near and e.inside and _new_inside(frame, p.sizes[e.frame], before, after):
             best = 0.0  # elsewhere in that container
+        if best > near and _slid_further(p, e.frame, expected, after, drawers, near):
+            best = 0.0  # a drawer pushed or pulled as shown, on to where it stops
         if best > near:
             where = "inside a container " if e.inside else ""
             seen = "nothing new there" if best == math.inf else f"the nearest {best:.2f} m off"
@@ -592,6 +597,36 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
         if left is not None:
             return ("effect", f"{e.landmark} did not leave its place: {left} is still there")
     return None
+
+
+SAME_HANDLE = 0.02  # m: a handle seen after acting is the one seen before, this alike
+
+
+def _slid_further(p: Plan, landmark: str, expected: np.ndarray, after: Sequence[Detection],
+                  drawers: Sequence[Drawer], near: float) -> bool:
+    """Whether the handle matched to ``landmark`` is seen after acting as far along
+    its drawer's runners as the demonstration left it (``expected``), or further on
+    towards the stop, within ``near``. A drawer open 22 cm pushed as the
+    demonstration pushed one open 20 cm slid on to closed, 3 to 4 cm past where
+    the demonstration's stopped, and was closed: what the push was for (seen 4 cm
+    off, it was called a failure at one start pose in ten)."""
+    handle = next((s.on for s in p.steps if s.frame == landmark and s.on is not None
+                   and s.on.role == "handle"), None)
+    if handle is None:
+        return False
+    for spec in drawers:
+        start = opening_at(spec, handle.position)
+        shown = opening_at(spec, (*expected[:2], handle.position[2]), clip=False)
+        if start is None or shown is None or abs(shown - start) < near:
+            continue
+        for d in after:
+            alike = d.role == "handle" and all(  # its bar's length and height
+                abs(d.size[k] - handle.size[k]) < SAME_HANDLE for k in (0, 2))
+            seen = opening_at(spec, d.position) if alike else None
+            if seen is not None and (seen <= shown + near if shown < start
+                                     else seen >= min(shown, spec.travel) - near):
+                return True
+    return False
 
 
 def _new_inside(frame: pin.SE3, size: tuple[float, float, float],

@@ -133,7 +133,7 @@ class SimWorld:
             self.last_match = {}  # the names matched were those of the view before acting
             failure = manipulation.check_effects(
                 action, plan, before, self.last_detections,
-                self.sim.robot.feels_held(plan.side))
+                self.sim.robot.feels_held(plan.side), self.sim.scene.drawers)
         if failure is not None:
             return Outcome("failed", failure[1], failure[0])
         return Outcome("success")
