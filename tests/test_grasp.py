@@ -18,6 +18,7 @@ from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.manipulation import symmetry
 from roboflow.worlds.sim.perception import Detection
 from roboflow.worlds.sim.robot import GRIPPER_EMPTY
+from roboflow.worlds.sim.scene import load_scene, vary_scene
 from roboflow.worlds.sim.world import SimWorld
 
 LIBRARY = Library.load(PROGRAMS / "library")
@@ -218,7 +219,9 @@ def test_a_block_behind_the_drawer_s_front_seen_in_part_is_taken_as_square() -> 
     long = Detection("block1", "box", (0.09, 0.045, 0.05), lm.color, (0.54, -0.25, 0.5),
                      400, "object", yaw=math.pi / 2)
     assert symmetry(lm, long) == math.pi  # longer than the landmark: oblong indeed
-    with SimWorld("drawer_full", 11, LIBRARY) as world:
+    shipped = vary_scene(load_scene("drawer_full"), {  # the robot where it was shown
+        "robot.spread": {"xy": [0.0, 0.0], "yaw": 0.0}, "containers.0.spread": {"xy": [0.0, 0.0]}})
+    with SimWorld(shipped, 11, LIBRARY) as world:
         world.look_at({"pose": "cabinet"})
         assert world.manipulate({"action": "open_drawer"}) == "success"
         world.look_at({"pose": "cabinet"})  # the block is seen 5 by 2.8 cm (seed 11)

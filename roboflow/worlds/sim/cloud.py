@@ -40,7 +40,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -613,9 +613,26 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
         else:
             out.append(cluster)
     boxes = [c for c in out if c.open_top]
-    return [c for c in out if not any(
+    kept = [c for c in out if not any(
         _corner_of(c, box) if c.open_top else _wall_of(c, box) or _bottom_of(c, box)
         for box in boxes if box is not c)]
+    return [_filled(c, kept, points) if c.open_top else c for c in kept]
+
+
+def _filled(box: Cluster, clusters: Sequence[Cluster], points: np.ndarray) -> Cluster:
+    """A container whose fill counts the footprints of what stands in it. What is
+    in a box hides its bottom and the walls behind it, and the footprint of what
+    is left of the box can fill too little of its rectangle to be square: a box
+    holding four blocks, two of them piled against its wall, was seen round and
+    matched its landmark at 0.49."""
+    inside = [c for c in clusters if c is not box and not c.open_top
+              and _in_footprint(c, box, 0.0)]
+    if not inside:
+        return box
+    flat = points.reshape(-1, 3)
+    mask = np.logical_or.reduce([box.mask, *(c.mask for c in inside)])
+    found = _min_area_box(flat[np.flatnonzero(mask), :2])
+    return box if found is None or found[3] <= box.fill else replace(box, fill=float(found[3]))
 
 
 def _in_footprint(c: Cluster, box: Cluster, margin: float) -> bool:
