@@ -113,13 +113,14 @@ def test_the_table_pose_sees_every_cup_of_the_stacking_scene_whole() -> None:
     region inside the image: cut off by the image's lower edge, it was seen up to
     2.5 cm narrower and its middle 1.6 cm off (seeds 12 and 29, tilt 0.6)."""
     library = Library.load(PROGRAMS / "library")
+    shown = vary_scene(load_scene("stack_cups"),  # the robot where the pose was shown
+                       {"robot.spread": {"xy": [0.0, 0.0], "yaw": 0.0}})
     for seed in (12, 29):
-        with SimWorld("stack_cups", seed, library) as world:
+        with SimWorld(shown, seed, library) as world:
             world.look_at({"pose": "table"})
             seen = world.camera.look()
-            base = world.sim.base_transform()
             for cup in (b for b in world.sim.bodies.values() if b.role == "object"):
-                at = base.actInv(world.sim.position(cup))
+                at = world.sim.position(cup)  # detections are in the world frame
                 d = min(seen, key=lambda d: math.dist(d.position[:2], at[:2]))
                 assert math.dist(d.position[:2], at[:2]) < 0.009, (seed, cup.name, d)
                 assert min(d.size[:2]) > cup.size[0] - 0.012, (seed, cup.name, d.size)
@@ -138,7 +139,8 @@ def test_a_cup_goes_on_a_leaning_pile_where_its_top_is_seen() -> None:
     leans: made static. Leaning 12 degrees, a pile of three was seen as two
     things, its near wall and its far rim, and the nearer was taken for it.)"""
     library = Library.load(PROGRAMS / "library")
-    scene = vary_scene(load_scene("stack_cups"), {"objects.0.count": 3})
+    scene = vary_scene(load_scene("stack_cups"), {
+        "objects.0.count": 3, "robot.spread": {"xy": [0.0, 0.0], "yaw": 0.0}})
     with SimWorld(scene, 1, library) as world:
         sim = world.sim
         *pile, single = [b for b in sim.bodies.values() if b.role == "object"]

@@ -315,11 +315,12 @@ def test_teach_a_look_at_by_clicking_and_a_location_by_driving(page: Page, serve
     pose = httpx.get(f"{server}/api/library/head_poses/low_left").json()
     assert pose["pan"] > 0.1  # it turned to the left
 
-    expect(page.get_by_test_id("base-pose")).to_contain_text("x 0.00")
+    expect(page.get_by_test_id("base-pose")).to_contain_text("base at x")
+    start_pose = page.get_by_test_id("base-pose").inner_text()  # the seed's start
     page.get_by_test_id("drive-back").click()
     page.get_by_test_id("drive-back").click()
     page.get_by_test_id("drive-left").click()
-    expect(page.get_by_test_id("base-pose")).not_to_contain_text("x 0.00")
+    expect(page.get_by_test_id("base-pose")).not_to_have_text(start_pose)
     page.once("dialog", lambda d: d.accept("backed_off"))
     page.get_by_test_id("save-location").click()
     expect(page.get_by_test_id("palette-location-backed_off")).to_be_visible()

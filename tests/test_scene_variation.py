@@ -48,36 +48,32 @@ def _start_and_layout(scene: Scene, seed: int) -> tuple[object, ...]:
     return (round(x / CELL), round(y / CELL), round(math.degrees(yaw)), _layout(scene, seed))
 
 
-NOT_YET = {  # scenes whose seeds do not vary enough yet (issue 15), and why
-    "corridor": "nothing random of its own",
-    "corridor_blocked": "nothing random of its own",
-    "corridor_closed": "nothing random of its own",
-    "corridor_two_crates": "nothing random of its own",
-    "lab": "the object at one of three fixed spots",
-}
+def still(scene: Scene) -> Scene:
+    """``scene`` with every spread taken off: the robot's start, the walls' ends,
+    the obstacles and the containers where the file puts them."""
+    return vary_scene(scene, {
+        "robot.spread": {"xy": [0.0, 0.0], "yaw": 0.0},
+        **{f"walls.{i}.ends": [0.0, 0.0] for i in range(len(scene.walls))},
+        **{f"obstacles.{i}.spread": {"xy": [0.0, 0.0], "yaw": 0.0}
+           for i in range(len(scene.obstacles))},
+        **{f"containers.{i}.spread": {"xy": [0.0, 0.0]} for i in range(len(scene.containers))}})
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(reason=NOT_YET[n], strict=True))
-    if n in NOT_YET else n for n in list_scenes()])
+@pytest.mark.parametrize("name", list_scenes())
 def test_twenty_seeds_give_at_least_fifteen_layouts(name: str) -> None:
     """A sweep over seeds tests a program only as far as the seeds differ: 20 seeds
     must place the robot's start and the scene's things in 15 ways at least (2 cm
-    cells, whole degrees). The scenes that do not yet are marked, strictly: one
-    that comes to vary enough fails here until its mark is taken off."""
+    cells, whole degrees)."""
     scene = load_scene(name)
     assert len({_start_and_layout(scene, seed) for seed in range(20)}) >= 15
 
 
 def test_spreads_and_wall_ends_give_layouts_that_objects_alone_do_not() -> None:
-    """The corridor has nothing random of its own (1 layout in 20 seeds); with its
-    partition's door ends spread and a crate spread, 20 seeds give 20."""
+    """The corridor has nothing random but its spreads: without them, 1 layout in
+    20 seeds; with its doors' ends and its crates spread, 20 in 20."""
     corridor = load_scene("corridor_two_crates")
-    assert len({_layout(corridor, seed) for seed in range(20)}) == 1
-    wall = next(i for i, w in enumerate(corridor.walls) if w.start == (1.0, -1.0))
-    varied = vary_scene(corridor, {f"walls.{wall}.ends": [0.05, 0.05],
-                                   "obstacles.0.spread": {"xy": [0.05, 0.1], "yaw": 0.1}})
-    assert len({_layout(varied, seed) for seed in range(20)}) == 20
+    assert len({_layout(still(corridor), seed) for seed in range(20)}) == 1
+    assert len({_layout(corridor, seed) for seed in range(20)}) == 20
 
 
 @pytest.mark.parametrize("name", list_scenes())
@@ -128,9 +124,9 @@ def test_describe_says_what_varies_and_how_much() -> None:
     assert "container box: ±3 × ±4 cm" in lines
     assert "block (3): anywhere in 12 × 26 cm on table, 9 cm apart" in lines
     assert "block: colour ±0.04 per channel, size ±5%, yaw ±17°" in lines
-    corridor = load_scene("corridor")
+    corridor = still(load_scene("corridor"))
     assert describe(corridor) == ["nothing: every seed gives the same layout"]
-    wall = next(i for i, w in enumerate(corridor.walls) if w.start == (1.0, 0.6))
+    wall = next(i for i, w in enumerate(corridor.walls) if w.start == (1.0, 0.65))
     assert describe(vary_scene(corridor, {f"walls.{wall}.ends": [0.05, 0.0]})) == [
         f"wall {wall + 1}: its ends ±5 and ±0 cm along it"]
 
@@ -142,4 +138,5 @@ def test_scenes_describe_prints_it_for_every_scene() -> None:
     blocks = out[out.index("blocks "):out.index("bottle ")]
     assert "varies: block (3): anywhere in 12 × 26 cm on table, 9 cm apart" in blocks
     corridor = out[out.index("corridor "):out.index("corridor_blocked ")]
-    assert "varies: nothing: every seed gives the same layout" in corridor
+    assert "varies: robot start: ±10 × ±10 cm, ±6°" in corridor
+    assert "varies: wall 6: its ends ±5 and ±5 cm along it" in corridor

@@ -17,6 +17,7 @@ from fastapi.testclient import TestClient
 
 from conftest import PROGRAMS, doc, problem, serve, start
 from roboflow.lang import parse
+from roboflow.worlds.sim.scene import concrete, load_scene
 
 CALLS = """
 main { go -> Call(sub, ok, ko) ok -> Success ko -> Failure }
@@ -328,7 +329,8 @@ def test_sim_sessions_default_to_the_servers_scene(client: TestClient) -> None:
     scenes = client.get("/api/scenes").json()
     assert [s["name"] for s in scenes if s["default"]] == ["blocks"]
     s = start(client, program="blocks_into_box", world={"kind": "sim"})
-    assert s["state"]["world"]["base"] == {"x": 0.0, "y": 0.0, "yaw": 0.0}
+    x, y, yaw = concrete(load_scene("blocks"), 0).robot.pose  # seed 0's start
+    assert s["state"]["world"]["base"] == pytest.approx({"x": x, "y": y, "yaw": yaw}, abs=2e-3)
     problem(client.post("/api/sessions", json={"program": "blocks_into_box", "world": {
         "kind": "sim", "scene": "../../etc/passwd"}}), 422)
     problem(client.post("/api/sessions", json={"program": "blocks_into_box", "world": {
@@ -337,7 +339,7 @@ def test_sim_sessions_default_to_the_servers_scene(client: TestClient) -> None:
         "kind": "sim", "perception_noise": "loud"}}), 422)
     quiet = start(client, program="blocks_into_box",
                   world={"kind": "sim", "perception_noise": "none"})
-    assert quiet["state"]["world"]["base"] == {"x": 0.0, "y": 0.0, "yaw": 0.0}
+    assert quiet["state"]["world"]["base"] == s["state"]["world"]["base"]  # noise or none
 
 
 def test_a_crashed_simulator_leaves_other_sessions_working(client: TestClient) -> None:

@@ -297,7 +297,7 @@ def test_similarity_threshold_decides_what_matches() -> None:
 
 def test_manipulate_unreachable_when_the_block_is_too_far() -> None:
     far = scene(BLOCKS, objects__0__region={"min": [0.95, 0.0], "max": [1.0, 0.2]},
-                objects__0__count=1)
+                objects__0__count=1, robot__spread={"xy": [0.0, 0.0], "yaw": 0.0})
     with SimWorld(far, seed=1, library=LIBRARY) as world:
         world.look_at({"target": [0.95, 0.1, 0.72]})
         assert perform(world, MANIP) == "unreachable"
