@@ -133,22 +133,24 @@ def test_what_the_image_border_cuts_is_looked_at_whole(monkeypatch: pytest.Monke
         "robot.spread": {"xy": [0.0, 0.0], "yaw": 0.0}})
     glances = perception.GLANCES
 
-    def box_seen(glances: int) -> list[tuple[str, float, float]]:
-        """Shape, width and distance from the truth of what is seen on the box's side."""
+    def box_seen(glances: int) -> list[tuple[str, float, float, tuple[int, int, int, int]]]:
+        """Shape, width, distance from the truth and image box of what is seen on the
+        box's side."""
         monkeypatch.setattr(perception, "GLANCES", glances)
         with SimWorld(full, 0) as world:
             world.look_at({"pan": -0.05, "tilt": 0.84})
             head = world.sim.robot.head_angles()
             truth = world.sim.position(world.sim.bodies["box"])
-            seen = [(d.shape, d.size[1], math.dist(d.position[:2], truth[:2]))
+            seen = [(d.shape, d.size[1], math.dist(d.position[:2], truth[:2]), d.bbox)
                     for d in world.camera.look() if d.position[1] > 0.2]
             assert np.allclose(world.sim.robot.head_angles(), head, atol=0.01)
             return seen
 
-    [(shape, width, off)] = box_seen(0)
+    [(shape, width, off, cut)] = box_seen(0)
     assert shape == "open_cylinder" and width < 0.14 and off > 0.015
-    [(shape, width, off)] = box_seen(glances)
+    [(shape, width, off, bbox)] = box_seen(glances)
     assert shape == "open_box" and abs(width - 0.16) < 0.01 and off < 0.01
+    assert bbox == cut  # drawn where it is in the view asked for, not in the glance's
 
 
 def test_the_robot_sees_the_same_with_the_same_seed_and_otherwise_with_other_noise() -> None:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -253,7 +253,8 @@ class Camera:
                 continue  # an earlier glance saw it whole
             sim.turn_head(*sim.head.aim(np.array(c.centre), sim.robot.torso_height))
             whole = [n for n in self._perceive().clusters if not is_cut(n) and overlaps(n, c)]
-            clusters = [o for o in clusters if not any(overlaps(o, n) for n in whole)] + whole
+            clusters = [o for o in clusters if not any(overlaps(o, n) for n in whole)] + [
+                in_view(n, [o for o in clusters if overlaps(o, n)]) for n in whole]
         sim.turn_head(*back)
         return cloud.Perceived(seen.surfaces, clusters)
 
@@ -274,6 +275,15 @@ def is_cut(c: cloud.Cluster, width: int = WIDTH, height: int = HEIGHT) -> bool:
     :data:`BORDER` pixels of it)."""
     u0, v0, u1, v1 = c.bbox
     return u0 <= BORDER or v0 <= BORDER or u1 >= width - BORDER or v1 >= height - BORDER
+
+
+def in_view(whole: cloud.Cluster, cut: Sequence[cloud.Cluster]) -> cloud.Cluster:
+    """A thing seen whole by a glance, placed in the view that was asked for: where
+    the ``cut`` clusters it replaces are (its pixels and image box there, which the
+    debugger draws on that image), not where the glance saw it."""
+    return replace(whole, mask=np.logical_or.reduce([c.mask for c in cut]),
+                   bbox=(min(c.bbox[0] for c in cut), min(c.bbox[1] for c in cut),
+                         max(c.bbox[2] for c in cut), max(c.bbox[3] for c in cut)))
 
 
 def overlaps(a: cloud.Cluster, b: cloud.Cluster, margin: float = 0.01) -> bool:
