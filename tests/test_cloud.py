@@ -184,3 +184,31 @@ def test_the_sensor_model_is_seeded_and_grows_with_distance() -> None:
     with pytest.raises(ValueError, match="default, none, or a number"):
         SensorModel.parse("loud")
     assert p.isNumpyEnabled() in (0, 1)  # pybullet is importable alongside (one client each)
+
+
+def test_a_block_dropped_into_a_box_is_seen_in_it_the_box_open() -> None:
+    """The block let go over the box beside the cabinet, as take_block_out_of_drawer
+    leaves it, seen with the head at the cabinet (the box at the image's edge, then
+    glanced at). A pixel of the box's rim went with the block it lies beside,
+    4 cm above its top: the block was seen 12 cm long, the box, its middle taken,
+    closed, and the block dropped into it not in it (3 seeds of 50)."""
+    from roboflow.procedures.library import Library
+    from roboflow.worlds.sim.manipulation import is_inside
+
+    library = Library.load(ROOT / "programs" / "library")
+    for seed in (17, 33, 38):
+        with SimWorld("drawer_full", seed, library) as world:
+            sim = world.sim
+            box, block = sim.bodies["box"], sim.bodies["block"]
+            x, y, _ = sim.position(box)
+            p.resetBasePositionAndOrientation(block.id, [x, y, 0.755], [0, 0, 0, 1],
+                                              physicsClientId=sim.client)
+            sim.settle(0.5)
+            world.look_at({"pose": "cabinet"})
+            seen = world.camera.look()
+            boxes = [d for d in seen if d.role == "container"]
+            blocks = [d for d in seen if d.role == "object" and math.dist(
+                d.position[:2], sim.position(block)[:2]) < 0.03]
+            assert len(boxes) == 1, (seed, [(d.name, d.size) for d in seen])
+            assert len(blocks) == 1 and max(blocks[0].size[:2]) < 0.065, (seed, blocks)
+            assert is_inside(blocks[0], seen), seed

@@ -23,6 +23,7 @@ from roboflow.procedures.library import Library
 from roboflow.worlds.sim import goals, manipulation
 from roboflow.worlds.sim.bodies import DRAWER_LINK
 from roboflow.worlds.sim.bullet import p
+from roboflow.worlds.sim.scene import load_scene, vary_scene
 from roboflow.worlds.sim.world import SimWorld
 
 LIBRARY = Library.load(PROGRAMS / "library")
@@ -191,3 +192,34 @@ def test_a_drawer_that_did_not_move_is_a_failed_action(how: str) -> None:
                                                                      outcome.detail)
     if how == "pushed back":
         assert outcome.cause == "effect" and "handle" in outcome.detail, outcome.detail
+
+
+@pytest.mark.parametrize(("where", "expected"), [("across the drawer", "success"),
+                                                 ("onto the table", "failed")])
+def test_what_was_put_into_an_open_drawer_may_lie_anywhere_in_it(where: str,
+                                                                 expected: str) -> None:
+    """A block let go over a drawer falls 17 cm to its bottom and lands where its
+    bounce takes it (4 to 5 cm further in than the demonstration's, at 2 seeds of
+    20 with the block spread over the reachable table). Moved 8 cm across the
+    drawer's bottom once let go, it is still in the drawer, as the demonstration
+    left it: success. Moved onto the table instead, it is not: failed."""
+    drawer = vary_scene(load_scene("drawer"), {"drawers.0.opening": 0.19})
+
+    def shift(world: SimWorld) -> None:
+        x, y, z = world.sim.position(world.sim.bodies["block"])
+        if where == "across the drawer":
+            move(world, "block", x, y + 0.08, z + 0.003)
+        else:
+            move(world, "block", 0.5, 0.25, 0.75)
+
+    with SimWorld(drawer, seed=0, library=LIBRARY) as world:
+        world.look_at({"pose": "cabinet"})
+        with after_acting(shift, world):
+            outcome = manipulate(world, "block_into_drawer")
+        inside = goals.in_drawer(world.sim, world.sim.bodies["block"],
+                                 world.sim.bodies["cabinet"])
+    assert inside == (where == "across the drawer")
+    assert outcome == expected, outcome.detail
+    if expected == "failed":
+        assert outcome.cause == "effect"
+        assert outcome.detail.startswith("block did not end where the demonstration left it")

@@ -217,6 +217,35 @@ def test_a_drawer_pushed_as_shown_slides_on_to_closed_and_that_is_the_effect() -
         assert world.sim.drawer_opening(world.sim.bodies["cabinet"]) <= goals.DRAWER_SHUT
 
 
+def test_a_push_shown_on_a_drawer_open_further_stops_where_the_drawer_is_closed() -> None:
+    """close_drawer was shown pushing a drawer open 19 cm; this one is open 15 cm.
+    The push's last pose, 19 cm on from the handle, lies 4 cm inside the cabinet's
+    front, where the hand has no posture (unreachable, at 2 seeds of 50 of
+    take_block_out_of_drawer): holding the handle, the hand goes only as far as
+    the drawer goes, to closed."""
+    drawer = scene(DRAWER, drawers__0__opening=0.15)
+    with SimWorld(drawer, seed=0, library=LIBRARY) as world:
+        world.look_at({"pose": "cabinet"})
+        assert perform(world, 'Op(Manipulate(action="close_drawer"), [s, f, f, f])') \
+            == "success", why(world)
+        assert world.sim.drawer_opening(world.sim.bodies["cabinet"]) <= goals.DRAWER_SHUT
+
+
+def test_a_drop_at_the_edge_of_reach_goes_to_a_place_half_a_block_nearer() -> None:
+    """Seed 32 of drawer_full: the robot's start and the box's place put the box
+    4.6 cm further left of the right arm than shown. The arm reaches no place over
+    it a block's width from the demonstrated one, but one half a block nearer."""
+    with SimWorld("drawer_full", seed=32, library=LIBRARY) as world:
+        world.look_at({"pose": "cabinet"})
+        assert perform(world, 'Op(Manipulate(action="open_drawer"), [s, f, f, f])') \
+            == "success", why(world)
+        world.look_at({"pose": "cabinet"})
+        assert perform(world, 'Op(Manipulate(action="block_out_of_drawer"), [s, f, f, f])') \
+            == "success", why(world)
+        sim = world.sim
+        assert goals.inside(sim, sim.bodies["block"], sim.bodies["box"])
+
+
 # -- Manipulate --------------------------------------------------------------------------
 
 
@@ -281,6 +310,26 @@ def test_matching_is_one_optimal_assignment_that_says_why_it_failed() -> None:
                                               "object seen alike enough to them")
     far, near = seen("cylinder3", 1.2, 0.09), seen("cylinder4", 0.55, 0.09)
     assert match([cup], [far, near], 0.8).matched == [near]  # a tie: the nearer one
+
+
+def test_a_shape_in_doubt_matches_either_shape() -> None:
+    """A block seen small (in a drawer, 160 pixels) fills 0.857 of its box, under
+    the line between round and square (0.86): labelled a cylinder, it is in
+    doubt, and matches the block shown; a footprint that fills 0.80 is round."""
+    from roboflow.procedures.library import Landmark
+    from roboflow.worlds.sim.manipulation import match
+    from roboflow.worlds.sim.perception import Detection
+
+    block = Landmark(name="block", shape="box", size=(0.05, 0.05, 0.05),
+                     color=(0.08, 0.49, 0.16))
+
+    def seen(fill: float) -> Detection:
+        return Detection("cylinder1", "cylinder", (0.052, 0.049, 0.053), (0.07, 0.54, 0.17),
+                         (0.58, -0.24, 0.5), 160, "object", fill=fill)
+
+    assert seen(0.857).doubtful and manipulation.similarity(block, seen(0.857)) > 0.9
+    assert not seen(0.80).doubtful and manipulation.similarity(block, seen(0.80)) < 0.5
+    assert match([block], [seen(0.857)], 0.8).matched is not None
 
 
 def test_similarity_threshold_decides_what_matches() -> None:

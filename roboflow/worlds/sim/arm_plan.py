@@ -162,7 +162,7 @@ def _shifted(target: pin.SE3, along_tool_x: float = 0.0, up: float = 0.0) -> pin
     return pin.SE3(moved.rotation, moved.translation + np.array([0.0, 0.0, up]))
 
 
-DROP_STEP = 0.055  # m between the places tried for a drop into a container
+DROP_STEP = 0.0275  # m between the places tried for a drop into a container (half a block)
 DROP_CLEAR = 0.05  # m a drop keeps from the container's walls
 DROP_TAKEN = 0.045  # m: a place this near something seen in the container is taken
 DROP_FAR = 0.08  # m at most from the demonstrated place (what it did is checked against it)
@@ -190,7 +190,10 @@ def _drops(step: Step, base: pin.SE3, seen: Sequence[Detection]) -> list[pin.SE3
     the nearest: what was dropped before may stand in the way, any place inside
     does the same, and things dropped a block's width apart lie side by side
     rather than pile up (a pile falls over; blocks packed side by side are still
-    seen as a box with blocks in it). ``base``: the robot's base in the world
+    seen as a box with blocks in it). The places lie on a grid half a block
+    apart: at the edge of reach the one place the arm reaches may be 3 cm from
+    the demonstrated one (a box 4.6 cm further left of the right arm than shown
+    had none on a grid a block apart). ``base``: the robot's base in the world
     (``step.target`` is relative to it)."""
     box = step.on
     if box is None or box.role != "container":
@@ -207,7 +210,8 @@ def _drops(step: Step, base: pin.SE3, seen: Sequence[Detection]) -> list[pin.SE3
                 if np.all(np.abs(local(xy)) < np.array(box.size[:2]) / 2)]
     here = step.target.translation
     spots = []
-    for i, j in itertools.product(range(-2, 3), repeat=2):
+    reach = int(DROP_FAR // DROP_STEP)
+    for i, j in itertools.product(range(-reach, reach + 1), repeat=2):
         xy = here[:2] + np.array([i, j]) * DROP_STEP
         if math.hypot(i, j) * DROP_STEP > DROP_FAR:
             continue

@@ -460,16 +460,32 @@ def _components(labels: np.ndarray, n: int, least: int) -> list[np.ndarray]:
     return [labels == k for k in np.nonzero(sizes[1:] >= least)[0] + 1]
 
 
-def _connected(edge: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, int]:
+def _connected(edge: np.ndarray, candidates: np.ndarray, points: np.ndarray
+               ) -> tuple[np.ndarray, int]:
     """Connected components of the candidate pixels, cut where neighbouring points
-    are far apart in 3D (a depth edge between two things)."""
+    are far apart in 3D (a depth edge between two things) or differ in hue
+    (:func:`edges`). The edge pixels cut go back to a component next to them
+    that has a point within NEIGHBOUR_JUMP of theirs, or to none: a pixel of a
+    box's rim beside the block standing in it, 4 cm above the block's top, had
+    gone to the block and stretched it to 12 cm (the box, its middle taken, was
+    then seen closed, and the block dropped into it as not in it)."""
     cut = candidates & ~edge
     labels, n = ndimage.label(cut, structure=EIGHT)
-    # edge pixels cut above go back to the component next to them
-    if n:
-        grown = ndimage.grey_dilation(labels, size=(3, 3))
-        back = candidates & (labels == 0) & (grown > 0)
-        labels[back] = grown[back]
+    if not n:
+        return labels, n
+    vs, us = np.nonzero(candidates & (labels == 0))
+    h, w = labels.shape
+    back = np.zeros(len(vs), dtype=labels.dtype)
+    for dv, du in ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)):
+        v, u = vs + dv, us + du
+        inside = (v >= 0) & (v < h) & (u >= 0) & (u < w) & (back == 0)
+        v, u = v[inside], u[inside]
+        label = labels[v, u]
+        with np.errstate(invalid="ignore"):
+            near = (label > 0) & (np.sum((points[vs[inside], us[inside]] - points[v, u]) ** 2,
+                                         axis=-1) < NEIGHBOUR_JUMP ** 2)
+        back[np.flatnonzero(inside)[near]] = label[near]
+    labels[vs, us] = back
     return labels, n
 
 
@@ -482,18 +498,22 @@ def _window(mask: np.ndarray) -> tuple[slice, slice] | None:
     return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
 
 
-def _parts(candidates: np.ndarray, least: int, edge: np.ndarray | None = None
-           ) -> list[np.ndarray]:
+def _parts(candidates: np.ndarray, least: int, edge: np.ndarray | None = None,
+           points: np.ndarray | None = None) -> list[np.ndarray]:
     """The 8-connected components of the candidate pixels with at least ``least``
-    pixels, as full-image masks; given ``edge``, cut there (:func:`_connected`).
+    pixels, as full-image masks; given ``edge`` and the HxWx3 ``points``, cut at
+    the edge (:func:`_connected`).
     The labelling is done only in the rectangle the candidates span: most sets of
     candidates are a small part of the image."""
     window = _window(candidates)
     if window is None:
         return []
     inside = candidates[window]
-    labels, n = ndimage.label(inside, structure=EIGHT) if edge is None \
-        else _connected(edge[window], inside)
+    if edge is None:
+        labels, n = ndimage.label(inside, structure=EIGHT)
+    else:
+        assert points is not None, "an edge is cut by how far apart its points are"
+        labels, n = _connected(edge[window], inside, points[window])
     out = []
     for part in _components(labels, n, least):
         full = np.zeros_like(candidates)
@@ -592,8 +612,8 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
     edge = edges(points, rgb) if edge is None else edge
     for i in range(len(surfaces)):
-        parts.extend((i, pixels) for pixels in
-                     _rims_joined(_parts(support == i, MIN_CLUSTER_PIXELS, edge), points, rgb))
+        found = _parts(support == i, MIN_CLUSTER_PIXELS, edge, points)
+        parts.extend((i, pixels) for pixels in _rims_joined(found, points, rgb))
     out: list[Cluster] = []
     walls = _containers(points, rgb, surfaces, owner, parts)
     used = {id(px) for _, members, _ in walls for px in members}
@@ -678,7 +698,7 @@ def _split_container(points: np.ndarray, rgb: np.ndarray, edge: np.ndarray, box:
     corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
     bottom = Surface((0.0, 0.0, floor), floor, corners @ rot + (cx, cy), int(interior.sum()))
     out, taken = [], np.zeros_like(pixels)
-    for part in _parts(content, MIN_CLUSTER_PIXELS, edge):
+    for part in _parts(content, MIN_CLUSTER_PIXELS, edge, points):
         thing = _describe(points, rgb, part, bottom, index, open_top=False)
         if thing is not None:
             out.append(thing)
@@ -953,7 +973,7 @@ def find_handles(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
             front = valid & ~taken & (out_of > HANDLE_OUT[0]) & (out_of < HANDLE_OUT[1]) \
                 & (ss > s_lo) & (ss < s_hi) & (points[..., 2] > z_lo) \
                 & (points[..., 2] < z_hi)
-        for pixels in _parts(front, MIN_CLUSTER_PIXELS, edge):
+        for pixels in _parts(front, MIN_CLUSTER_PIXELS, edge, points):
             q = points[pixels]
             qs, qo, qz = q[:, :2] @ along, q[:, :2] @ direction - d0, q[:, 2]
             span, tall = float(np.ptp(qs)), float(np.ptp(qz))

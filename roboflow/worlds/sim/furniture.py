@@ -9,6 +9,7 @@ with it) and perception (the drawer's own walls are no objects) use this.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -21,11 +22,15 @@ HANDLE_DEPTH = 0.0175  # m from a handle's bar to the middle of the handle as se
 WALL_MARGIN = 0.015  # m around a drawer's wall within which what is seen is the wall
 
 
+Point = Sequence[float] | np.ndarray
+"""A point in the world: a tuple or an array."""
+
+
 def _frame(position: Sequence[float], yaw: float) -> pin.SE3:
     return pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.asarray(position, dtype=float))
 
 
-def opening_at(spec: Drawer, handle: Sequence[float], clip: bool = True) -> float | None:
+def opening_at(spec: Drawer, handle: Point, clip: bool = True) -> float | None:
     """How far the drawer of ``spec`` is out, if a handle seen at ``handle`` is its
     handle (in front of the cabinet's drawer, over its runners), else None.
     ``clip``: within its travel; else as far as the handle's place says."""
@@ -35,6 +40,21 @@ def opening_at(spec: Drawer, handle: Sequence[float], clip: bool = True) -> floa
         return None
     out = handle_closed(spec) + HANDLE_DEPTH - float(local[0])
     return min(max(out, 0.0), spec.travel) if clip else out
+
+
+def short_of_closed(spec: Drawer, handle: Point, took: Point, point: Point) -> np.ndarray:
+    """Where a hand that took the handle seen at ``handle`` with its tool at
+    ``took`` (world frame) can go towards ``point``: the same, unless the drawer
+    would be pushed past closed into the cabinet; then as far as closed, along the
+    runners. (A push shown on a drawer open 19 cm pushes a drawer opened 17.5 cm
+    1.5 cm into the cabinet's front, where the hand has no posture.)"""
+    to = np.asarray(point, dtype=float)
+    out = opening_at(spec, np.asarray(handle, dtype=float) + to - np.asarray(took, dtype=float),
+                     clip=False)
+    if out is None or out >= 0.0:
+        return to
+    runner = np.array([math.cos(spec.yaw), math.sin(spec.yaw), 0.0])  # the cabinet's x
+    return np.asarray(to + out * runner)
 
 
 def drawer_at(spec: Drawer, handle: Sequence[float]) -> Solid | None:
@@ -48,7 +68,7 @@ def drawer_at(spec: Drawer, handle: Sequence[float]) -> Solid | None:
     return Solid(drawer.boxes, tuple(cabinet.act(np.array(drawer.position))), spec.yaw)
 
 
-def stands_in(drawer: Solid, point: Sequence[float]) -> bool:
+def stands_in(drawer: Solid, point: Point) -> bool:
     """Whether ``point`` is in the drawer: within its bottom's footprint, from its
     bottom to a little over its rim."""
     (hx, hy, _), _ = drawer.boxes[0]  # the bottom

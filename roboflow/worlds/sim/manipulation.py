@@ -43,7 +43,7 @@ from roboflow.procedures.library import Action, Effect, Landmark
 from . import placing
 from .arm_plan import Motion, Planner, Step, plan_action
 from .collision import ArmCollision, Thing, together
-from .furniture import opening_at
+from .furniture import Point, drawer_at, opening_at, short_of_closed, stands_in
 from .kinematics import arm_joint_names, quat_to_rot
 from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
 from .perception import SQUARE, Detection, is_square
@@ -77,13 +77,14 @@ def similarity(landmark: Landmark, seen: Detection) -> float:
     """How alike a detection is to a landmark, from 0 to 1.
 
     Size counts as much as colour; another shape halves the score, so a loose
-    threshold lets other kinds of objects stand in (paper Fig. 4 d-e).
+    threshold lets other kinds of objects stand in (paper Fig. 4 d-e). A shape
+    perception is in doubt of (:attr:`Detection.doubtful`) is either.
     """
     size = np.mean([abs(a - b) / max(a, b, 1e-6) for a, b in zip(landmark.size, seen.size,
                                                                    strict=True)])
     color = np.linalg.norm(np.subtract(landmark.color, seen.color)) / math.sqrt(3)
     score = 0.5 * max(0.0, 1 - float(size)) + 0.5 * max(0.0, 1 - float(color))
-    return score * (1.0 if landmark.shape == seen.shape else 0.5)
+    return score * (1.0 if landmark.shape == seen.shape or seen.doubtful else 0.5)
 
 
 def is_inside(seen: Detection, detections: Sequence[Detection]) -> bool:
@@ -343,6 +344,7 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
                           seen_as.get(pose.frame),
                           f"pose {k} of {action.name} (relative to {where})",
                           "" if pose.frame == "base" else pose.frame))
+    steps = _short_of_closed(steps, base, sim.scene.drawers)
     side = action.arm
     # the hand may touch what the action is on, and the drawer of a handle it takes
     handles = [d.name for d in matched if d.role == "handle"]
@@ -375,6 +377,28 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
     return Plan(side, motions, back, base, frames,
                 {lm.name: d.size for lm, d in zip(action.landmarks, matched, strict=True)},
                 steps, replan)
+
+
+def _short_of_closed(steps: list[Step], base: pin.SE3, drawers: Sequence[Drawer]
+                     ) -> list[Step]:
+    """``steps`` with the poses of a hand holding a drawer's handle (from where it
+    takes it to where it lets go) kept where the drawer can go: pushed no further
+    than closed (:func:`.furniture.short_of_closed`; the map knows the cabinets)."""
+    out: list[Step] = []
+    held: tuple[Drawer, Point, np.ndarray] | None = None
+    for s in steps:
+        if held is None and s.gripper == "closed" and s.on is not None \
+                and s.on.role == "handle":
+            spec = next((d for d in drawers if opening_at(d, s.on.position) is not None), None)
+            if spec is not None:
+                held = spec, s.on.position, (base * s.target).translation
+        elif held is not None:
+            world = short_of_closed(*held, (base * s.target).translation)
+            s = replace(s, target=pin.SE3(s.target.rotation, base.actInv(world)))
+            if s.gripper == "open":
+                held = None
+        out.append(s)
+    return out
 
 
 def move_arm(sim: Simulation, side: str, target: np.ndarray) -> bool:
@@ -564,7 +588,10 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
     (a block dropped into a box may land on another), or anywhere else inside
     that container (a pile let go in it may lie down: a pile of three lay with
     its rim 12 to 16 cm from where the demonstration's pile of two stood, in the
-    box, and was called a failure). And what was moved away
+    box, and was called a failure). So with a drawer the robot sees open: what
+    the demonstration left in it may be seen anywhere in it (a block let go 17 cm
+    over a drawer's bottom lands where its bounce takes it: 4 to 5 cm further in
+    than the demonstration's did, at 2 seeds of 20). And what was moved away
     must have left its place: nothing may stand there still (the lowest cup of a
     pile left behind when the rest came up)."""
     if action.holding is True and not holding:
@@ -588,6 +615,8 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
             best = 0.0  # elsewhere in that container
         if best > near and _slid_further(p, e.frame, expected, after, drawers, near):
             best = 0.0  # a drawer pushed or pulled as shown, on to where it stops
+        if best > near and _new_in_drawer(expected, before, after, drawers):
+            best = 0.0  # elsewhere in that drawer
         if best > near:
             where = "inside a container " if e.inside else ""
             seen = "nothing new there" if best == math.inf else f"the nearest {best:.2f} m off"
@@ -609,7 +638,9 @@ def _slid_further(p: Plan, landmark: str, expected: np.ndarray, after: Sequence[
     towards the stop, within ``near``. A drawer open 22 cm pushed as the
     demonstration pushed one open 20 cm slid on to closed, 3 to 4 cm past where
     the demonstration's stopped, and was closed: what the push was for (seen 4 cm
-    off, it was called a failure at one start pose in ten)."""
+    off, it was called a failure at one start pose in ten). A push shown further
+    than the drawer is open goes as far as closed (:func:`_short_of_closed`), and
+    closed is where the handle should be."""
     handle = next((s.on for s in p.steps if s.frame == landmark and s.on is not None
                    and s.on.role == "handle"), None)
     if handle is None:
@@ -623,8 +654,22 @@ def _slid_further(p: Plan, landmark: str, expected: np.ndarray, after: Sequence[
             alike = d.role == "handle" and all(  # its bar's length and height
                 abs(d.size[k] - handle.size[k]) < SAME_HANDLE for k in (0, 2))
             seen = opening_at(spec, d.position) if alike else None
-            if seen is not None and (seen <= shown + near if shown < start
+            if seen is not None and (seen <= max(shown, 0.0) + near if shown < start
                                      else seen >= min(shown, spec.travel) - near):
+                return True
+    return False
+
+
+def _new_in_drawer(expected: np.ndarray, before: Sequence[Detection],
+                   after: Sequence[Detection], drawers: Sequence[Drawer]) -> bool:
+    """Whether ``expected`` stands in a drawer of the map, placed where a handle
+    seen ``after`` acting says it is, and something new is seen standing in it."""
+    for spec in drawers:
+        for handle in (d for d in after if d.role == "handle"):
+            drawer = drawer_at(spec, handle.position)
+            if drawer is not None and stands_in(drawer, expected) and any(
+                    d.role == "object" and not unchanged(d, before)
+                    and stands_in(drawer, d.position) for d in after):
                 return True
     return False
 

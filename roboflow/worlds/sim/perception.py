@@ -41,6 +41,8 @@ GLANCES = 3  # at most this many more looks, one to each cut thing, nearest firs
 
 
 ROUND_FILL = 0.86  # an object whose footprint fills less of its box is round (a disc: pi/4)
+SHAPE_DOUBT = 0.18  # over the root of its pixels: how near ROUND_FILL an object's fill
+# leaves its shape in doubt (a pixel more or less of its outline moves its hull)
 ROUND_CONTAINER_FILL = 0.7  # a container's: walls seen at a slant cut its corners off
 SQUARE = 0.15  # a footprint whose sides differ by less than this fraction is square
 
@@ -83,6 +85,18 @@ class Detection:
         if self.role == "handle":
             return False
         return self.fill < (ROUND_CONTAINER_FILL if self.role == "container" else ROUND_FILL)
+
+    @property
+    def doubtful(self) -> bool:
+        """Whether its shape is in doubt: an object whose fill is too near the
+        line between round and square to tell for how few pixels it has
+        (SHAPE_DOUBT over their root: 0.015 at 140, 0.008 at 500). Seen small, a
+        square block's fill falls towards a cup's: a block in a drawer, about 160
+        pixels of it, filled 0.857 and 0.858 of its box in 2 looks of 60; one
+        1 m away, 140 pixels, 0.879, and with one pixel of its outline less,
+        0.847; no paper cup filled more than 0.854 in 256 looks over 8 scenes."""
+        return self.role == "object" and \
+            abs(self.fill - ROUND_FILL) < SHAPE_DOUBT / math.sqrt(max(self.pixels, 1))
 
     @property
     def symmetry(self) -> float | None:
