@@ -377,3 +377,30 @@ def test_a_program_is_loaded_once_when_the_editor_opens(page: Page, server: str)
     page.wait_for_load_state("networkidle")
     page.wait_for_timeout(500)
     assert len(fetched) == 1, fetched
+
+
+# -- issue 16: what a new user hit ------------------------------------------------------
+
+
+def test_one_undo_brings_a_deleted_box_back_with_its_wiring(page: Page, server: str) -> None:
+    """Defect 1: deleting `find` took its wires away as separate undo steps, so one
+    Ctrl+Z brought it back unwired (`[?,?,?,?]`, and `look` as `[?]`) and restoring
+    took 6 presses. One user action is one undo step: one Ctrl+Z restores the
+    document as it was, every wire included, and one redo deletes it again."""
+    open_program(page, server, "blocks_into_box")
+    text, edges = page.get_by_test_id("rf-text"), page.locator(".react-flow__edge")
+    expect(text).to_contain_text("find -> ")
+    before, wires = text.text_content() or "", edges.count()
+    select(page, "box-find")
+    page.keyboard.press("Delete")
+    expect(page.get_by_test_id("box-find")).to_have_count(0)
+    expect(text).not_to_contain_text("find -> ")
+    page.keyboard.press("Control+z")
+    expect(page.get_by_test_id("box-find")).to_be_visible()
+    expect(text).to_have_text(before)
+    expect(edges).to_have_count(wires)
+    page.keyboard.press("Control+Shift+z")
+    expect(page.get_by_test_id("box-find")).to_have_count(0)
+    page.keyboard.press("Control+z")
+    expect(text).to_have_text(before)
+    expect(edges).to_have_count(wires)

@@ -264,7 +264,6 @@ export default function App() {
   const onNodesChange = useCallback((changes: NodeChange<BoxNode>[]) => {
     const moved: Record<string, Pos> = {};
     let ended = false;
-    const removed: string[] = [];
     setSelection((sel) => {
       let next = sel;
       for (const c of changes) {
@@ -280,7 +279,6 @@ export default function App() {
       if (c.type === "dimensions" && c.dimensions) measured[c.id] = c.dimensions;
       if (c.type === "position" && c.position) moved[c.id] = c.position;
       if (c.type === "position" && c.dragging === false) ended = true;
-      if (c.type === "remove" && c.id !== START) removed.push(c.id);
     }
     if (Object.keys(measured).length) setSizes((m) => ({ ...m, ...measured }));
     if (Object.keys(moved).length) setDrag((d) => ({ ...d, ...moved }));
@@ -291,17 +289,30 @@ export default function App() {
         return {};
       });
     }
-    if (removed.length) edit((x) => deleteNodes(x, gid, removed));
   }, [edit, gid]);
 
   const onEdgesChange = useCallback((changes: EdgeChange[]) => {
     for (const c of changes) {
       if (c.type === "select") setSelection((sel) => { const n = new Set(sel); if (c.selected) n.add(c.id); else n.delete(c.id); return n; });
-      if (c.type === "remove") {
-        const [source, index] = c.id.split(":");
-        if (source !== START) edit((x) => connect(x, gid, source, Number(index), null));
-      }
     }
+  }, []);
+
+  // What one Delete removes (the boxes selected, their wires and the wires
+  // selected) is one edit, so one undo brings it all back: React Flow reports the
+  // wires and the boxes as separate changes, and taken one by one they were one
+  // undo step each (a box came back unwired).
+  const onDelete = useCallback(({ nodes: boxes, edges: wires }: { nodes: BoxNode[]; edges: Edge[] }) => {
+    const ids = boxes.map((n) => n.id).filter((id) => id !== START);
+    const gone = new Set(ids);
+    const cut = wires.filter((w) => w.source !== START && !gone.has(w.source));
+    if (!ids.length && !cut.length) return;
+    edit((x) => {
+      const unwired = cut.reduce((d, w) => {
+        const [source, index] = w.id.split(":");
+        return connect(d, gid, source, Number(index), null);
+      }, x);
+      return ids.length ? deleteNodes(unwired, gid, ids) : unwired;
+    });
   }, [edit, gid]);
 
   const outputIndex = useCallback((source: string, handle: string | null) => {
@@ -606,7 +617,7 @@ export default function App() {
         <section className="canvas" ref={canvasRef} onPointerDownCapture={moving.onPointerDownCapture} onDrop={onDrop} onDragOver={(e) => { e.preventDefault(); e.dataTransfer.dropEffect = "copy"; }} data-testid="canvas">
           <ReactFlow
             nodes={nodes} edges={edges} nodeTypes={boxTypes}
-            onNodesChange={onNodesChange} onEdgesChange={onEdgesChange} onConnect={onConnect}
+            onNodesChange={onNodesChange} onEdgesChange={onEdgesChange} onDelete={onDelete} onConnect={onConnect}
             isValidConnection={isValidConnection}
             onNodeDoubleClick={(_, n) => void openCallee(n.id)}
             onNodeContextMenu={(e, n) => { e.preventDefault(); if (n.id !== START) setMenu({ x: e.clientX, y: e.clientY, nid: n.id }); }}
