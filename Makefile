@@ -12,9 +12,9 @@ PYTEST_ARGS ?=
 WEB_STAMP := web/node_modules/.roboflow-installed
 EDITOR := web/dist/index.html
 CHROMIUM ?= /usr/bin/chromium
-WEB_SOURCES := $(wildcard web/src/*) web/index.html web/vite.config.ts web/tsconfig.json
+WEB_SOURCES := $(wildcard web/src/* web/src/*/*) web/index.html web/vite.config.ts web/tsconfig.json
 
-.PHONY: demo test test-all evaluation robustness lint bench setup editor browser clean screenshots
+.PHONY: demo test test-all evaluation robustness lint bench setup editor browser clean screenshots api-types
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -32,6 +32,10 @@ $(EDITOR): $(WEB_STAMP) $(WEB_SOURCES)
 ## editor: build the browser editor into web/dist (served by roboflow serve)
 editor: $(EDITOR)
 
+## api-types: re-make the editor's API types (web/src/api.gen.ts) from the server's OpenAPI
+api-types: setup
+	$(PY) scripts/api_types.py
+
 ## browser: Debian's Chromium for the browser tests (installed when missing)
 browser:
 	@test -x $(CHROMIUM) || { echo "installing Debian's chromium for the browser tests"; \
@@ -46,11 +50,14 @@ demo: setup
 	$(VENV)/bin/roboflow run programs/blocks_into_box.json --world sim --scene blocks --seed 1
 	$(VENV)/bin/roboflow serve --host 127.0.0.1 --port 8000 --programs programs --scene blocks
 
-## test: every test: the linters (ruff, mypy --strict over roboflow), the editor's unit
-## tests, then the Python, server and browser tests
+## test: every test: the linters (ruff, mypy --strict over roboflow, ESLint with React's
+## rules of hooks over the editor), the editor's API types against the server's
+## OpenAPI, the editor's unit tests, then the Python, server and browser tests
 test: setup browser
 	$(VENV)/bin/ruff check roboflow tests bench scripts
 	$(VENV)/bin/mypy roboflow
+	cd web && npx eslint src --max-warnings 0
+	$(PY) scripts/api_types.py --check
 	cd web && npx vitest run
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest $(PYTEST_ARGS)
 
@@ -73,10 +80,11 @@ robustness: setup
 evaluation: setup
 	$(PY) scripts/evaluation_table.py
 
-## lint: ruff over the code, mypy (strict) over the whole package
+## lint: ruff over the code, mypy (strict) over the whole package, ESLint over the editor
 lint: setup
 	$(VENV)/bin/ruff check roboflow tests bench scripts
 	$(VENV)/bin/mypy roboflow
+	cd web && npx eslint src --max-warnings 0
 
 ## bench: the benchmarks under bench/
 bench: setup browser

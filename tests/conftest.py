@@ -26,6 +26,8 @@ from roboflow.worlds import DryWorld
 ROOT = Path(__file__).resolve().parent.parent
 PROGRAMS = ROOT / "programs"
 
+pytest_plugins = ["editor_browser"]  # the browser tests' fixtures: server, browser, page
+
 
 HOSTS = ("127.0.0.1", "localhost", "testserver")  # the test client says it is testserver
 

@@ -3,10 +3,10 @@ the file format and ``.rf`` text, the scenes, and a health check."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import APIRouter
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, model_validator
 
 from roboflow.lang import (
     CALL_OUTCOMES,
@@ -17,7 +17,9 @@ from roboflow.lang import (
     parse,
     print_program,
 )
+from roboflow.lang.problems import Problem
 from roboflow.procedures import REGISTRY
+from roboflow.procedures.library import Library, check_library
 
 from .api_programs import problems_of
 from .deps import LibraryDep, SettingsDep, StoreDep
@@ -53,6 +55,19 @@ class SourceIn(BaseModel):
         if (self.program is None) == (self.rf is None):
             raise ValueError("give exactly one of program (a file document) or rf (text)")
         return self
+
+
+class ValidateIn(SourceIn):
+    """What to check a program against, besides the language."""
+
+    library: StrictBool = Field(False, description="also report (E010) the actions, locations "
+                          "and head poses the program names that the server's library "
+                          "lacks: the check a run on the simulated PR2 makes")
+    scene: str | None = Field(None, max_length=200, description="with library: the "
+                              "scene's own locations count too, as in a run there")
+    library_severity: Literal["error", "warning"] = Field(
+        default="error", description="with library: how to report what the library lacks (a "
+        "run in the dry world does not need the library: warning)")
 
 
 class ValidateOut(BaseModel):
@@ -104,8 +119,10 @@ def registry(library: LibraryDep, store: StoreDep) -> RegistryOut:
 
 @router.post("/validate", response_model=ValidateOut, summary="Every problem of a program",
              responses=problem_responses(413, 422))
-def validate_program(src: SourceIn, store: StoreDep) -> ValidateOut:
-    """Calls to saved programs are linked in; malformed input comes back as E000."""
+def validate_program(src: ValidateIn, store: StoreDep, library: LibraryDep) -> ValidateOut:
+    """Calls to saved programs are linked in; malformed input comes back as E000.
+    With ``library``, names the library lacks are E010 problems, so an editor shows
+    them before Run instead of the run being refused."""
     if src.rf is not None:
         try:
             data = dump_document(Document(parse(src.rf), name=src.name))
@@ -115,8 +132,27 @@ def validate_program(src: SourceIn, store: StoreDep) -> ValidateOut:
     else:
         data = src.program or {}
     problems = problems_of(store, data)
+    if src.library and not any(p["severity"] == "error" for p in problems):
+        problems += [{**p.to_json(), "severity": src.library_severity}
+                     for p in _library_problems(data, library, src.scene)]
     return ValidateOut(valid=not any(p["severity"] == "error" for p in problems),
                        problems=[ProblemModel(**p) for p in problems])
+
+
+def _library_problems(data: dict[str, Any], library: Library,
+                      scene: str | None) -> list[Problem]:
+    """What a run on the simulated PR2 in ``scene`` would refuse (E010)."""
+    where = "of this server"
+    if scene:
+        from roboflow.worlds.sim.scene import SceneError, load_scene
+        from roboflow.worlds.sim.world import add_scene_locations
+
+        try:
+            library = add_scene_locations(library, load_scene(scene))
+            where = f"of this server (or the scene {scene})"
+        except (SceneError, ValueError):
+            pass  # an unknown scene is the run's to refuse; the library alone is checked
+    return check_library(load_document(data).program, library, where)
 
 
 @router.post("/convert", response_model=ConvertOut, summary="File document <-> .rf text",

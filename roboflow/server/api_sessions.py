@@ -33,6 +33,7 @@ from roboflow.worlds.dry import DryWorld, OutcomeScriptError, check_outcome_scri
 from .deps import LibraryDep, SessionsDep, SettingsDep, StoreDep
 from .errors import ApiError, problem_responses
 from .events import EventLog, messages
+from .session_state import SessionState, session_state, state_json
 from .sessions import Entry, SessionManager
 from .store import ProgramStore, StoreError
 
@@ -89,7 +90,7 @@ class SessionOut(BaseModel):
     id: str
     world: str
     program: str
-    state: dict[str, Any]
+    state: SessionState
 
 
 class RewindIn(_In):
@@ -134,7 +135,7 @@ def _program(store: ProgramStore, body: SessionIn) -> tuple[Program, str]:
 
 def _out(entry: Entry, state: dict[str, Any] | None = None) -> SessionOut:
     return SessionOut(id=entry.id, world=entry.world, program=entry.program,
-                      state=entry.state() if state is None else state)
+                      state=session_state(entry.state() if state is None else state))
 
 
 @router.post("", status_code=201, response_model=SessionOut, summary="Start a session",
@@ -429,7 +430,7 @@ async def events(websocket: WebSocket, sid: str) -> None:
 
     reader = asyncio.create_task(listen())
     try:
-        await websocket.send_json({"type": "state", "data": entry.state()})
+        await websocket.send_json({"type": "state", "data": state_json(entry.state())})
         while not gone.is_set():
             if log.wait(watcher):
                 await watcher.wake.wait()

@@ -15,6 +15,7 @@ from roboflow.debug import RemoteSession
 
 from .deps import SessionsDep
 from .errors import ApiError, problem_responses
+from .session_state import TeachReport
 from .sessions import SessionManager
 
 router = APIRouter(prefix="/api/sessions", tags=["teaching"])
@@ -24,7 +25,7 @@ SessionId = Annotated[str, Path(max_length=100, description="A session's id")]
 
 class TeachOut(BaseModel):
     result: Any = None
-    state: dict[str, Any]
+    state: TeachReport
 
 
 async def _teach(manager: SessionManager, sid: str, command: str,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import logging
 import re
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -36,7 +36,7 @@ class ProblemModel(BaseModel):
     """A spec section 5 problem of a program, as error documents carry them."""
 
     code: str
-    severity: str
+    severity: Literal["error", "warning"]
     graph: str | None
     node: str | None
     message: str

@@ -33,6 +33,7 @@ from roboflow.debug import RemoteSession, Session, SessionCrashed, SessionError
 
 from .errors import ApiError
 from .events import EventLog
+from .session_state import state_json
 
 T = TypeVar("T")
 
@@ -63,6 +64,9 @@ class Entry:
     def emit(self, kind: str, data: dict[str, Any]) -> None:
         if kind == "error":
             self.error = self.error or str(data.get("error"))
+        if kind == "state" and "graph" in data:
+            data = state_json(data)  # a whole state, as the routes give it (a change
+            # of one field, such as {"running": true}, goes as it is)
         self.events.append({"type": kind, **({"data": data} if kind != "step"
                                               else {"record": data})})
 

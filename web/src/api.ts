@@ -1,6 +1,7 @@
 // The server's HTTP API. Errors are problem documents: ApiError carries them.
 
-import type { Problem, ProgramFile, Registry, SessionState, TraceRecord } from "./types";
+import type { components } from "./api.gen";
+import type { Problem, ProgramFile, Registry, Saved, TeachState, TraceRecord } from "./types";
 
 export class ApiError extends Error {
   constructor(public status: number, public detail: string, public problems: Problem[] = []) {
@@ -8,7 +9,7 @@ export class ApiError extends Error {
   }
 }
 
-const token = new URLSearchParams(location.search).get("token");
+const token = typeof location === "undefined" ? null : new URLSearchParams(location.search).get("token");
 const authHeaders = (): Record<string, string> => (token ? { Authorization: `Bearer ${token}` } : {});
 
 async function call<T>(method: string, path: string, body?: unknown, headers: Record<string, string> = {}): Promise<{ data: T; response: Response }> {
@@ -34,30 +35,33 @@ async function call<T>(method: string, path: string, body?: unknown, headers: Re
   return { data, response };
 }
 
-export type Saved = { name: string; etag: string; version: number; program: ProgramFile; problems: Problem[]; valid: boolean };
-export type SessionOut = { id: string; world: string; program: string; state: SessionState };
+type SavedProgram = Omit<Saved, "program"> & { program: ProgramFile };
+export type SessionOut = components["schemas"]["SessionOut"];
 export type WorldSpec = { kind: "dry"; outcomes?: Record<string, string[]> } | { kind: "sim"; scene?: string; seed?: number };
 
 export const api = {
   registry: async () => (await call<Registry>("GET", "/api/registry")).data,
   scenes: async () => (await call<{ name: string; description: string; default: boolean }[]>("GET", "/api/scenes")).data,
   programs: async () => (await call<{ name: string; valid: boolean | null; description: string }[]>("GET", "/api/programs")).data,
-  program: async (name: string) => (await call<Saved>("GET", `/api/programs/${encodeURIComponent(name)}`)).data,
+  program: async (name: string) => (await call<SavedProgram>("GET", `/api/programs/${encodeURIComponent(name)}`)).data,
   save: async (name: string, program: ProgramFile, etag: string | null, create = false) => {
     const headers: Record<string, string> = {};
     if (etag) headers["If-Match"] = etag;
     if (create) headers["If-None-Match"] = "*";
-    return (await call<Saved>("PUT", `/api/programs/${encodeURIComponent(name)}`, program, headers)).data;
+    return (await call<SavedProgram>("PUT", `/api/programs/${encodeURIComponent(name)}`, program, headers)).data;
   },
   remove: async (name: string) => call<string>("DELETE", `/api/programs/${encodeURIComponent(name)}`),
-  validate: async (program: ProgramFile) => (await call<{ valid: boolean; problems: Problem[] }>("POST", "/api/validate", { program })).data,
+  /** Every problem of a program; with `library`, also the actions, places and
+   *  poses it names that the server's library (and `scene`'s places) lacks. */
+  validate: async (program: ProgramFile, { scene = null, library = true, severity = "error" }: { scene?: string | null; library?: boolean; severity?: "error" | "warning" } = {}) =>
+    (await call<{ valid: boolean; problems: Problem[] }>("POST", "/api/validate", { program, library, scene, library_severity: severity })).data,
   convert: async (program: ProgramFile) => (await call<{ rf: string; complete: boolean }>("POST", "/api/convert", { program })).data,
   startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string }[]) =>
     (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,
   startTeaching: async (scene: string, seed: number) =>
     (await call<SessionOut>("POST", "/api/sessions", { world: { kind: "sim", scene, seed } })).data,
   teach: async (id: string, command: string, body: Record<string, unknown> = {}) =>
-    (await call<{ result?: unknown; state?: import("./teach").TeachState }>("POST", `/api/sessions/${id}/teach/${command}`, body)).data,
+    (await call<{ result?: unknown; state?: TeachState }>("POST", `/api/sessions/${id}/teach/${command}`, body)).data,
   teachProgram: async (id: string, name: string) =>
     (await call<{ name: string }>("POST", `/api/sessions/${id}/teach_program`, { name })).data,
   session: async (id: string) => (await call<SessionOut>("GET", `/api/sessions/${id}`)).data,

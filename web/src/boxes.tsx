@@ -4,6 +4,8 @@
 
 import { Handle, Position, type Node, type NodeProps } from "@xyflow/react";
 import { memo } from "react";
+import { toggleBreakpoint } from "./hooks/useDebugSession";
+import { useEditor } from "./store";
 import type { Problem } from "./types";
 
 export type BoxData = {
@@ -15,10 +17,13 @@ export type BoxData = {
   outputs: string[];
   connected: boolean[];
   problems: Problem[];
-  current: boolean;
+  current: boolean; // the run stopped here
+  running: boolean; // the run is here, going on (Continue)
   breakpoint: boolean;
   taken: number | null; // the output the last step left by
-  onBreakpoint?: (nid: string) => void;
+  forced: string | null; // the outcome the next run of this box is forced to take
+  runs: number; // how often the run has been in this box
+  lastOutcome: string | null; // the outcome it last took
 };
 
 export type BoxNode = Node<BoxData>;
@@ -34,33 +39,57 @@ function Problems({ problems }: { problems: Problem[] }) {
   if (!problems.length) return null;
   const errors = problems.filter((p) => p.severity === "error").length;
   return (
-    <div className={`badge ${errors ? "error" : "warning"}`} data-testid="box-problems" title={problems.map((p) => `${p.code}: ${p.message}`).join("\n")}>
-      {errors ? `${errors} error${errors > 1 ? "s" : ""}` : `${problems.length} warning${problems.length > 1 ? "s" : ""}`}
+    <div className={`badge ${errors ? "error" : "warning"}`} data-testid="box-problems" role="status" title={problems.map((p) => `${p.code}: ${p.message}`).join("\n")}>
+      {errors ? `✖ ${errors} error${errors > 1 ? "s" : ""}` : `⚠ ${problems.length} warning${problems.length > 1 ? "s" : ""}`}
     </div>
   );
 }
 
+/** How often the run has been here and what the box last did (Groot2's monitor). */
+function RunStatus({ data }: { data: BoxData }) {
+  if (!data.runs) return null;
+  return (
+    <div className={`run-status ${data.lastOutcome ?? ""}`} data-testid={`runs-${data.nid}`} title={`ran ${data.runs} times; last outcome: ${data.lastOutcome ?? "—"}`}>
+      ×{data.runs}{data.lastOutcome ? ` · ${data.lastOutcome}` : ""}
+    </div>
+  );
+}
+
+function BreakpointButton({ nid, on }: { nid: string; on: boolean }) {
+  const gid = useEditor((s) => s.gid);
+  return (
+    <button
+      className={`bp ${on ? "on" : ""}`}
+      data-testid={`bp-${nid}`}
+      title={on ? "Remove the breakpoint" : "Stop here (breakpoint)"}
+      aria-label={on ? `remove the breakpoint on ${nid}` : `set a breakpoint on ${nid}`}
+      aria-pressed={on}
+      onClick={(e) => {
+        e.stopPropagation();
+        void toggleBreakpoint(gid, nid);
+      }}
+    />
+  );
+}
+
+function boxClasses(data: BoxData, selected: boolean | undefined, ...more: string[]): string {
+  return ["box", ...more, data.current ? "current" : "", data.running ? "running" : "", selected ? "selected" : "",
+    data.problems.some((p) => p.severity === "error") ? "invalid" : "", data.lastOutcome ? `last-${data.lastOutcome}` : ""].filter(Boolean).join(" ");
+}
+
 function ProcedureBox({ data, selected }: NodeProps<BoxNode>) {
   const style = STYLE[data.opType ?? data.kind] ?? STYLE.Call;
-  const classes = ["box", "procedure", data.current ? "current" : "", selected ? "selected" : "", data.problems.some((p) => p.severity === "error") ? "invalid" : ""];
   return (
-    <div className={classes.join(" ")} style={{ borderColor: style.color }} data-testid={`box-${data.nid}`} data-current={data.current ? "true" : "false"}>
+    <div className={boxClasses(data, selected, "procedure")} style={{ borderColor: style.color }} data-testid={`box-${data.nid}`}
+      data-current={data.current ? "true" : "false"} data-running={data.running ? "true" : "false"}>
       <Handle type="target" position={Position.Left} id="in" data-testid={`in-${data.nid}`} />
       <div className="box-head" style={{ background: style.color }}>
         <span className="icon">{style.icon}</span>
         <span className="type">{data.kind === "Call" ? "Call" : data.opType}</span>
-        <button
-          className={`bp ${data.breakpoint ? "on" : ""}`}
-          data-testid={`bp-${data.nid}`}
-          title="Toggle breakpoint"
-          onClick={(e) => {
-            e.stopPropagation();
-            data.onBreakpoint?.(data.nid);
-          }}
-        />
+        <BreakpointButton nid={data.nid} on={data.breakpoint} />
       </div>
       <div className="box-body">
-        <div className="name">{data.label}</div>
+        <div className="name" title={data.label}>{data.label}</div>
         {data.detail && <div className="detail">{data.detail}</div>}
         <div className="structure">
           {style.pre.map((p) => (
@@ -72,23 +101,25 @@ function ProcedureBox({ data, selected }: NodeProps<BoxNode>) {
       </div>
       <div className="outputs">
         {data.outputs.map((o, i) => (
-          <div key={o} className={`output ${data.connected[i] ? "" : "open"} ${data.taken === i ? "taken" : ""}`}>
-            <span>{o}</span>
+          <div key={o} className={`output ${data.connected[i] ? "" : "open"} ${data.taken === i ? "taken" : ""} ${data.forced === o ? "forced" : ""}`}>
+            <span>{data.forced === o && <b className="forced-mark" data-testid={`forced-${data.nid}`} title="the next run of this box takes this outcome">⚑ forced </b>}{o}</span>
             <Handle type="source" position={Position.Right} id={o} data-testid={`out-${data.nid}-${o}`} />
           </div>
         ))}
       </div>
       <Problems problems={data.problems} />
+      <RunStatus data={data} />
     </div>
   );
 }
 
 function TerminalBox({ data, selected }: NodeProps<BoxNode>) {
   return (
-    <div className={`box terminal ${data.kind.toLowerCase()} ${data.current ? "current" : ""} ${selected ? "selected" : ""}`} data-testid={`box-${data.nid}`} data-current={data.current ? "true" : "false"}>
+    <div className={boxClasses(data, selected, "terminal", data.kind.toLowerCase())} data-testid={`box-${data.nid}`}
+      data-current={data.current ? "true" : "false"} data-running={data.running ? "true" : "false"}>
       <Handle type="target" position={Position.Left} id="in" data-testid={`in-${data.nid}`} />
-      <span className="icon">{data.kind === "Success" ? "✔" : "✖"}</span>
-      <span className="name">{data.label}</span>
+      <span className="icon" aria-hidden>{data.kind === "Success" ? "✔" : "✖"}</span>
+      <span className="name" title={data.label}>{data.label}</span>
       <Problems problems={data.problems} />
     </div>
   );

@@ -110,9 +110,15 @@ export function setParams(doc: ProgramFile, gid: string, nid: string, params: Re
   }));
 }
 
+/** Why a box of graph `gid` cannot be renamed `to`, or null if it can. */
+export function renameProblem(doc: ProgramFile, gid: string, from: string, to: string): string | null {
+  if (!/^[A-Za-z_][A-Za-z0-9_]*$/.test(to)) return "a name is letters, digits and _, and does not start with a digit";
+  if (to !== from && graphOf(doc, gid).nodes.some((n) => n.id === to)) return `this graph already has a box named ${to}`;
+  return null;
+}
+
 export function renameNode(doc: ProgramFile, gid: string, from: string, to: string): ProgramFile {
-  const g = graphOf(doc, gid);
-  if (!/^[A-Za-z_][A-Za-z0-9_]*$/.test(to) || g.nodes.some((n) => n.id === to)) return doc;
+  if (from === to || renameProblem(doc, gid, from, to)) return doc;
   const swap = (t: string | null) => (t === from ? to : t);
   let out = withGraph(doc, gid, (x) => ({
     ...x,

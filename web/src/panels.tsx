@@ -46,10 +46,26 @@ export function paletteItems(reg: Registry, programName: string, graphIds: strin
   ];
 }
 
+/** The palette's items whose label or hint has every word of `query`. */
+export function filterPalette(groups: { title: string; items: PaletteItem[] }[], query: string) {
+  const words = query.toLowerCase().split(/\s+/).filter(Boolean);
+  if (!words.length) return groups;
+  const hit = (item: PaletteItem) => {
+    const text = `${item.label} ${item.hint} ${item.spec.type === "Op" ? item.spec.opType : item.spec.type}`.toLowerCase().replace(/_/g, " ");
+    return words.every((w) => text.includes(w.replace(/_/g, " ")));
+  };
+  return groups.map((g) => ({ ...g, items: g.items.filter(hit) })).filter((g) => g.items.length);
+}
+
 export function Palette({ groups, onAdd }: { groups: { title: string; items: PaletteItem[] }[]; onAdd: (spec: NewNode) => void }) {
+  const [query, setQuery] = useState("");
+  const shown = filterPalette(groups, query);
   return (
     <div className="palette" data-testid="palette">
-      {groups.map((g) => (
+      <input className="palette-search" type="search" placeholder="search (action, place, pose…)" value={query}
+        aria-label="search the palette" data-testid="palette-search" onChange={(e) => setQuery(e.target.value)} />
+      {query && !shown.length && <div className="muted">nothing matches “{query}”</div>}
+      {shown.map((g) => (
         <section key={g.title}>
           <h3>{g.title}</h3>
           {g.items.length === 0 && <div className="muted">none yet</div>}
@@ -58,6 +74,10 @@ export function Palette({ groups, onAdd }: { groups: { title: string; items: Pal
               key={item.testid}
               className={`palette-item ${item.spec.type === "Op" ? item.spec.opType : item.spec.type}`}
               draggable
+              tabIndex={0}
+              role="button"
+              aria-label={`add ${item.label} (${item.hint})`}
+              onKeyDown={(e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault(); onAdd(item.spec); } }}
               data-testid={item.testid}
               title={`${item.hint}: drag onto the canvas, or click to add`}
               onDragStart={(e) => {
@@ -135,23 +155,33 @@ function ParamField({ name, schema, value, options, onChange }: {
   );
 }
 
-export function Inspector({ node, registry, graphs, onParams, onRename, onCallee }: {
+export function Inspector({ node, registry, graphs, onParams, onRename, checkName, onCallee }: {
   node: NodeFile | null;
   registry: Registry;
   graphs: string[];
-  onParams: (params: Record<string, unknown>) => void;
+  /** the new parameters, and the one that changed (edits of one field in a row are one undo step) */
+  onParams: (params: Record<string, unknown>, field: string) => void;
   onRename: (to: string) => void;
+  /** why a name cannot be taken, or null */
+  checkName: (to: string) => string | null;
   onCallee: (graph: string) => void;
 }) {
   const [name, setName] = useState<string | null>(null);
   if (!node) return <div className="inspector muted">Select a box to edit it.</div>;
   const shownName = name ?? node.id;
+  const problem = name !== null && name !== node.id ? checkName(name) : null;
+  // a name that cannot be taken stays in the field, with why, until it is fixed or Escape
   const header = (
     <label className="field">
       <span>name</span>
-      <input value={shownName} data-testid="node-name" onChange={(e) => setName(e.target.value)}
-        onBlur={() => { if (name && name !== node.id) onRename(name); setName(null); }}
-        onKeyDown={(e) => { if (e.key === "Enter") (e.target as HTMLInputElement).blur(); }} />
+      <input value={shownName} data-testid="node-name" aria-invalid={!!problem} aria-describedby={problem ? "name-problem" : undefined}
+        onChange={(e) => setName(e.target.value)}
+        onBlur={() => { if (name !== null && name !== node.id && !problem) onRename(name); if (!problem) setName(null); }}
+        onKeyDown={(e) => {
+          if (e.key === "Enter" && !problem) (e.target as HTMLInputElement).blur();
+          if (e.key === "Escape") { setName(null); (e.target as HTMLInputElement).blur(); }
+        }} />
+      {problem && <small className="field-error" id="name-problem" data-testid="name-problem" role="alert">{problem}: Escape keeps {node.id}</small>}
     </label>
   );
   if (node.type === "Op") {
@@ -172,7 +202,7 @@ export function Inspector({ node, registry, graphs, onParams, onRename, onCallee
               const next = { ...params };
               if (v === undefined) delete next[k];
               else next[k] = v;
-              onParams(next);
+              onParams(next, k);
             }} />
         ))}
         <p className="muted">Outcomes: {op?.outcomes.join(", ")}</p>

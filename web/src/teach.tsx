@@ -5,14 +5,8 @@
 
 import { useState } from "react";
 import { ApiError } from "./api";
+import type { TeachState } from "./types";
 
-export type TeachState = {
-  base?: { x: number; y: number; yaw: number };
-  holding?: Record<string, string | null>;
-  recording?: boolean;
-  run?: { type: string; params: Record<string, unknown> }[];
-  demonstrating?: { side: string; poses: number } | null;
-};
 
 type Call = (command: string, body?: Record<string, unknown>) => Promise<{ result?: unknown; state?: TeachState } | null>;
 

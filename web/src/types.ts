@@ -1,4 +1,10 @@
-// The program file format (programs/NAME.json) and what the server answers.
+// The program file format (programs/NAME.json), written out here as the spec
+// gives it (the server takes it as a JSON document), and what the server answers,
+// generated from its OpenAPI document.
+
+import type { components } from "./api.gen";
+
+type S = components["schemas"];
 
 export type OpNode = {
   id: string;
@@ -25,14 +31,6 @@ export type ProgramFile = {
   metadata: Record<string, unknown>;
 };
 
-export type Problem = {
-  code: string;
-  severity: "error" | "warning";
-  graph: string | null;
-  node: string | null;
-  message: string;
-};
-
 export type JsonSchema = {
   type?: string;
   properties?: Record<string, JsonSchema & { anyOf?: JsonSchema[] }>;
@@ -53,14 +51,13 @@ export type OperationType = {
   params_schema: JsonSchema;
 };
 
-export type Registry = {
+/** The operation registry and the palette's lists, with each operation's
+ *  parameter schema as the inspector reads it. */
+export type Registry = Omit<S["RegistryOut"], "operations" | "library"> & {
   operations: OperationType[];
-  call_outcomes: string[];
   library: { actions: string[]; locations: string[]; head_poses: string[] };
-  programs: string[];
 };
 
-export type Frame = { graph: string; on_success: string | null; on_failure: string | null };
 export type TraceRecord = {
   step: number;
   graph: string;
@@ -75,30 +72,11 @@ export type TraceRecord = {
   detail?: string;
   cause?: string;
 };
-export type Detection = {
-  name: string;
-  shape: string;
-  role: string;
-  bbox?: [number, number, number, number];
-  pixels: number;
-};
-export type SessionState = {
-  graph: string | null;
-  node: string | null;
-  kind: string | null;
-  stack: Frame[];
-  steps: number;
-  running: boolean;
-  result: { result: string; steps: number; error?: string; goal?: boolean } | null;
-  breakpoints: { graph: string; node: string }[];
-  forced: { graph: string; node: string; outcome: string }[];
-  world: {
-    detections?: Detection[];
-    matched?: Record<string, string>;
-    sim_time?: number;
-    base?: { x: number; y: number; yaw: number };
-    holding?: Record<string, string | null>;
-    [key: string]: unknown;
-  };
-  error?: string;
-};
+// What the server answers, from its OpenAPI document (api.gen.ts, made by
+// scripts/api_types.py and checked by make test to be current).
+export type Problem = S["ProblemModel"];
+export type SessionState = S["SessionState"];
+export type Frame = S["StackFrame"];
+export type Detection = S["DetectionOut"];
+export type TeachState = S["TeachReport"];
+export type Saved = S["ProgramOut"];

@@ -1,0 +1,241 @@
+// The canvas model: React Flow's boxes and wires drawn from the open graph of the
+// document, with what the checks and the run say of each box, and React Flow's
+// changes turned back into edits of the document. Boxes and wires are reused
+// while nothing of theirs changes: React Flow then does no work for them, which
+// keeps dragging and panning smooth with hundreds of boxes.
+
+import { useReactFlow, type Connection, type Edge, type EdgeChange, type NodeChange } from "@xyflow/react";
+import { useCallback, useMemo, useRef, useState } from "react";
+import type { BoxData, BoxNode } from "../boxes";
+import { START, addNode, connect, deleteNodes, outputs, problemsByNode, setPositions, targets, type NewNode } from "../doc";
+import { useEditor } from "../store";
+import type { Pos, TraceRecord } from "../types";
+
+type Size = { width: number; height: number };
+
+/** How often each box ran and each wire was taken in the run so far (the run's
+ *  coverage, as Groot2's monitor shows it), and the last outcome of each box. */
+function coverage(trace: TraceRecord[], gid: string) {
+  const runs = new Map<string, number>();
+  const taken = new Map<string, number>();
+  const lastOutcome = new Map<string, string>();
+  for (const r of trace) {
+    if (r.graph !== gid || (r.rule !== "op" && r.rule !== "call")) continue;
+    runs.set(r.node, (runs.get(r.node) ?? 0) + 1);
+    if (r.outcome) {
+      const key = `${r.node}:${r.outcome}`;
+      taken.set(key, (taken.get(key) ?? 0) + 1);
+      lastOutcome.set(r.node, r.outcome);
+    }
+  }
+  return { runs, taken, lastOutcome };
+}
+
+/** The object kept for each key while a new one is the same: React Flow does no
+ *  work for a box or wire whose object did not change. */
+class Kept<T> {
+  private items = new Map<string, T>();
+  keep(key: string, value: T, same: (old: T, value: T) => boolean): T {
+    const old = this.items.get(key);
+    if (old !== undefined && same(old, value)) return old;
+    this.items.set(key, value);
+    return value;
+  }
+}
+
+function sameBox(a: BoxData, b: BoxData): boolean {
+  for (const k of Object.keys(b) as (keyof BoxData)[]) {
+    const x = a[k];
+    const y = b[k];
+    if (Array.isArray(x) && Array.isArray(y)) {
+      if (x.length !== y.length || x.some((v, i) => v !== y[i])) return false;
+    } else if (x !== y) return false;
+  }
+  return true;
+}
+
+export function useCanvasModel() {
+  const flow = useReactFlow();
+  const doc = useEditor((s) => s.hist.present);
+  const gid = useEditor((s) => s.gid);
+  const registry = useEditor((s) => s.registry);
+  const problems = useEditor((s) => s.problems);
+  const sstate = useEditor((s) => s.sstate);
+  const trace = useEditor((s) => s.trace);
+  const selection = useEditor((s) => s.selection);
+  const breakpointList = useEditor((s) => s.breakpoints);
+  const { edit, select, toggleSelected } = useEditor.getState();
+  const [drag, setDrag] = useState<Record<string, Pos>>({});
+  const dragging = useRef<Record<string, Pos>>({}); // the drag's positions so far, for its end
+  const [sizes, setSizes] = useState<Record<string, Size>>({});
+
+  const graph = doc.graphs.find((g) => g.id === gid) ?? doc.graphs[0];
+  const outcomesOf = useCallback((t: string) => registry?.operations.find((o) => o.name === t)?.outcomes ?? [], [registry]);
+  const breakpoints = useMemo(() => new Set(breakpointList.filter((b) => b.graph === gid).map((b) => b.node)), [breakpointList, gid]);
+  const forced = useMemo(() => new Map((sstate?.forced ?? []).filter((f) => f.graph === gid).map((f) => [f.node, f.outcome])), [sstate, gid]);
+  const cover = useMemo(() => coverage(trace, gid), [trace, gid]);
+  const last = useMemo(() => {
+    for (let i = trace.length - 1; i >= 0; i--) if (trace[i].graph === gid && trace[i].rule === "op") return trace[i];
+    return undefined;
+  }, [trace, gid]);
+
+  const [keptData] = useState(() => new Kept<BoxData>());
+  const [keptNodes] = useState(() => new Kept<BoxNode>());
+  const [keptEdges] = useState(() => new Kept<Edge>());
+  const boxData = useMemo(() => {
+    const byNode = problemsByNode(problems, graph?.id ?? "");
+    const out = new Map<string, BoxData>();
+    if (!graph) return out;
+    const here = sstate && sstate.graph === graph.id ? sstate.node : null;
+    const running = !!sstate?.running;
+    const fresh = (d: BoxData) => out.set(d.nid, keptData.keep(d.nid, d, sameBox));
+    fresh({ nid: START, kind: "Start", label: "Start", outputs: ["start"], connected: [!!graph.entry], problems: [], current: false, running: false, breakpoint: false, taken: null, forced: null, runs: 0, lastOutcome: null });
+    for (const n of graph.nodes) {
+      const outs = outputs(n, outcomesOf);
+      const tg = targets(n);
+      const taken = last && last.node === n.id && last.outcome ? outs.indexOf(last.outcome) : -1;
+      const detail = n.type === "Op"
+        ? Object.entries(n.operation.params).map(([k, v]) => `${k}=${JSON.stringify(v)}`).join(", ")
+        : n.type === "Call" ? `calls ${n.graph}` : undefined;
+      fresh({
+        nid: n.id, kind: n.type, opType: n.type === "Op" ? n.operation.type : undefined,
+        label: n.id, detail, outputs: outs, connected: outs.map((_, i) => !!tg[i]),
+        problems: byNode.get(n.id) ?? [], current: here === n.id && !running, running: here === n.id && running,
+        breakpoint: breakpoints.has(n.id), taken: taken >= 0 ? taken : null, forced: forced.get(n.id) ?? null,
+        runs: cover.runs.get(n.id) ?? 0, lastOutcome: cover.lastOutcome.get(n.id) ?? null,
+      });
+    }
+    return out;
+  }, [graph, problems, outcomesOf, sstate, breakpoints, last, forced, cover, keptData]);
+
+  const nodes: BoxNode[] = useMemo(() => {
+    if (!graph) return [];
+    const layout = doc.layout[graph.id] ?? {};
+    const place = (id: string, i: number): Pos => drag[id] ?? layout[id] ?? { x: (i % 6) * 280, y: Math.floor(i / 6) * 170 };
+    const startSpot = (): Pos => {
+      // left of the entry; in a new program, where the first view shows it
+      if (!graph.entry) return { x: 20, y: 40 };
+      const at = place(graph.entry, graph.nodes.findIndex((n) => n.id === graph.entry));
+      return { x: at.x - 170, y: at.y + 30 };
+    };
+    return [START, ...graph.nodes.map((n) => n.id)].map((id, i): BoxNode => {
+      const data = boxData.get(id)!;
+      const position = id === START ? drag[id] ?? layout[id] ?? startSpot() : place(id, i - 1);
+      const node: BoxNode = {
+        id, position, data, measured: sizes[id], selected: selection.has(id), deletable: id !== START,
+        type: id === START ? "start" : data.kind === "Success" || data.kind === "Failure" ? "terminal" : "procedure",
+      };
+      return keptNodes.keep(id, node, (old, n) => old.data === n.data && old.position.x === n.position.x
+        && old.position.y === n.position.y && old.selected === n.selected && old.measured === n.measured && old.type === n.type);
+    });
+  }, [graph, doc.layout, drag, boxData, selection, sizes, keptNodes]);
+
+  const edges: Edge[] = useMemo(() => {
+    if (!graph) return [];
+    const ids = new Set(graph.nodes.map((n) => n.id));
+    const out: Edge[] = [];
+    if (graph.entry) out.push({ id: `${START}:0`, source: START, sourceHandle: "start", target: graph.entry, targetHandle: "in", deletable: false, className: "start-edge" });
+    for (const n of graph.nodes) {
+      const outs = outputs(n, outcomesOf);
+      targets(n).forEach((t, i) => {
+        if (!t || !ids.has(t) || i >= outs.length) return;
+        const taken = !!last && last.node === n.id && last.outcome === outs[i];
+        const count = cover.taken.get(`${n.id}:${outs[i]}`) ?? 0;
+        const id = `${n.id}:${i}`;
+        const className = `${outs[i]}${taken ? " taken" : ""}`;
+        const label = count ? `${count}×` : undefined;
+        const edge: Edge = { id, source: n.id, sourceHandle: outs[i], target: t, targetHandle: "in", className, animated: taken, selected: selection.has(id), label, type: "flow" };
+        out.push(keptEdges.keep(id, edge, (old, e) => old.target === e.target && old.className === e.className
+          && old.selected === e.selected && old.sourceHandle === e.sourceHandle && old.label === e.label));
+      });
+    }
+    return out;
+  }, [graph, outcomesOf, last, selection, cover, keptEdges]);
+
+  const onNodesChange = useCallback((changes: NodeChange<BoxNode>[]) => {
+    const moved: Record<string, Pos> = {};
+    const measured: Record<string, Size> = {};
+    let ended = false;
+    for (const c of changes) {
+      if (c.type === "select") toggleSelected(c.id, c.selected);
+      if (c.type === "dimensions" && c.dimensions) measured[c.id] = c.dimensions;
+      if (c.type === "position" && c.position) moved[c.id] = c.position;
+      if (c.type === "position" && c.dragging === false) ended = true;
+    }
+    if (Object.keys(measured).length) setSizes((m) => ({ ...m, ...measured }));
+    if (Object.keys(moved).length) dragging.current = { ...dragging.current, ...moved };
+    if (ended) {
+      // the drag's end is one edit of the document; the positions while dragging are the canvas's own
+      const all = dragging.current;
+      dragging.current = {};
+      if (Object.keys(all).length) edit((x) => setPositions(x, gid, all));
+      setDrag({});
+    } else if (Object.keys(moved).length) setDrag((d) => ({ ...d, ...moved }));
+  }, [edit, gid, toggleSelected]);
+
+  const onEdgesChange = useCallback((changes: EdgeChange[]) => {
+    for (const c of changes) if (c.type === "select") toggleSelected(c.id, c.selected);
+  }, [toggleSelected]);
+
+  // What one Delete removes (the boxes selected, their wires and the wires
+  // selected) is one edit, so one undo brings it all back: React Flow reports the
+  // wires and the boxes as separate changes, and taken one by one they were one
+  // undo step each (a box came back unwired).
+  const onDelete = useCallback(({ nodes: boxes, edges: wires }: { nodes: BoxNode[]; edges: Edge[] }) => {
+    const ids = boxes.map((n) => n.id).filter((id) => id !== START);
+    const gone = new Set(ids);
+    const cut = wires.filter((w) => w.source !== START && !gone.has(w.source));
+    if (!ids.length && !cut.length) return;
+    edit((x) => {
+      const unwired = cut.reduce((d, w) => {
+        const [source, index] = w.id.split(":");
+        return connect(d, gid, source, Number(index), null);
+      }, x);
+      return ids.length ? deleteNodes(unwired, gid, ids) : unwired;
+    });
+  }, [edit, gid]);
+
+  const outputIndex = useCallback((source: string, handle: string | null) => {
+    if (source === START) return 0;
+    const n = graph?.nodes.find((x) => x.id === source);
+    return n ? outputs(n, outcomesOf).indexOf(handle ?? "") : -1;
+  }, [graph, outcomesOf]);
+
+  /** Wire the output `handle` of `source` to `target`'s input. */
+  const wire = useCallback((source: string, handle: string | null, target: string) => {
+    const i = outputIndex(source, handle);
+    if (i >= 0) edit((x) => connect(x, gid, source, i, target));
+  }, [edit, gid, outputIndex]);
+
+  const onConnect = useCallback((c: Connection) => { if (c.target) wire(c.source, c.sourceHandle, c.target); }, [wire]);
+
+  const isValidConnection = useCallback((c: Connection | Edge) => c.target !== START && c.source !== undefined && outputIndex(c.source, c.sourceHandle ?? null) >= 0, [outputIndex]);
+
+  /** Add a box at a point of the canvas, or where there is room near the middle
+   *  of the view; it is selected, and returned. */
+  const addAt = useCallback((spec: NewNode, pos?: Pos) => {
+    const at = pos ?? freeSpot(flow.screenToFlowPosition({ x: window.innerWidth / 2, y: window.innerHeight / 2 }), Object.values(useEditor.getState().hist.present.layout[gid] ?? {}));
+    let made = "";
+    edit((x) => { const [d, id] = addNode(x, gid, spec, at); made = id; return d; });
+    select([made]);
+    return made;
+  }, [edit, flow, gid, select]);
+
+  return { graph, nodes, edges, wire, onNodesChange, onEdgesChange, onDelete, onConnect, isValidConnection, addAt };
+}
+
+/** A box's size on the canvas, for finding room for a new one. */
+const BOX = { width: 220, height: 130 };
+
+/** The first spot from `want` (going down, then right) where a box overlaps none
+ *  of the boxes at `taken`. */
+export function freeSpot(want: Pos, taken: Pos[]): Pos {
+  const overlaps = (p: Pos) => taken.some((t) => Math.abs(t.x - p.x) < BOX.width && Math.abs(t.y - p.y) < BOX.height);
+  for (let col = 0; col < 20; col++) {
+    for (let row = 0; row < 20; row++) {
+      const p = { x: want.x + col * (BOX.width + 40), y: want.y + row * (BOX.height + 30) };
+      if (!overlaps(p)) return p;
+    }
+  }
+  return want;
+}

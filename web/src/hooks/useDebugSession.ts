@@ -1,0 +1,157 @@
+// The debugging session: starting a run in the chosen world, the stepping
+// commands, breakpoints and forced outcomes, and following the run as it goes
+// (the session's WebSocket, and a poll while it runs in case an event came
+// before the answer). The commands are plain functions over the store, so a box
+// on the canvas can call them without being handed them.
+
+import { useEffect, useRef } from "react";
+import { api } from "../api";
+import { outputs, targets } from "../doc";
+import { useEditor, type Breakpoint } from "../store";
+import { appendSteps } from "../trace";
+import type { ProgramFile, Registry, SessionState, TraceRecord } from "../types";
+
+const store = () => useEditor.getState();
+let socket: WebSocket | null = null;
+let lastFrame = 0;
+
+/** Take a state the session reported; a run that stopped in another graph of the
+ *  program opens it. */
+function applyState(s: SessionState) {
+  const { hist, gid, showGraph, set } = store();
+  set(Array.isArray(s.breakpoints) ? { sstate: s, breakpoints: s.breakpoints } : { sstate: s });
+  if (s.graph && !s.running && s.graph !== gid && hist.present.graphs.some((g) => g.id === s.graph)) showGraph(s.graph);
+}
+
+/** Where the run is after its last step, read from the program: the box an op
+ *  left by its outcome, the entry of a called graph. While a Continue runs, the
+ *  session reports steps, not states, and this is the box the robot is in. */
+export function whereAfter(doc: ProgramFile, registry: Registry | null, r: TraceRecord): { graph: string; node: string } | null {
+  const g = doc.graphs.find((x) => x.id === r.graph);
+  const n = g?.nodes.find((x) => x.id === r.node);
+  if (!n) return null;
+  if (r.rule === "op" && r.outcome) {
+    const outs = outputs(n, (t) => registry?.operations.find((o) => o.name === t)?.outcomes ?? []);
+    const to = targets(n)[outs.indexOf(r.outcome)];
+    return to ? { graph: r.graph, node: to } : null;
+  }
+  if (r.rule === "call" && n.type === "Call") {
+    const callee = doc.graphs.find((x) => x.id === n.graph);
+    return callee?.entry ? { graph: callee.id, node: callee.entry } : null;
+  }
+  return null;
+}
+
+function onSteps(records: TraceRecord[]) {
+  const { trace, sstate, hist, registry, set } = store();
+  const next = appendSteps(trace, records);
+  const last = next[next.length - 1];
+  if (!sstate || !last || !sstate.running) { set({ trace: next }); return; }
+  const at = whereAfter(hist.present, registry, last);
+  set({ trace: next, sstate: { ...sstate, steps: last.step, ...(at ?? { graph: last.graph, node: last.node }) } });
+}
+
+function follow(id: string) {
+  socket?.close();
+  const ws = new WebSocket(api.eventsUrl(id));
+  ws.onmessage = (m) => {
+    const msg = JSON.parse(m.data);
+    const { sstate, set, nextFrame } = store();
+    if (msg.type === "state" && msg.data && "graph" in msg.data) applyState(msg.data);
+    else if (msg.type === "state") set({ sstate: sstate ? { ...sstate, ...msg.data } : sstate });
+    else if (msg.type === "steps") onSteps(msg.records);
+    else if (msg.type === "error") set({ sstate: sstate ? { ...sstate, error: msg.data.error, running: false } : sstate });
+    if (msg.type === "progress" || msg.type === "steps" || (msg.type === "state" && msg.data?.running === false)) {
+      const now = Date.now();
+      if (now - lastFrame > 400 || msg.type === "state") { lastFrame = now; nextFrame(); }
+    }
+  };
+  socket = ws;
+}
+
+/** Breakpoints that name boxes of the document (a deleted box's goes with it). */
+function live(doc: ProgramFile, bps: Breakpoint[]): Breakpoint[] {
+  return bps.filter((b) => doc.graphs.some((g) => g.id === b.graph && g.nodes.some((n) => n.id === b.node)));
+}
+
+export async function startRun() {
+  const { hist, choice, name, breakpoints, set, flash, fail, nextFrame } = store();
+  const doc = hist.present;
+  try {
+    const checked = await api.validate(doc, { scene: choice.scene, severity: choice.kind === "sim" ? "error" : "warning" }); // the document as it is now
+    set({ problems: checked.problems });
+    const errors = checked.problems.filter((p) => p.severity === "error");
+    if (errors.length) { flash(`Fix ${errors.length} problem${errors.length > 1 ? "s" : ""} before running.`); return; }
+    const world = choice.kind === "dry" ? { kind: "dry" as const } : { kind: "sim" as const, scene: choice.scene, seed: choice.seed };
+    const bps = live(doc, breakpoints);
+    const s = await api.startSession({ ...doc, name: name || "untitled" }, world, bps);
+    set({ session: s.id, teaching: false, trace: [], breakpoints: bps });
+    applyState(s.state);
+    follow(s.id);
+    nextFrame();
+  } catch (e) { fail(e); }
+}
+
+export async function command(cmd: string, body?: unknown) {
+  const { session, set, fail, nextFrame, flash } = store();
+  if (!session) return;
+  try {
+    const s = await api.command(session, cmd, body);
+    applyState(s.state);
+    if (cmd === "restart" || cmd === "rewind") {
+      set({ trace: (await api.trace(session)).records });
+      if (cmd === "rewind") flash(`Rewound to step ${s.state.steps}: the robot and the world are as they were then.`);
+    }
+    nextFrame();
+  } catch (e) { fail(e); }
+}
+
+export async function stopSession() {
+  const { session, set } = store();
+  if (session) await api.closeSession(session).catch(() => undefined);
+  socket?.close();
+  socket = null;
+  set({ session: null, sstate: null, trace: [], teaching: false, teachState: null });
+}
+
+/** Set or clear a breakpoint: kept by the editor, and given to the run if one goes on. */
+export async function toggleBreakpoint(graph: string, node: string) {
+  const { session, teaching, breakpoints, set, fail } = store();
+  const on = !breakpoints.some((b) => b.graph === graph && b.node === node);
+  const local = on ? [...breakpoints, { graph, node }] : breakpoints.filter((b) => b.graph !== graph || b.node !== node);
+  if (!session || teaching) { set({ breakpoints: local }); return; }
+  try {
+    const s = await api.breakpoint(session, graph, node, on);
+    applyState(s.state);
+  } catch (e) { fail(e); }
+}
+
+export async function forceOutcome(graph: string, node: string, outcome: string) {
+  const { session, set, flash, fail } = store();
+  set({ menu: null });
+  if (!session) { flash("Forcing an outcome belongs to a run: press Run first."); return; }
+  try {
+    const s = await api.force(session, graph, node, outcome);
+    applyState(s.state);
+    flash(`The next time ${node} runs it takes '${outcome}'.`);
+  } catch (e) { fail(e); }
+}
+
+/** While a run goes on, ask for its state too (an event may have come before the answer). */
+export function useDebugSession() {
+  const session = useEditor((s) => s.session);
+  const running = useEditor((s) => s.sstate?.running ?? false);
+  const polling = useRef(false);
+  useEffect(() => {
+    if (!session || !running) return;
+    const t = window.setInterval(async () => {
+      if (polling.current) return;
+      polling.current = true;
+      try {
+        const s = await api.session(session);
+        if (!s.state.running) { applyState(s.state); store().set({ trace: (await api.trace(session)).records }); }
+      } catch { /* the next event or poll will tell */ } finally { polling.current = false; }
+    }, 400);
+    return () => window.clearInterval(t);
+  }, [session, running]);
+}

@@ -1,0 +1,45 @@
+// The editor's keyboard shortcuts (listed in panels.tsx SHORTCUTS, shown by ?).
+// Keys typed into a field belong to the field, except Ctrl+S.
+
+import { useReactFlow } from "@xyflow/react";
+import { useEffect } from "react";
+import { autoLayout } from "../doc";
+import { useEditor } from "../store";
+import { command } from "./useDebugSession";
+import { FIT } from "./useProgramFile";
+
+export function useShortcuts({ save, copySelection, pasteClip, quickAdd }: {
+  save: () => void; copySelection: () => void; pasteClip: () => void; quickAdd: () => void;
+}) {
+  const flow = useReactFlow();
+  useEffect(() => {
+    const key = (e: KeyboardEvent) => {
+      const t = e.target as HTMLElement | null;
+      const typing = t instanceof HTMLInputElement || t instanceof HTMLTextAreaElement || t instanceof HTMLSelectElement || !!t?.isContentEditable;
+      const mod = e.ctrlKey || e.metaKey;
+      const k = e.key.toLowerCase();
+      const s = useEditor.getState();
+      if (mod && k === "s") { e.preventDefault(); save(); return; }
+      if (typing) return;
+      if (mod && k === "z") { e.preventDefault(); if (e.shiftKey) s.redo(); else s.undo(); }
+      else if (mod && k === "y") { e.preventDefault(); s.redo(); }
+      else if (mod && k === "c") copySelection();
+      else if (mod && k === "v") pasteClip();
+      else if (mod && k === "a") {
+        e.preventDefault();
+        s.select(s.hist.present.graphs.find((g) => g.id === s.gid)?.nodes.map((n) => n.id) ?? []);
+      }
+      else if (mod || e.altKey) return;
+      else if (e.key === "?") s.set({ help: !s.help });
+      else if (k === "l") s.edit((x) => autoLayout(x, s.gid));
+      else if (k === "f") void flow.fitView(FIT);
+      else if (e.key === "/") { e.preventDefault(); quickAdd(); }
+      else if (e.key === "F10") { e.preventDefault(); void command("step"); }
+      else if (e.key === "F11") { e.preventDefault(); void command(e.shiftKey ? "step_out" : "step_over"); }
+      else if (e.key === "F8") { e.preventDefault(); void command("continue"); }
+      else if (e.key === "Escape") s.set({ menu: null, help: false });
+    };
+    window.addEventListener("keydown", key);
+    return () => window.removeEventListener("keydown", key);
+  }, [save, copySelection, pasteClip, quickAdd, flow]);
+}

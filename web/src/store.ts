@@ -1,0 +1,166 @@
+// The editor's one store (zustand, which React Flow itself is built on). It holds
+// what more than one part of the editor reads: the program being edited with its
+// undo history, the graph that is open and the way there (breadcrumbs), the
+// selection, the server's lists, the checks of the document, and the debugging
+// session. Edits go through `edit` with a pure function of doc.ts, so the store
+// never changes a document in place and every edit is one undo step.
+
+import { create } from "zustand";
+import { ApiError } from "./api";
+import { history, push, redo, undo, type History } from "./doc";
+import type { WorldChoice } from "./debugger";
+import type { Problem, ProgramFile, Registry, SessionState, TeachState, TraceRecord } from "./types";
+
+export type Crumb = { name: string; gid: string };
+export type Scene = { name: string; description: string; default: boolean };
+export type ProgramEntry = { name: string; valid: boolean | null };
+export type Breakpoint = { graph: string; node: string };
+/** A context menu: where it opened (screen and canvas), and on what. */
+export type Menu = { x: number; y: number; at: { x: number; y: number }; on: "box" | "edge" | "pane"; id: string };
+
+/** Edits of one field in a row (typing a name, dragging a slider) within this
+ *  many ms are one undo step. */
+export const MERGE_MS = 1500;
+
+type EditorState = {
+  // the program file
+  name: string;
+  etag: string | null;
+  saved: ProgramFile | null;
+  hist: History;
+  lastEdit: { key: string; at: number } | null;
+  draftOffer: { doc: ProgramFile; time: string } | null;
+  conflict: { mine: ProgramFile } | null;
+  // where the user is
+  gid: string;
+  crumbs: Crumb[];
+  selection: Set<string>;
+  // what the server knows
+  registry: Registry | null;
+  programs: ProgramEntry[];
+  scenes: Scene[];
+  // checks of the document as it is now
+  problems: Problem[];
+  rf: string;
+  // the transient parts of the screen
+  message: string | null;
+  help: boolean;
+  menu: Menu | null;
+  // debugging and teaching
+  choice: WorldChoice;
+  session: string | null;
+  teaching: boolean;
+  teachState: TeachState | null;
+  sstate: SessionState | null;
+  trace: TraceRecord[];
+  frame: number;
+  /** Breakpoints of the program, kept with the editor: set before a run, given
+   *  to the session when it starts, and kept when it stops. */
+  breakpoints: Breakpoint[];
+};
+
+type EditorActions = {
+  /** Load a saved program: a new history, its main (or the asked) graph open. */
+  load: (name: string, etag: string, program: ProgramFile, gid?: string, keepCrumbs?: boolean) => void;
+  /** The document was saved as `name`: what is shown becomes the saved state. */
+  markSaved: (name: string, etag: string, program: ProgramFile) => void;
+  /** Apply one edit. Edits with the same `key` in a row, within MERGE_MS, are one
+   *  undo step (a name typed letter by letter is one edit). */
+  edit: (f: (d: ProgramFile) => ProgramFile, key?: string) => void;
+  undo: () => void;
+  redo: () => void;
+  select: (ids: Iterable<string>) => void;
+  toggleSelected: (id: string, on: boolean) => void;
+  /** Open a graph of this program; the selection belongs to the graph left. */
+  showGraph: (gid: string) => void;
+  /** Go into a graph, remembering where we came from. */
+  enter: (gid: string) => void;
+  pushCrumb: () => void;
+  popCrumbs: (i: number) => Crumb;
+  flash: (text: string) => void;
+  fail: (e: unknown) => void;
+  set: (part: Partial<EditorState>) => void;
+  nextFrame: () => void;
+};
+
+export type Store = EditorState & EditorActions;
+
+const empty: ProgramFile = { format_version: 1, name: "untitled", graphs: [{ id: "main", entry: null, nodes: [] }], layout: {}, metadata: {} };
+
+export const useEditor = create<Store>()((set, get) => ({
+  name: "",
+  etag: null,
+  saved: null,
+  hist: history(empty),
+  lastEdit: null,
+  draftOffer: null,
+  conflict: null,
+  gid: "main",
+  crumbs: [],
+  selection: new Set(),
+  registry: null,
+  programs: [],
+  scenes: [],
+  problems: [],
+  rf: "",
+  message: null,
+  help: false,
+  menu: null,
+  choice: { kind: "dry", scene: "blocks", seed: 0 },
+  session: null,
+  teaching: false,
+  teachState: null,
+  sstate: null,
+  trace: [],
+  frame: 0,
+  breakpoints: [],
+
+  load: (name, etag, program, gid = "main", keepCrumbs = false) => set((s) => ({
+    name, etag, saved: program, hist: history(program), lastEdit: null,
+    gid: program.graphs.some((g) => g.id === gid) ? gid : program.graphs[0]?.id ?? "main",
+    selection: new Set(), crumbs: keepCrumbs ? s.crumbs : [], menu: null,
+    breakpoints: s.name === name ? s.breakpoints : [],
+  })),
+  markSaved: (name, etag, program) => set((s) => ({
+    name, etag, saved: program, hist: { ...s.hist, present: program }, conflict: null, lastEdit: null,
+  })),
+  edit: (f, key) => set((s) => {
+    const next = f(s.hist.present);
+    if (next === s.hist.present) return {};
+    const now = Date.now();
+    const merge = key !== undefined && s.lastEdit?.key === key && now - s.lastEdit.at < MERGE_MS && s.hist.past.length > 0;
+    const hist = merge ? { ...s.hist, present: next, future: [] } : push(s.hist, next);
+    return { hist, lastEdit: key === undefined ? null : { key, at: now } };
+  }),
+  undo: () => set((s) => ({ hist: undo(s.hist), lastEdit: null })),
+  redo: () => set((s) => ({ hist: redo(s.hist), lastEdit: null })),
+  select: (ids) => set({ selection: new Set(ids) }),
+  toggleSelected: (id, on) => set((s) => {
+    if (s.selection.has(id) === on) return {};
+    const selection = new Set(s.selection);
+    if (on) selection.add(id); else selection.delete(id);
+    return { selection };
+  }),
+  showGraph: (gid) => set((s) => (s.gid === gid ? {} : { gid, selection: new Set(), menu: null })),
+  enter: (gid) => set((s) => ({ crumbs: [...s.crumbs, { name: s.name, gid: s.gid }], gid, selection: new Set(), menu: null })),
+  pushCrumb: () => set((s) => ({ crumbs: [...s.crumbs, { name: s.name, gid: s.gid }] })),
+  popCrumbs: (i) => {
+    const target = get().crumbs[i];
+    set((s) => ({ crumbs: s.crumbs.slice(0, i) }));
+    return target;
+  },
+  flash: (text) => {
+    set({ message: text });
+    window.setTimeout(() => { if (get().message === text) set({ message: null }); }, 4000);
+  },
+  fail: (e) => get().flash(e instanceof ApiError ? e.detail : String(e)),
+  set: (part) => set(part),
+  nextFrame: () => set((s) => ({ frame: s.frame + 1 })),
+}));
+
+/** The document being edited. */
+export const useDoc = () => useEditor((s) => s.hist.present);
+
+/** Whether the document differs from what was last saved or loaded. */
+export const isDirty = (s: Pick<EditorState, "saved" | "hist">) =>
+  s.saved !== null && JSON.stringify(s.hist.present) !== JSON.stringify(s.saved);
