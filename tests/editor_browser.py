@@ -111,3 +111,14 @@ def rename(page: Page, box: str, to: str) -> None:
     field.fill(to)
     field.press("Enter")
     expect(page.get_by_test_id(f"box-{to}")).to_be_visible()
+
+
+def copy_of(server: str, program: str, name: str) -> str:
+    """Save a copy of a saved program under another name (for a test that saves, so
+    that the other tests of its module find the program as shipped)."""
+    import httpx
+
+    body = httpx.get(f"{server}/api/programs/{program}").json()["program"]
+    assert httpx.put(f"{server}/api/programs/{name}", json={**body, "name": name},
+                     headers={"If-None-Match": "*"}).status_code == 201
+    return name

@@ -43,7 +43,7 @@ class VersionOut(BaseModel):
 ProgramName = Annotated[str, Path(pattern=NAME_PATTERN, description="A program's name")]
 
 
-def _store_call(fn: Any, *args: Any, **kwargs: Any) -> Any:
+def store_call(fn: Any, *args: Any, **kwargs: Any) -> Any:
     try:
         return fn(*args, **kwargs)
     except StoreError as exc:
@@ -86,7 +86,7 @@ def list_programs(store: StoreDep) -> list[ProgramSummary]:
 @router.get("/{name}", response_model=ProgramOut, summary="Read a program",
             responses=problem_responses(404))
 def get_program(name: ProgramName, store: StoreDep, response: Response) -> ProgramOut:
-    return _out(store, _store_call(store.get, name), response)
+    return _out(store, store_call(store.get, name), response)
 
 
 @router.put("/{name}", response_model=ProgramOut, summary="Save a program (drafts too)",
@@ -106,7 +106,7 @@ def put_program(
     except ProgramError as exc:
         raise ApiError(422, "the body is not a program file: fix the problems listed",
                        code="E000", problems=[p.to_json() for p in exc.problems]) from None
-    saved = _store_call(store.put, name, body, if_match, create_only=if_none_match == "*")
+    saved = store_call(store.put, name, body, if_match, create_only=if_none_match == "*")
     response.status_code = 200 if saved.version > 1 else 201
     return _out(store, saved, response)
 
@@ -115,7 +115,7 @@ def put_program(
                responses=problem_responses(404, 412))
 def delete_program(name: ProgramName, store: StoreDep,
                    if_match: Annotated[str | None, Header()] = None) -> Response:
-    _store_call(store.delete, name, if_match)
+    store_call(store.delete, name, if_match)
     return Response(status_code=204)
 
 
@@ -127,7 +127,7 @@ def get_rf(name: ProgramName, store: StoreDep) -> Response:
     from roboflow.lang import print_program
 
     try:
-        doc = load_document(_store_call(store.get, name).data)
+        doc = load_document(store_call(store.get, name).data)
     except ProgramError as exc:
         raise ApiError(422, "the saved file is malformed", code="E000",
                        problems=[p.to_json() for p in exc.problems]) from None
@@ -149,14 +149,14 @@ deleted program can still be read and restored."""
              responses=problem_responses(404))
 def list_versions(name: ProgramName, store: StoreDep) -> list[VersionOut]:
     """Every version, oldest first, the current one last (none once deleted)."""
-    return [VersionOut(**v) for v in _store_call(store.history, name)]
+    return [VersionOut(**v) for v in store_call(store.history, name)]
 
 
 @history.get("/{name}/{version}", response_model=ProgramOut, summary="Read one version",
              responses=problem_responses(404))
 def get_version(name: ProgramName, version: Annotated[int, Path(ge=1)], store: StoreDep,
                 response: Response) -> ProgramOut:
-    return _out(store, _store_call(store.version, name, version), response)
+    return _out(store, store_call(store.version, name, version), response)
 
 
 @history.post("/{name}/{version}/restore", response_model=ProgramOut,
@@ -165,4 +165,4 @@ def get_version(name: ProgramName, version: Annotated[int, Path(ge=1)], store: S
 def restore_version(name: ProgramName, version: Annotated[int, Path(ge=1)], store: StoreDep,
                     response: Response,
                     if_match: Annotated[str | None, Header()] = None) -> ProgramOut:
-    return _out(store, _store_call(store.restore, name, version, if_match), response)
+    return _out(store, store_call(store.restore, name, version, if_match), response)

@@ -11,14 +11,16 @@ import { boxTypes, type BoxNode } from "./boxes";
 import { ConflictDialog } from "./components/ConflictDialog";
 import { ContextMenu, type MenuCommands } from "./components/ContextMenu";
 import { DraftBanner } from "./components/DraftBanner";
+import { HistoryPanel } from "./components/HistoryPanel";
+import { ImportDialog } from "./components/ImportDialog";
 import { QuickAdd, type QuickAddAt } from "./components/QuickAdd";
 import { Toolbar } from "./components/Toolbar";
 import { CallStack, Controls, RobotView, Trace } from "./debugger";
-import { START, autoLayout, copy, extractProgram, paste, renameNode, renameProblem, setParams, type Clip, type NewNode } from "./doc";
+import { START, autoLayout, connect, copy, extractProgram, paste, renameNode, renameProblem, setParams, type Clip, type NewNode } from "./doc";
 import { edgeTypes } from "./edges";
 import { exportGraph, exportProgram } from "./exportImage";
 import { useCanvasModel } from "./hooks/useCanvasModel";
-import { command, startRun, stopSession, useDebugSession } from "./hooks/useDebugSession";
+import { command, setOutcomes, startRun, stopSession, useDebugSession } from "./hooks/useDebugSession";
 import { FIT, refreshLists, useProgramFile } from "./hooks/useProgramFile";
 import { useShortcuts } from "./hooks/useShortcuts";
 import { useValidation } from "./hooks/useValidation";
@@ -56,8 +58,10 @@ export default function App() {
   const sstate = useEditor((s) => s.sstate);
   const trace = useEditor((s) => s.trace);
   const frame = useEditor((s) => s.frame);
+  const outcomes = useEditor((s) => s.outcomes);
   const { edit, select, set, flash, fail, enter, showGraph, pushCrumb, popCrumbs } = useEditor.getState();
   const [quick, setQuick] = useState<QuickAddAt | null>(null);
+  const [importing, setImporting] = useState(false);
 
   // -- boxes, calls, clipboard -------------------------------------------------------
 
@@ -188,7 +192,7 @@ export default function App() {
 
   return (
     <div className="app">
-      <Toolbar files={files} onBack={(i) => void back(i)} onLayout={layout} onExtract={() => void fromSelection()} onExport={(f) => void onExport(f)} />
+      <Toolbar files={files} onBack={(i) => void back(i)} onLayout={layout} onExtract={() => void fromSelection()} onExport={(f) => void onExport(f)} onImport={() => setImporting(true)} />
       <DraftBanner files={files} />
       <main>
         <aside className="left" aria-label="palette">
@@ -222,6 +226,10 @@ export default function App() {
               onParams={(p, field) => selectedNode && edit((x) => setParams(x, gid, selectedNode.id, p), `params:${gid}:${selectedNode.id}:${field}`)}
               checkName={(to) => (selectedNode ? renameProblem(doc, gid, selectedNode.id, to) : null)}
               onRename={(to) => { if (selectedNode) { edit((x) => renameNode(x, gid, selectedNode.id, to)); select([to]); } }}
+              outcomes={selectedNode ? outcomes[`${gid}.${selectedNode.id}`] ?? [] : []}
+              onOutcomes={(names) => selectedNode && void setOutcomes(gid, selectedNode.id, names)}
+              boxes={graph?.nodes.map((n) => n.id) ?? []}
+              onWire={(i, target) => selectedNode && edit((x) => connect(x, gid, selectedNode.id, i, target))}
               onCallee={(g) => selectedNode && edit((x) => ({ ...x, graphs: x.graphs.map((gr) => gr.id !== gid ? gr : { ...gr, nodes: gr.nodes.map((n) => n.id === selectedNode.id && n.type === "Call" ? { ...n, graph: g } : n) }) }))} />
           </details>
           <details open>
@@ -246,6 +254,10 @@ export default function App() {
             {session && !teaching && <Trace records={trace} />}
           </details>
           <details>
+            <summary>Versions</summary>
+            <HistoryPanel files={files} />
+          </details>
+          <details>
             <summary>.rf text</summary>
             <pre className="rf" data-testid="rf-text">{rf}</pre>
           </details>
@@ -253,6 +265,7 @@ export default function App() {
       </main>
       {help && <Help onClose={() => set({ help: false })} />}
       <ConflictDialog files={files} />
+      {importing && <ImportDialog onClose={() => setImporting(false)} />}
     </div>
   );
 }

@@ -50,11 +50,20 @@ export const api = {
     if (create) headers["If-None-Match"] = "*";
     return (await call<SavedProgram>("PUT", `/api/programs/${encodeURIComponent(name)}`, program, headers)).data;
   },
+  outcomes: async (name: string) => (await call<Record<string, string[]>>("GET", `/api/outcomes/${encodeURIComponent(name)}`)).data,
+  saveOutcomes: async (name: string, script: Record<string, string[]>) =>
+    (await call<Record<string, string[]>>("PUT", `/api/outcomes/${encodeURIComponent(name)}`, script)).data,
+  history: async (name: string) => (await call<{ version: number; etag: string; current: boolean }[]>("GET", `/api/history/${encodeURIComponent(name)}`)).data,
+  version: async (name: string, version: number) => (await call<SavedProgram>("GET", `/api/history/${encodeURIComponent(name)}/${version}`)).data,
+  restore: async (name: string, version: number, etag: string | null) =>
+    (await call<SavedProgram>("POST", `/api/history/${encodeURIComponent(name)}/${version}/restore`, undefined, etag ? { "If-Match": etag } : {})).data,
   remove: async (name: string) => call<string>("DELETE", `/api/programs/${encodeURIComponent(name)}`),
   /** Every problem of a program; with `library`, also the actions, places and
    *  poses it names that the server's library (and `scene`'s places) lacks. */
   validate: async (program: ProgramFile, { scene = null, library = true, severity = "error" }: { scene?: string | null; library?: boolean; severity?: "error" | "warning" } = {}) =>
     (await call<{ valid: boolean; problems: Problem[] }>("POST", "/api/validate", { program, library, scene, library_severity: severity })).data,
+  /** A program document from .rf text (the server's parser: problems come back as an ApiError). */
+  fromRf: async (rf: string, name: string) => (await call<{ program: ProgramFile }>("POST", "/api/convert", { rf, name })).data.program,
   convert: async (program: ProgramFile) => (await call<{ rf: string; complete: boolean }>("POST", "/api/convert", { program })).data,
   startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string }[]) =>
     (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,

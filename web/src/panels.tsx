@@ -155,7 +155,49 @@ function ParamField({ name, schema, value, options, onChange }: {
   );
 }
 
-export function Inspector({ node, registry, graphs, onParams, onRename, checkName, onCallee }: {
+/** The outcomes a box takes in turn in the dry world, typed as a list ("success,
+ *  success, not_found"); then its first outcome. */
+function DryOutcomes({ outcomes, names, onChange }: { outcomes: string[]; names: string[]; onChange: (names: string[]) => void }) {
+  const [text, setText] = useState<string | null>(null);
+  const shown = text ?? outcomes.join(", ");
+  const parsed = shown.split(/[\s,]+/).filter(Boolean);
+  const wrong = parsed.filter((o) => !names.includes(o));
+  const commit = () => {
+    if (text === null || wrong.length) return;
+    if (parsed.join(",") !== outcomes.join(",")) onChange(parsed);
+    setText(null);
+  };
+  return (
+    <label className="field">
+      <span>dry-world outcomes, in turn (then {names[0]})</span>
+      <input value={shown} placeholder={`e.g. ${names[0]}, ${names[names.length - 1]}`} data-testid="dry-outcomes" aria-invalid={wrong.length > 0}
+        onChange={(e) => setText(e.target.value)} onBlur={commit} onKeyDown={(e) => { if (e.key === "Enter") commit(); if (e.key === "Escape") setText(null); }} />
+      {wrong.length > 0 && <small className="field-error" role="alert">not an outcome of this box: {wrong.join(", ")} (it has {names.join(", ")})</small>}
+    </label>
+  );
+}
+
+/** Where each output of a box goes, chosen from a list: wiring without a mouse. */
+function Wires({ node, outputs, boxes, onWire }: { node: NodeFile; outputs: string[]; boxes: string[]; onWire: (index: number, target: string | null) => void }) {
+  const targets = node.type === "Op" ? node.next : node.type === "Call" ? [node.success, node.failure] : [];
+  if (!outputs.length) return null;
+  return (
+    <fieldset className="wires" data-testid="wires">
+      <legend>wires</legend>
+      {outputs.map((o, i) => (
+        <label key={o} className="field row-field">
+          <span>{o} →</span>
+          <select value={targets[i] ?? ""} data-testid={`wire-${o}`} aria-label={`where ${o} goes`} onChange={(e) => onWire(i, e.target.value || null)}>
+            <option value="">(not connected)</option>
+            {boxes.map((b) => <option key={b} value={b}>{b}</option>)}
+          </select>
+        </label>
+      ))}
+    </fieldset>
+  );
+}
+
+export function Inspector({ node, registry, graphs, onParams, onRename, checkName, onCallee, outcomes, onOutcomes, boxes, onWire }: {
   node: NodeFile | null;
   registry: Registry;
   graphs: string[];
@@ -165,6 +207,12 @@ export function Inspector({ node, registry, graphs, onParams, onRename, checkNam
   /** why a name cannot be taken, or null */
   checkName: (to: string) => string | null;
   onCallee: (graph: string) => void;
+  /** the outcomes this box takes in the dry world */
+  outcomes: string[];
+  onOutcomes: (names: string[]) => void;
+  /** the boxes of the graph, which an output may go to */
+  boxes: string[];
+  onWire: (index: number, target: string | null) => void;
 }) {
   const [name, setName] = useState<string | null>(null);
   if (!node) return <div className="inspector muted">Select a box to edit it.</div>;
@@ -206,6 +254,8 @@ export function Inspector({ node, registry, graphs, onParams, onRename, checkNam
             }} />
         ))}
         <p className="muted">Outcomes: {op?.outcomes.join(", ")}</p>
+        {op && <DryOutcomes outcomes={outcomes} names={op.outcomes} onChange={onOutcomes} />}
+        <Wires node={node} outputs={op?.outcomes ?? []} boxes={boxes} onWire={onWire} />
       </div>
     );
   }
@@ -221,6 +271,7 @@ export function Inspector({ node, registry, graphs, onParams, onRename, checkNam
           </select>
         </label>
         <p className="muted">Double-click the box to open what it calls.</p>
+        <Wires node={node} outputs={registry.call_outcomes} boxes={boxes} onWire={onWire} />
       </div>
     );
   }

@@ -57,6 +57,9 @@ type EditorState = {
   /** Breakpoints of the program, kept with the editor: set before a run, given
    *  to the session when it starts, and kept when it stops. */
   breakpoints: Breakpoint[];
+  /** The dry world's outcomes of this program: "graph.node" -> the outcomes its
+   *  box takes in turn (saved as the program's outcomes file). */
+  outcomes: Record<string, string[]>;
 };
 
 type EditorActions = {
@@ -114,12 +117,14 @@ export const useEditor = create<Store>()((set, get) => ({
   trace: [],
   frame: 0,
   breakpoints: [],
+  outcomes: {},
 
   load: (name, etag, program, gid = "main", keepCrumbs = false) => set((s) => ({
     name, etag, saved: program, hist: history(program), lastEdit: null,
     gid: program.graphs.some((g) => g.id === gid) ? gid : program.graphs[0]?.id ?? "main",
     selection: new Set(), crumbs: keepCrumbs ? s.crumbs : [], menu: null,
     breakpoints: s.name === name ? s.breakpoints : [],
+    outcomes: s.name === name ? s.outcomes : {},
   })),
   markSaved: (name, etag, program) => set((s) => ({
     name, etag, saved: program, hist: { ...s.hist, present: program }, conflict: null, lastEdit: null,

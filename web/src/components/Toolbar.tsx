@@ -4,12 +4,13 @@
 import type { ProgramFileCommands } from "../hooks/useProgramFile";
 import { isDirty, useEditor } from "../store";
 
-export function Toolbar({ files, onBack, onLayout, onExtract, onExport }: {
+export function Toolbar({ files, onBack, onLayout, onExtract, onExport, onImport }: {
   files: ProgramFileCommands;
   onBack: (i: number) => void;
   onLayout: () => void;
   onExtract: () => void;
   onExport: (format: "svg" | "png" | "json") => void;
+  onImport: () => void;
 }) {
   const name = useEditor((s) => s.name);
   const programs = useEditor((s) => s.programs);
@@ -37,6 +38,7 @@ export function Toolbar({ files, onBack, onLayout, onExtract, onExport }: {
       <button data-testid="redo" disabled={!canRedo} onClick={redo}>Redo</button>
       <button data-testid="layout" onClick={onLayout}>Auto-layout</button>
       <button data-testid="extract" onClick={onExtract}>Program from selection</button>
+      <button data-testid="import-button" onClick={onImport}>Import…</button>
       <select data-testid="export" aria-label="export" value="" onChange={(e) => { if (e.target.value) onExport(e.target.value as "svg" | "png" | "json"); }}>
         <option value="">Export…</option>
         <option value="svg">graph as SVG</option>

@@ -7,7 +7,7 @@
 import { useEffect, useRef } from "react";
 import { api } from "../api";
 import { outputs, targets } from "../doc";
-import { useEditor, type Breakpoint } from "../store";
+import { isDirty, useEditor, type Breakpoint } from "../store";
 import { appendSteps } from "../trace";
 import type { ProgramFile, Registry, SessionState, TraceRecord } from "../types";
 
@@ -74,6 +74,26 @@ function live(doc: ProgramFile, bps: Breakpoint[]): Breakpoint[] {
   return bps.filter((b) => doc.graphs.some((g) => g.id === b.graph && g.nodes.some((n) => n.id === b.node)));
 }
 
+/** The dry-world outcomes of boxes the document still has. */
+function scripted(doc: ProgramFile, outcomes: Record<string, string[]>): Record<string, string[]> {
+  return Object.fromEntries(Object.entries(outcomes).filter(([key, names]) => {
+    const [graph, node] = key.split(".");
+    return names.length && doc.graphs.some((g) => g.id === graph && g.nodes.some((n) => n.id === node && n.type === "Op"));
+  }));
+}
+
+/** Set the outcomes one box takes in the dry world, and save them with the program. */
+export async function setOutcomes(graph: string, node: string, names: string[]) {
+  const { name, outcomes, set, flash, fail } = store();
+  if (isDirty(store())) { flash("Save the program first: its dry-world outcomes are checked against the saved program."); return; }
+  const next = { ...outcomes, [`${graph}.${node}`]: names };
+  if (!names.length) delete next[`${graph}.${node}`];
+  try {
+    set({ outcomes: await api.saveOutcomes(name, next) });
+    flash(names.length ? `In the dry world ${node} takes ${names.join(", ")}, then its first outcome.` : `In the dry world ${node} takes its first outcome.`);
+  } catch (e) { fail(e); }
+}
+
 export async function startRun() {
   const { hist, choice, name, breakpoints, set, flash, fail, nextFrame } = store();
   const doc = hist.present;
@@ -82,7 +102,7 @@ export async function startRun() {
     set({ problems: checked.problems });
     const errors = checked.problems.filter((p) => p.severity === "error");
     if (errors.length) { flash(`Fix ${errors.length} problem${errors.length > 1 ? "s" : ""} before running.`); return; }
-    const world = choice.kind === "dry" ? { kind: "dry" as const } : { kind: "sim" as const, scene: choice.scene, seed: choice.seed };
+    const world = choice.kind === "dry" ? { kind: "dry" as const, outcomes: scripted(doc, store().outcomes) } : { kind: "sim" as const, scene: choice.scene, seed: choice.seed };
     const bps = live(doc, breakpoints);
     const s = await api.startSession({ ...doc, name: name || "untitled" }, world, bps);
     set({ session: s.id, teaching: false, trace: [], breakpoints: bps });

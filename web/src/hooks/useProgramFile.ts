@@ -39,6 +39,7 @@ export function useProgramFile() {
       const s = await api.program(n);
       store.load(n, s.etag, s.program, graphId, keepCrumbs);
       showInUrl(n);
+      api.outcomes(n).then((outcomes) => { if (useEditor.getState().name === n) store.set({ outcomes }); }, () => undefined);
       const raw = localStorage.getItem(DRAFT(n));
       const draft = raw ? (JSON.parse(raw) as { doc: ProgramFile; time: string }) : null;
       if (draft && JSON.stringify(draft.doc) !== JSON.stringify(s.program)) store.set({ draftOffer: { doc: draft.doc, time: draft.time } });
