@@ -155,12 +155,15 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--boxes", type=int, default=500)
+    parser.add_argument("--editor", type=Path, help="another build of the editor to measure "
+                        "(default: the one roboflow serve serves, web/dist)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         programs = Path(tmp) / "programs"
         shutil.copytree(ROOT / "programs", programs)
         (programs / "big.json").write_text(json.dumps(big_program(args.boxes)))
-        with LocalServer(programs) as url, sync_playwright() as p:
+        extra = ("--editor", str(args.editor)) if args.editor else ()
+        with LocalServer(programs, *extra) as url, sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=[
                 "--no-sandbox", "--disable-gpu", "--disable-background-networking"])
             page = browser.new_page(viewport={"width": 1500, "height": 920})

@@ -106,7 +106,8 @@ def test_versions_listed_diffed_and_restored(page: Page, server: str) -> None:
     expect(page.get_by_test_id("box-done2")).to_have_count(0)
     expect(page.get_by_test_id("rf-text")).not_to_contain_text("done2")
     shipped = httpx.get(f"{server}/api/programs/drawer_open").json()["program"]["graphs"]
-    assert httpx.get(f"{server}/api/programs/drawer_versions").json()["program"]["graphs"] == shipped
+    mine = httpx.get(f"{server}/api/programs/drawer_versions").json()["program"]
+    assert mine["graphs"] == shipped
 
 
 def test_import_rf_text_and_undo_it(page: Page, server: str) -> None:
@@ -205,3 +206,42 @@ def test_a_wire_dropped_on_a_box_body_connects_to_it(page: Page, server: str) ->
     page.mouse.move(b["x"] + b["width"] * 0.6, b["y"] + b["height"] * 0.5, steps=8)
     page.mouse.up()
     expect(page.get_by_test_id("rf-text")).to_contain_text("[look, done, fail, fail2]")
+
+
+def test_comments_and_groups_are_layout_and_a_group_takes_its_boxes_along(
+        page: Page, server: str) -> None:
+    open_program(page, server, copy_of(server, "blocks_into_box", "blocks_groups"))
+    page.get_by_test_id("canvas").click(button="right", position={"x": 120, "y": 700})
+    page.get_by_test_id("menu-comment").click()
+    expect(page.get_by_test_id("frame-0")).to_be_visible()
+    page.get_by_test_id("frame-title").fill("Fig. 8(a): the retry loop")
+    expect(page.get_by_test_id("frame-0")).to_contain_text("the retry loop")
+    # a group around look and find, then dragged by its title
+    select(page, "box-look")
+    page.get_by_test_id("box-find").click(modifiers=["Control"])
+    page.keyboard.press("Control+g")
+    group = page.get_by_test_id("frame-1")
+    expect(group).to_be_visible()
+    find0 = page.get_by_test_id("box-find").bounding_box()
+    title = group.locator(".frame-title").bounding_box()
+    assert find0 and title
+    page.mouse.move(title["x"] + 20, title["y"] + 8)
+    page.mouse.down()
+    page.mouse.move(title["x"] + 80, title["y"] + 68, steps=6)
+    page.mouse.up()
+    find1 = page.get_by_test_id("box-find").bounding_box()
+    assert find1 and find1["x"] > find0["x"] + 30 and find1["y"] > find0["y"] + 30, (find0, find1)
+    page.get_by_test_id("save").click()
+    expect(page.get_by_test_id("message")).to_contain_text("Saved blocks_groups")
+    saved = httpx.get(f"{server}/api/programs/blocks_groups").json()["program"]
+    frames = saved["frames"]["main"]
+    assert [f["title"] for f in frames] == ["Fig. 8(a): the retry loop", ""]
+    shipped = httpx.get(f"{server}/api/programs/blocks_into_box").json()["program"]
+    assert saved["graphs"] == shipped["graphs"]  # layout, not meaning
+    assert saved["layout"]["main"]["find"] != shipped["layout"]["main"]["find"]
+    # one undo puts the group and its boxes back
+    page.get_by_test_id("undo").click()
+    page.wait_for_function(
+        "([x, y]) => { const r = document.querySelector('[data-testid=box-find]')"
+        ".getBoundingClientRect(); return Math.abs(r.x - x) < 2 && Math.abs(r.y - y) < 2; }",
+        arg=[find0["x"], find0["y"]])

@@ -76,6 +76,18 @@ class Position(_Strict):
     y: float
 
 
+class FrameFile(_Strict):
+    """A comment or a group: a titled, coloured frame the editor draws behind boxes.
+    Layout, like a box's position: it means nothing to a run."""
+
+    title: str = Field("", max_length=2000)
+    color: str = Field("#8756c4", pattern=r"^#[0-9a-fA-F]{6}$")
+    x: float
+    y: float
+    width: float = Field(gt=0, le=1e6)
+    height: float = Field(gt=0, le=1e6)
+
+
 class ProgramFile(_Strict):
     """A RoboFlow program file."""
 
@@ -86,6 +98,10 @@ class ProgramFile(_Strict):
     graphs: list[GraphFile] = Field(min_length=1, description="The main graph first.")
     layout: dict[str, dict[str, Position]] = Field(
         default_factory=dict, description="Box positions: graph id -> node id -> position."
+    )
+    frames: dict[str, list[FrameFile]] = Field(
+        default_factory=dict, description="Comments and groups, as layout: graph id -> the "
+        "frames drawn behind its boxes."
     )
     metadata: dict[str, Any] = Field(default_factory=dict)
 
@@ -98,6 +114,8 @@ class Document:
     name: str = ""
     layout: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
     metadata: dict[str, JSONValue] = field(default_factory=dict)
+    frames: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    """Comments and groups per graph (``FrameFile``): layout, as ``layout`` is."""
 
 
 def json_schema() -> dict[str, Any]:
@@ -177,7 +195,8 @@ def load_document(data: Any) -> Document:
     layout = {
         gid: {nid: (p.x, p.y) for nid, p in boxes.items()} for gid, boxes in spec.layout.items()
     }
-    return Document(Program(tuple(graphs)), spec.name, layout, dict(spec.metadata))
+    frames = {gid: [f.model_dump() for f in fs] for gid, fs in spec.frames.items() if fs}
+    return Document(Program(tuple(graphs)), spec.name, layout, dict(spec.metadata), frames)
 
 
 def _node_json(nid: str, node: Node) -> dict[str, Any]:
@@ -213,5 +232,7 @@ def dump_document(doc: Document) -> dict[str, Any]:
             gid: {nid: {"x": x, "y": y} for nid, (x, y) in boxes.items()}
             for gid, boxes in doc.layout.items()
         },
+        **({"frames": {gid: [dict(f) for f in fs] for gid, fs in doc.frames.items()}}
+           if doc.frames else {}),
         "metadata": thaw(doc.metadata),
     }

@@ -7,8 +7,9 @@
 import { Background, Controls as FlowControls, MiniMap, ReactFlow, useReactFlow, type OnConnectEnd } from "@xyflow/react";
 import { useCallback, useMemo, useRef, useState } from "react";
 import { api } from "./api";
-import { boxTypes, type BoxNode } from "./boxes";
+import { FRAME, boxTypes, isFrame, type BoxNode } from "./boxes";
 import { ConflictDialog } from "./components/ConflictDialog";
+import { FrameInspector } from "./components/FrameInspector";
 import { ContextMenu, type MenuCommands } from "./components/ContextMenu";
 import { DraftBanner } from "./components/DraftBanner";
 import { HistoryPanel } from "./components/HistoryPanel";
@@ -16,7 +17,7 @@ import { ImportDialog } from "./components/ImportDialog";
 import { QuickAdd, type QuickAddAt } from "./components/QuickAdd";
 import { Toolbar } from "./components/Toolbar";
 import { CallStack, Controls, RobotView, Trace } from "./debugger";
-import { START, autoLayout, connect, copy, extractProgram, paste, renameNode, renameProblem, setParams, type Clip, type NewNode } from "./doc";
+import { START, addFrame, autoLayout, connect, copy, frameAround, extractProgram, paste, renameNode, renameProblem, setParams, type Clip, type NewNode } from "./doc";
 import { edgeTypes } from "./edges";
 import { exportGraph, exportProgram } from "./exportImage";
 import { useCanvasModel } from "./hooks/useCanvasModel";
@@ -123,6 +124,14 @@ export default function App() {
   }, [addAt, flash, fail]);
 
   const layout = useCallback(() => edit((x) => autoLayout(x, useEditor.getState().gid)), [edit]);
+  /** A comment frame around the selected boxes, or at `at` when none is selected. */
+  const group = useCallback((at?: { x: number; y: number }) => {
+    const s = useEditor.getState();
+    const ids = [...s.selection].filter((x) => !x.includes(":") && x !== START);
+    let index = 0;
+    edit((d) => { const [out, i] = addFrame(d, s.gid, frameAround(d, s.gid, ids, "", at)); index = i; return out; });
+    select([`${FRAME}${index}`]);
+  }, [edit, select]);
   const onExport = useCallback(async (format: "svg" | "png" | "json") => {
     try {
       if (format === "json") exportProgram({ ...useEditor.getState().hist.present, name: name || "untitled" });
@@ -164,14 +173,16 @@ export default function App() {
 
   const menuCommands: MenuCommands = useMemo(() => ({
     openCallee: (nid) => void openCallee(nid), copySelection, pasteClip, quickAddAt: (at, screen) => quickAddAt(at, screen),
-    layout, fit: () => void flow.fitView(FIT),
-  }), [openCallee, copySelection, pasteClip, quickAddAt, layout, flow]);
+    layout, fit: () => void flow.fitView(FIT), group,
+  }), [openCallee, copySelection, pasteClip, quickAddAt, layout, flow, group]);
 
-  useShortcuts({ save: () => void files.save(), copySelection, pasteClip, quickAdd: quickAddHere });
+  useShortcuts({ save: () => void files.save(), copySelection, pasteClip, quickAdd: quickAddHere, group: () => group() });
 
   // -- the side panels -----------------------------------------------------------------
 
   const selectedNode = selection.size === 1 ? graph?.nodes.find((n) => selection.has(n.id)) ?? null : null;
+  const only = selection.size === 1 ? [...selection][0] : "";
+  const selectedFrame = isFrame(only) ? Number(only.slice(FRAME.length)) : null;
   const showProblem = (p: Problem) => {
     const s = useEditor.getState();
     if (p.graph && p.graph !== s.gid && s.hist.present.graphs.some((g) => g.id === p.graph)) showGraph(p.graph);
@@ -203,14 +214,14 @@ export default function App() {
             nodes={canvas.nodes} edges={canvas.edges} nodeTypes={boxTypes} edgeTypes={edgeTypes}
             onNodesChange={canvas.onNodesChange} onEdgesChange={canvas.onEdgesChange} onDelete={canvas.onDelete} onConnect={canvas.onConnect}
             onConnectEnd={onConnectEnd} isValidConnection={canvas.isValidConnection}
-            onNodeDoubleClick={(_, n) => void openCallee(n.id)}
+            onNodeDoubleClick={(_, n) => { if (isFrame(n.id)) select([n.id]); else void openCallee(n.id); }}
             onNodeContextMenu={(e, n) => { if (n.id !== START) menuAt(e, "box", n.id); else e.preventDefault(); }}
             onEdgeContextMenu={(e, ed) => menuAt(e, "edge", ed.id)}
             onPaneContextMenu={(e) => menuAt(e, "pane", "")}
             onPaneClick={(e) => { set({ menu: null }); if (e.detail === 2) quickAddAt(flow.screenToFlowPosition({ x: e.clientX, y: e.clientY }), { x: e.clientX, y: e.clientY }); }}
             onMoveStart={moving.onMoveStart} onMoveEnd={moving.onMoveEnd}
             deleteKeyCode={["Delete", "Backspace"]} multiSelectionKeyCode={["Shift", "Meta", "Control"]}
-            selectionKeyCode="Shift" zoomOnDoubleClick={false} minZoom={0.05} fitView fitViewOptions={FIT}
+            selectionKeyCode="Shift" zoomOnDoubleClick={false} elevateNodesOnSelect={false} minZoom={0.05} fitView fitViewOptions={FIT}
           >
             <Background />
             <MiniMap pannable zoomable ariaLabel="overview of the graph" />
@@ -222,7 +233,7 @@ export default function App() {
         <aside className="right" aria-label="inspector, problems and debugger">
           <details open>
             <summary>Box</summary>
-            <Inspector key={selectedNode?.id ?? ""} node={selectedNode} registry={registry} graphs={doc.graphs.map((g) => g.id)}
+            {selectedFrame !== null ? <FrameInspector index={selectedFrame} /> : <Inspector key={selectedNode?.id ?? ""} node={selectedNode} registry={registry} graphs={doc.graphs.map((g) => g.id)}
               onParams={(p, field) => selectedNode && edit((x) => setParams(x, gid, selectedNode.id, p), `params:${gid}:${selectedNode.id}:${field}`)}
               checkName={(to) => (selectedNode ? renameProblem(doc, gid, selectedNode.id, to) : null)}
               onRename={(to) => { if (selectedNode) { edit((x) => renameNode(x, gid, selectedNode.id, to)); select([to]); } }}
@@ -230,7 +241,7 @@ export default function App() {
               onOutcomes={(names) => selectedNode && void setOutcomes(gid, selectedNode.id, names)}
               boxes={graph?.nodes.map((n) => n.id) ?? []}
               onWire={(i, target) => selectedNode && edit((x) => connect(x, gid, selectedNode.id, i, target))}
-              onCallee={(g) => selectedNode && edit((x) => ({ ...x, graphs: x.graphs.map((gr) => gr.id !== gid ? gr : { ...gr, nodes: gr.nodes.map((n) => n.id === selectedNode.id && n.type === "Call" ? { ...n, graph: g } : n) }) }))} />
+              onCallee={(g) => selectedNode && edit((x) => ({ ...x, graphs: x.graphs.map((gr) => gr.id !== gid ? gr : { ...gr, nodes: gr.nodes.map((n) => n.id === selectedNode.id && n.type === "Call" ? { ...n, graph: g } : n) }) }))} />}
           </details>
           <details open>
             <summary>Problems ({problems.length})</summary>

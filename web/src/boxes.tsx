@@ -2,7 +2,7 @@
 // pre-condition diamonds, the operation, the post-condition), Calls, terminals and
 // the start. One input on the left, one labelled output per outcome on the right.
 
-import { Handle, Position, type Node, type NodeProps } from "@xyflow/react";
+import { Handle, NodeResizer, Position, type Node, type NodeProps } from "@xyflow/react";
 import { memo } from "react";
 import { toggleBreakpoint } from "./hooks/useDebugSession";
 import { useEditor } from "./store";
@@ -26,7 +26,13 @@ export type BoxData = {
   lastOutcome: string | null; // the outcome it last took
 };
 
-export type BoxNode = Node<BoxData>;
+/** A comment or group on the canvas: frame `index` of the open graph. */
+export type FrameData = { index: number; title: string; color: string };
+export type FrameNode = Node<FrameData, "frame">;
+export type BoxNode = Node<BoxData> | FrameNode;
+
+export const FRAME = "frame:";
+export const isFrame = (id: string) => id.startsWith(FRAME);
 
 const STYLE: Record<string, { icon: string; color: string; pre: string[]; post: string | null }> = {
   Manipulate: { icon: "☛", color: "#e8892b", pre: ["landmarks seen", "poses reachable"], post: "effect achieved" },
@@ -77,7 +83,19 @@ function boxClasses(data: BoxData, selected: boolean | undefined, ...more: strin
     data.problems.some((p) => p.severity === "error") ? "invalid" : "", data.lastOutcome ? `last-${data.lastOutcome}` : ""].filter(Boolean).join(" ");
 }
 
-function ProcedureBox({ data, selected }: NodeProps<BoxNode>) {
+/** A frame behind the boxes: its title is the comment; dragged, it takes the boxes
+ *  in it along; resized by its handles when selected. */
+function FrameBoxView({ data, selected }: NodeProps<FrameNode>) {
+  return (
+    <div className="frame" style={{ borderColor: data.color, background: `${data.color}14` }} data-testid={`frame-${data.index}`}
+      role="group" aria-label={data.title ? `group: ${data.title}` : "group"}>
+      <NodeResizer isVisible={!!selected} minWidth={80} minHeight={50} color={data.color} />
+      <div className="frame-title" style={{ color: data.color }}>{data.title || "(double-click the frame to name it)"}</div>
+    </div>
+  );
+}
+
+function ProcedureBox({ data, selected }: NodeProps<Node<BoxData>>) {
   const style = STYLE[data.opType ?? data.kind] ?? STYLE.Call;
   return (
     <div className={boxClasses(data, selected, "procedure")} style={{ borderColor: style.color }} data-testid={`box-${data.nid}`}
@@ -113,7 +131,7 @@ function ProcedureBox({ data, selected }: NodeProps<BoxNode>) {
   );
 }
 
-function TerminalBox({ data, selected }: NodeProps<BoxNode>) {
+function TerminalBox({ data, selected }: NodeProps<Node<BoxData>>) {
   return (
     <div className={boxClasses(data, selected, "terminal", data.kind.toLowerCase())} data-testid={`box-${data.nid}`}
       data-current={data.current ? "true" : "false"} data-running={data.running ? "true" : "false"}>
@@ -125,7 +143,7 @@ function TerminalBox({ data, selected }: NodeProps<BoxNode>) {
   );
 }
 
-function StartBox({ data }: NodeProps<BoxNode>) {
+function StartBox({ data }: NodeProps<Node<BoxData>>) {
   return (
     <div className="box start" data-testid="box-start">
       <span>Start</span>
@@ -139,4 +157,5 @@ export const boxTypes = {
   procedure: memo(ProcedureBox),
   terminal: memo(TerminalBox),
   start: memo(StartBox),
+  frame: memo(FrameBoxView),
 };

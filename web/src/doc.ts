@@ -1,7 +1,7 @@
 // Editing a program document: pure functions from one document to the next, so
 // undo/redo is a list of documents and every operation is easy to test.
 
-import type { GraphFile, NodeFile, OpNode, Pos, Problem, ProgramFile } from "./types";
+import type { FrameBox, GraphFile, NodeFile, OpNode, Pos, Problem, ProgramFile } from "./types";
 
 export const START = "__start";
 
@@ -141,6 +141,54 @@ export function renameNode(doc: ProgramFile, gid: string, from: string, to: stri
 
 export function setPositions(doc: ProgramFile, gid: string, positions: Record<string, Pos>): ProgramFile {
   return { ...doc, layout: { ...doc.layout, [gid]: { ...(doc.layout[gid] ?? {}), ...positions } } };
+}
+
+// -- comments and groups (frames) -----------------------------------------------------
+
+/** A box's size on the canvas, where it was not measured (for frames and free spots). */
+export const BOX_SIZE = { width: 200, height: 130 };
+const FRAME_PAD = 30;
+
+export function framesOf(doc: ProgramFile, gid: string): FrameBox[] {
+  return doc.frames?.[gid] ?? [];
+}
+
+function withFrames(doc: ProgramFile, gid: string, f: (frames: FrameBox[]) => FrameBox[]): ProgramFile {
+  const frames = { ...(doc.frames ?? {}), [gid]: f(framesOf(doc, gid)) };
+  if (!frames[gid].length) delete frames[gid];
+  return { ...doc, frames };
+}
+
+/** A frame around the boxes `ids` (their laid-out places), or at `at` if none. */
+export function frameAround(doc: ProgramFile, gid: string, ids: string[], title = "", at: Pos = { x: 0, y: 0 }): FrameBox {
+  const layout = doc.layout[gid] ?? {};
+  const places = ids.map((id) => layout[id]).filter((p): p is Pos => !!p);
+  if (!places.length) return { title, color: "#8756c4", x: at.x, y: at.y, width: 320, height: 160 };
+  const x0 = Math.min(...places.map((p) => p.x)) - FRAME_PAD;
+  const y0 = Math.min(...places.map((p) => p.y)) - FRAME_PAD - 24;
+  const x1 = Math.max(...places.map((p) => p.x + BOX_SIZE.width)) + FRAME_PAD;
+  const y1 = Math.max(...places.map((p) => p.y + BOX_SIZE.height)) + FRAME_PAD;
+  return { title, color: "#8756c4", x: x0, y: y0, width: x1 - x0, height: y1 - y0 };
+}
+
+export function addFrame(doc: ProgramFile, gid: string, frame: FrameBox): [ProgramFile, number] {
+  return [withFrames(doc, gid, (fs) => [...fs, frame]), framesOf(doc, gid).length];
+}
+
+export function setFrame(doc: ProgramFile, gid: string, index: number, patch: Partial<FrameBox>): ProgramFile {
+  return withFrames(doc, gid, (fs) => fs.map((f, i) => (i === index ? { ...f, ...patch } : f)));
+}
+
+export function deleteFrames(doc: ProgramFile, gid: string, indices: number[]): ProgramFile {
+  const gone = new Set(indices);
+  return withFrames(doc, gid, (fs) => fs.filter((_, i) => !gone.has(i)));
+}
+
+/** The boxes whose laid-out place lies inside a frame: a group moves with them. */
+export function boxesIn(doc: ProgramFile, gid: string, frame: FrameBox): string[] {
+  return Object.entries(doc.layout[gid] ?? {})
+    .filter(([, p]) => p.x >= frame.x && p.y >= frame.y && p.x + BOX_SIZE.width / 2 <= frame.x + frame.width && p.y + BOX_SIZE.height / 2 <= frame.y + frame.height)
+    .map(([id]) => id);
 }
 
 // -- copy and paste ------------------------------------------------------------------

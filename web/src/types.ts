@@ -23,11 +23,15 @@ export type TerminalNode = { id: string; type: "Success" | "Failure" };
 export type NodeFile = OpNode | CallNode | TerminalNode;
 export type GraphFile = { id: string; entry: string | null; nodes: NodeFile[] };
 export type Pos = { x: number; y: number };
+/** A comment or a group: a titled, coloured frame behind boxes (layout only). */
+export type FrameBox = { title: string; color: string; x: number; y: number; width: number; height: number };
 export type ProgramFile = {
   format_version: number;
   name: string;
   graphs: GraphFile[];
   layout: Record<string, Record<string, Pos>>;
+  /** graph id -> its comments and groups */
+  frames?: Record<string, FrameBox[]>;
   metadata: Record<string, unknown>;
 };
 

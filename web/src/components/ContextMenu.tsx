@@ -13,6 +13,8 @@ export type MenuCommands = {
   quickAddAt: (at: { x: number; y: number }, screen: { x: number; y: number }) => void;
   layout: () => void;
   fit: () => void;
+  /** a comment frame around the selected boxes, or at a point of the canvas */
+  group: (at?: { x: number; y: number }) => void;
 };
 
 export function ContextMenu({ commands }: { commands: MenuCommands }) {
@@ -43,6 +45,7 @@ export function ContextMenu({ commands }: { commands: MenuCommands }) {
           </button>
         ))}
         {item("Copy", () => { select([menu.id]); commands.copySelection(); })}
+        {item("Group the selected boxes", () => { if (!useEditor.getState().selection.has(menu.id)) select([menu.id]); commands.group(); }, "menu-group")}
         {item("Delete", () => edit((x) => deleteNodes(x, gid, [menu.id])), "menu-delete")}
       </>
     );
@@ -54,6 +57,7 @@ export function ContextMenu({ commands }: { commands: MenuCommands }) {
     items = (
       <>
         {item("Add a box here…", () => commands.quickAddAt(menu.at, { x: menu.x, y: menu.y }), "menu-add")}
+        {item("Add a comment here", () => commands.group(menu.at), "menu-comment")}
         {item("Paste", commands.pasteClip, "menu-paste")}
         {item("Auto-layout", commands.layout)}
         {item("Zoom to fit", commands.fit)}

@@ -6,8 +6,8 @@
 
 import { useReactFlow, type Connection, type Edge, type EdgeChange, type NodeChange } from "@xyflow/react";
 import { useCallback, useMemo, useRef, useState } from "react";
-import type { BoxData, BoxNode } from "../boxes";
-import { START, addNode, connect, deleteNodes, outputs, problemsByNode, setPositions, targets, type NewNode } from "../doc";
+import { FRAME, isFrame, type BoxData, type BoxNode, type FrameNode } from "../boxes";
+import { BOX_SIZE, START, addNode, boxesIn, connect, deleteFrames, deleteNodes, framesOf, outputs, problemsByNode, setFrame, setPositions, targets, type NewNode } from "../doc";
 import { useEditor } from "../store";
 import type { Pos, TraceRecord } from "../types";
 
@@ -67,6 +67,9 @@ export function useCanvasModel() {
   const { edit, select, toggleSelected } = useEditor.getState();
   const [drag, setDrag] = useState<Record<string, Pos>>({});
   const dragging = useRef<Record<string, Pos>>({}); // the drag's positions so far, for its end
+  // a group being dragged: where it started and the boxes it takes along
+  const group = useRef<{ id: string; start: Pos; boxes: Record<string, Pos> } | null>(null);
+  const [resized, setResized] = useState<Record<string, Size & Pos>>({});
   const [sizes, setSizes] = useState<Record<string, Size>>({});
 
   const graph = doc.graphs.find((g) => g.id === gid) ?? doc.graphs[0];
@@ -81,6 +84,7 @@ export function useCanvasModel() {
 
   const [keptData] = useState(() => new Kept<BoxData>());
   const [keptNodes] = useState(() => new Kept<BoxNode>());
+  const [keptFrames] = useState(() => new Kept<FrameNode>());
   const [keptEdges] = useState(() => new Kept<Edge>());
   const boxData = useMemo(() => {
     const byNode = problemsByNode(problems, graph?.id ?? "");
@@ -118,7 +122,19 @@ export function useCanvasModel() {
       const at = place(graph.entry, graph.nodes.findIndex((n) => n.id === graph.entry));
       return { x: at.x - 170, y: at.y + 30 };
     };
-    return [START, ...graph.nodes.map((n) => n.id)].map((id, i): BoxNode => {
+    // frames first, so they are drawn behind the boxes
+    const frames = framesOf(doc, graph.id).map((f, index): FrameNode => {
+      const id = `${FRAME}${index}`;
+      const r = resized[id];
+      const node: FrameNode = {
+        id, type: "frame", position: r ?? drag[id] ?? { x: f.x, y: f.y }, data: { index, title: f.title, color: f.color },
+        width: r?.width ?? f.width, height: r?.height ?? f.height, selected: selection.has(id), zIndex: -1,
+      };
+      return keptFrames.keep(id, node, (old, n) => old.position.x === n.position.x && old.position.y === n.position.y
+        && old.width === n.width && old.height === n.height && old.selected === n.selected
+        && old.data.title === n.data.title && old.data.color === n.data.color && old.data.index === n.data.index);
+    });
+    return [...frames, ...[START, ...graph.nodes.map((n) => n.id)].map((id, i): BoxNode => {
       const data = boxData.get(id)!;
       const position = id === START ? drag[id] ?? layout[id] ?? startSpot() : place(id, i - 1);
       const node: BoxNode = {
@@ -127,8 +143,8 @@ export function useCanvasModel() {
       };
       return keptNodes.keep(id, node, (old, n) => old.data === n.data && old.position.x === n.position.x
         && old.position.y === n.position.y && old.selected === n.selected && old.measured === n.measured && old.type === n.type);
-    });
-  }, [graph, doc.layout, drag, boxData, selection, sizes, keptNodes]);
+    })];
+  }, [graph, doc, drag, boxData, selection, sizes, keptNodes, keptFrames, resized]);
 
   const edges: Edge[] = useMemo(() => {
     if (!graph) return [];
@@ -156,10 +172,42 @@ export function useCanvasModel() {
     const moved: Record<string, Pos> = {};
     const measured: Record<string, Size> = {};
     let ended = false;
+    const here = useEditor.getState().hist.present;
     for (const c of changes) {
       if (c.type === "select") toggleSelected(c.id, c.selected);
+      if (c.type === "dimensions" && isFrame(c.id)) {
+        // a frame resized by its handles: one edit when the resize ends (a frame
+        // only measured, resizing undefined, keeps the size it has)
+        if (!c.dimensions || c.resizing === undefined) continue;
+        const index = Number(c.id.slice(FRAME.length));
+        const f = framesOf(here, gid)[index];
+        if (!f) continue;
+        const at = { ...(resized[c.id] ?? f), ...c.dimensions };
+        if (c.resizing === false) {
+          edit((x) => setFrame(x, gid, index, { x: at.x, y: at.y, width: at.width, height: at.height }));
+          setResized((r) => { const n = { ...r }; delete n[c.id]; return n; });
+        } else setResized((r) => ({ ...r, [c.id]: at }));
+        continue;
+      }
       if (c.type === "dimensions" && c.dimensions) measured[c.id] = c.dimensions;
-      if (c.type === "position" && c.position) moved[c.id] = c.position;
+      if (c.type === "position" && c.position && isFrame(c.id) && resized[c.id]) {
+        const p = c.position;
+        setResized((r) => ({ ...r, [c.id]: { ...r[c.id], x: p.x, y: p.y } }));
+        continue;
+      }
+      if (c.type === "position" && c.position) {
+        moved[c.id] = c.position;
+        if (isFrame(c.id)) {
+          // a group takes the boxes in it along
+          const f = framesOf(here, gid)[Number(c.id.slice(FRAME.length))];
+          if (f && group.current?.id !== c.id) {
+            const layout = here.layout[gid] ?? {};
+            group.current = { id: c.id, start: { x: f.x, y: f.y }, boxes: Object.fromEntries(boxesIn(here, gid, f).map((b) => [b, layout[b]])) };
+          }
+          const g = group.current;
+          if (g) for (const [b, p] of Object.entries(g.boxes)) moved[b] = { x: p.x + c.position.x - g.start.x, y: p.y + c.position.y - g.start.y };
+        }
+      }
       if (c.type === "position" && c.dragging === false) ended = true;
     }
     if (Object.keys(measured).length) setSizes((m) => ({ ...m, ...measured }));
@@ -168,10 +216,15 @@ export function useCanvasModel() {
       // the drag's end is one edit of the document; the positions while dragging are the canvas's own
       const all = dragging.current;
       dragging.current = {};
-      if (Object.keys(all).length) edit((x) => setPositions(x, gid, all));
+      group.current = null;
+      const boxes = Object.fromEntries(Object.entries(all).filter(([id]) => !isFrame(id)));
+      const frames = Object.entries(all).filter(([id]) => isFrame(id));
+      if (Object.keys(all).length) {
+        edit((x) => frames.reduce((d, [id, p]) => setFrame(d, gid, Number(id.slice(FRAME.length)), { x: p.x, y: p.y }), setPositions(x, gid, boxes)));
+      }
       setDrag({});
     } else if (Object.keys(moved).length) setDrag((d) => ({ ...d, ...moved }));
-  }, [edit, gid, toggleSelected]);
+  }, [edit, gid, toggleSelected, resized]);
 
   const onEdgesChange = useCallback((changes: EdgeChange[]) => {
     for (const c of changes) if (c.type === "select") toggleSelected(c.id, c.selected);
@@ -182,16 +235,18 @@ export function useCanvasModel() {
   // wires and the boxes as separate changes, and taken one by one they were one
   // undo step each (a box came back unwired).
   const onDelete = useCallback(({ nodes: boxes, edges: wires }: { nodes: BoxNode[]; edges: Edge[] }) => {
-    const ids = boxes.map((n) => n.id).filter((id) => id !== START);
+    const ids = boxes.map((n) => n.id).filter((id) => id !== START && !isFrame(id));
+    const frames = boxes.map((n) => n.id).filter(isFrame).map((id) => Number(id.slice(FRAME.length)));
     const gone = new Set(ids);
     const cut = wires.filter((w) => w.source !== START && !gone.has(w.source));
-    if (!ids.length && !cut.length) return;
+    if (!ids.length && !cut.length && !frames.length) return;
     edit((x) => {
       const unwired = cut.reduce((d, w) => {
         const [source, index] = w.id.split(":");
         return connect(d, gid, source, Number(index), null);
       }, x);
-      return ids.length ? deleteNodes(unwired, gid, ids) : unwired;
+      const boxesGone = ids.length ? deleteNodes(unwired, gid, ids) : unwired;
+      return frames.length ? deleteFrames(boxesGone, gid, frames) : boxesGone;
     });
   }, [edit, gid]);
 
@@ -224,8 +279,8 @@ export function useCanvasModel() {
   return { graph, nodes, edges, wire, onNodesChange, onEdgesChange, onDelete, onConnect, isValidConnection, addAt };
 }
 
-/** A box's size on the canvas, for finding room for a new one. */
-const BOX = { width: 220, height: 130 };
+/** The room a box takes on the canvas, for finding a free spot. */
+const BOX = { width: BOX_SIZE.width + 20, height: BOX_SIZE.height };
 
 /** The first spot from `want` (going down, then right) where a box overlaps none
  *  of the boxes at `taken`. */

@@ -8,8 +8,8 @@ import { useEditor } from "../store";
 import { command } from "./useDebugSession";
 import { FIT } from "./useProgramFile";
 
-export function useShortcuts({ save, copySelection, pasteClip, quickAdd }: {
-  save: () => void; copySelection: () => void; pasteClip: () => void; quickAdd: () => void;
+export function useShortcuts({ save, copySelection, pasteClip, quickAdd, group }: {
+  save: () => void; copySelection: () => void; pasteClip: () => void; quickAdd: () => void; group: () => void;
 }) {
   const flow = useReactFlow();
   useEffect(() => {
@@ -25,6 +25,7 @@ export function useShortcuts({ save, copySelection, pasteClip, quickAdd }: {
       else if (mod && k === "y") { e.preventDefault(); s.redo(); }
       else if (mod && k === "c") copySelection();
       else if (mod && k === "v") pasteClip();
+      else if (mod && k === "g") { e.preventDefault(); group(); }
       else if (mod && k === "a") {
         e.preventDefault();
         s.select(s.hist.present.graphs.find((g) => g.id === s.gid)?.nodes.map((n) => n.id) ?? []);
@@ -41,5 +42,5 @@ export function useShortcuts({ save, copySelection, pasteClip, quickAdd }: {
     };
     window.addEventListener("keydown", key);
     return () => window.removeEventListener("keydown", key);
-  }, [save, copySelection, pasteClip, quickAdd, flow]);
+  }, [save, copySelection, pasteClip, quickAdd, group, flow]);
 }
