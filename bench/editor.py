@@ -3,7 +3,8 @@
 Measures, against a baseline of the same page with the 4-box sample program in
 the same run: the time to open the program (until every box is drawn), and the
 frame times while panning the canvas and while dragging a box (p50 and p95 from
-requestAnimationFrame). "Smooth" is frames well under 50 ms.
+requestAnimationFrame), against the goal of a p95 frame within 33 ms (GOAL_MS).
+``--editor DIR`` measures another build (an older one, to compare).
 
 Needs the built editor (make editor) and /usr/bin/chromium (make browser).
 """
@@ -25,6 +26,9 @@ from roboflow.server.local import LocalServer
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
+GOAL_MS = 33.0
+"""Frames of a pan or a drag at 500 boxes, p95 (issue 16): two frames at 60 Hz.
+Frame intervals come in steps of 16.7 ms, so 33.4 is within it."""
 
 
 def big_program(n: int) -> dict[str, object]:
@@ -180,9 +184,10 @@ def main() -> None:
         ratio = big[key] / base[key] if base[key] else float("nan")
         print(f"{label:34} {base[key]:10.2f} {big[key]:10.2f}  {ratio:5.1f}")
     for zoom, where in (("fit", "all in view"), ("1", "zoom 1")):
-        smooth = big[f"pan_{zoom}_p95"] < 50 and big[f"drag_{zoom}_p95"] < 50
-        print(f"smooth at {args.boxes} boxes, {where} (pan and drag p95 frame < 50 ms): "
-              f"{'yes' if smooth else 'NO'}")
+        for gesture in ("pan", "drag"):
+            p95 = big[f"{gesture}_{zoom}_p95"]
+            print(f"{gesture} at {args.boxes} boxes, {where}: p95 frame {p95:.1f} ms, "
+                  f"{'within' if p95 <= GOAL_MS + 0.5 else 'OVER'} the goal of {GOAL_MS:.0f} ms")
 
 
 if __name__ == "__main__":

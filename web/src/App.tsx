@@ -4,23 +4,22 @@
 // component only lays the parts out: each concern is a hook (hooks/) or a
 // component (components/, panels.tsx, debugger.tsx, teach.tsx).
 
-import { Background, Controls as FlowControls, MiniMap, ReactFlow, useReactFlow, type OnConnectEnd } from "@xyflow/react";
+import { useReactFlow } from "@xyflow/react";
 import { useCallback, useMemo, useRef, useState } from "react";
 import { api } from "./api";
-import { FRAME, boxTypes, isFrame, type BoxNode } from "./boxes";
+import { FRAME, isFrame } from "./boxes";
+import { Canvas } from "./components/Canvas";
 import { ConflictDialog } from "./components/ConflictDialog";
-import { FrameInspector } from "./components/FrameInspector";
-import { ContextMenu, type MenuCommands } from "./components/ContextMenu";
+import type { MenuCommands } from "./components/ContextMenu";
 import { DraftBanner } from "./components/DraftBanner";
+import { FrameInspector } from "./components/FrameInspector";
 import { HistoryPanel } from "./components/HistoryPanel";
 import { ImportDialog } from "./components/ImportDialog";
-import { QuickAdd, type QuickAddAt } from "./components/QuickAdd";
 import { Toolbar } from "./components/Toolbar";
 import { CallStack, Controls, RobotView, Trace } from "./debugger";
-import { START, addFrame, autoLayout, connect, copy, frameAround, extractProgram, paste, renameNode, renameProblem, setParams, type Clip, type NewNode } from "./doc";
-import { edgeTypes } from "./edges";
+import { START, addFrame, autoLayout, connect, copy, extractProgram, frameAround, paste, renameNode, renameProblem, setParams, type Clip } from "./doc";
 import { exportGraph, exportProgram } from "./exportImage";
-import { useCanvasModel } from "./hooks/useCanvasModel";
+import { useAddBox } from "./hooks/useAddBox";
 import { command, setOutcomes, startRun, stopSession, useDebugSession } from "./hooks/useDebugSession";
 import { FIT, refreshLists, useProgramFile } from "./hooks/useProgramFile";
 import { useShortcuts } from "./hooks/useShortcuts";
@@ -30,7 +29,6 @@ import { Help, Inspector, Palette, ProblemList, paletteItems } from "./panels";
 import { isDirty, useEditor } from "./store";
 import { TeachPanel } from "./teach";
 import type { Problem, SessionState } from "./types";
-import { useMovingLayer } from "./viewport";
 
 const CLIP = "roboflow:clipboard";
 
@@ -39,8 +37,8 @@ export default function App() {
   const files = useProgramFile();
   useValidation();
   useDebugSession();
-  const canvas = useCanvasModel();
-  const { graph, addAt } = canvas;
+  const addAt = useAddBox();
+  const graph = useEditor((s) => s.hist.present.graphs.find((g) => g.id === s.gid) ?? s.hist.present.graphs[0]);
 
   const registry = useEditor((s) => s.registry);
   const doc = useEditor((s) => s.hist.present);
@@ -61,16 +59,9 @@ export default function App() {
   const frame = useEditor((s) => s.frame);
   const outcomes = useEditor((s) => s.outcomes);
   const { edit, select, set, flash, fail, enter, showGraph, pushCrumb, popCrumbs } = useEditor.getState();
-  const [quick, setQuick] = useState<QuickAddAt | null>(null);
   const [importing, setImporting] = useState(false);
 
   // -- boxes, calls, clipboard -------------------------------------------------------
-
-  const onDrop = useCallback((e: React.DragEvent) => {
-    e.preventDefault();
-    const raw = e.dataTransfer.getData("application/roboflow");
-    if (raw) addAt(JSON.parse(raw) as NewNode, flow.screenToFlowPosition({ x: e.clientX, y: e.clientY }));
-  }, [addAt, flow]);
 
   const openCallee = useCallback(async (nid: string) => {
     const n = graph?.nodes.find((x) => x.id === nid);
@@ -135,46 +126,24 @@ export default function App() {
   const onExport = useCallback(async (format: "svg" | "png" | "json") => {
     try {
       if (format === "json") exportProgram({ ...useEditor.getState().hist.present, name: name || "untitled" });
-      else await exportGraph(format, canvas.nodes, `${name || "untitled"}-${gid}`);
+      else await exportGraph(format, flow.getNodes(), `${name || "untitled"}-${gid}`);
     } catch (e) { fail(e); }
-  }, [canvas.nodes, name, gid, fail]);
+  }, [flow, name, gid, fail]);
 
   // -- quick-add -----------------------------------------------------------------------
 
   const palette = useMemo(() => (registry ? paletteItems(registry, name, doc.graphs.map((g) => g.id)) : []), [registry, name, doc.graphs]);
   const canvasRef = useRef<HTMLElement | null>(null);
-  const quickAddAt = useCallback((at: { x: number; y: number }, screen: { x: number; y: number }, from?: QuickAddAt["from"]) => {
-    setQuick({ at, screen, from });
-  }, []);
   const quickAddHere = useCallback(() => {
     const r = canvasRef.current?.getBoundingClientRect();
     const screen = r ? { x: r.left + r.width / 2 - 120, y: r.top + 80 } : { x: 300, y: 200 };
-    setQuick({ screen, at: flow.screenToFlowPosition({ x: screen.x, y: screen.y + 40 }) });
-  }, [flow]);
-  const addFromQuick = useCallback((spec: NewNode, where: QuickAddAt) => {
-    const made = addAt(spec, where.at);
-    if (where.from) canvas.wire(where.from.source, where.from.handle, made);
-  }, [addAt, canvas]);
-
-  // a wire let go on empty canvas opens quick-add there, and the new box is wired to it
-  const onConnectEnd: OnConnectEnd = useCallback((event, state) => {
-    if (state.isValid || !state.fromNode || state.fromHandle?.type !== "source") return;
-    const p = "changedTouches" in event ? event.changedTouches[0] : event;
-    const el = document.elementFromPoint(p.clientX, p.clientY);
-    const box = el?.closest<HTMLElement>(".react-flow__node");
-    if (box?.dataset.id && box.dataset.id !== state.fromNode.id && box.dataset.id !== START) {
-      canvas.wire(state.fromNode.id, state.fromHandle.id ?? null, box.dataset.id); // dropped on a box's body: wire it to that box's input
-      return;
-    }
-    if (box) return;
-    quickAddAt(flow.screenToFlowPosition({ x: p.clientX, y: p.clientY }), { x: p.clientX, y: p.clientY },
-      { source: state.fromNode.id, handle: state.fromHandle.id ?? null });
-  }, [flow, quickAddAt, canvas]);
+    set({ quick: { screen, at: flow.screenToFlowPosition({ x: screen.x, y: screen.y + 40 }) } });
+  }, [flow, set]);
 
   const menuCommands: MenuCommands = useMemo(() => ({
-    openCallee: (nid) => void openCallee(nid), copySelection, pasteClip, quickAddAt: (at, screen) => quickAddAt(at, screen),
+    openCallee: (nid) => void openCallee(nid), copySelection, pasteClip, quickAddAt: (at, screen) => set({ quick: { at, screen } }),
     layout, fit: () => void flow.fitView(FIT), group,
-  }), [openCallee, copySelection, pasteClip, quickAddAt, layout, flow, group]);
+  }), [openCallee, copySelection, pasteClip, set, layout, flow, group]);
 
   useShortcuts({ save: () => void files.save(), copySelection, pasteClip, quickAdd: quickAddHere, group: () => group() });
 
@@ -192,14 +161,8 @@ export default function App() {
       if (pos) void flow.setCenter(pos.x + 100, pos.y + 50, { zoom: 1.1, duration: 300 });
     }
   };
-  const moving = useMovingLayer(canvasRef);
 
   if (!registry) return <div className="loading">Loading RoboFlow…{message && <p className="error">{message}</p>}</div>;
-
-  const menuAt = (e: React.MouseEvent | MouseEvent, on: "box" | "edge" | "pane", id: string) => {
-    e.preventDefault();
-    set({ menu: { x: e.clientX, y: e.clientY, at: flow.screenToFlowPosition({ x: e.clientX, y: e.clientY }), on, id } });
-  };
 
   return (
     <div className="app">
@@ -209,27 +172,7 @@ export default function App() {
         <aside className="left" aria-label="palette">
           <Palette groups={palette} onAdd={(s) => addAt(s)} />
         </aside>
-        <section className="canvas" ref={canvasRef} onPointerDownCapture={moving.onPointerDownCapture} onDrop={onDrop} onDragOver={(e) => { e.preventDefault(); e.dataTransfer.dropEffect = "copy"; }} data-testid="canvas" aria-label="the program's graph">
-          <ReactFlow<BoxNode>
-            nodes={canvas.nodes} edges={canvas.edges} nodeTypes={boxTypes} edgeTypes={edgeTypes}
-            onNodesChange={canvas.onNodesChange} onEdgesChange={canvas.onEdgesChange} onDelete={canvas.onDelete} onConnect={canvas.onConnect}
-            onConnectEnd={onConnectEnd} isValidConnection={canvas.isValidConnection}
-            onNodeDoubleClick={(_, n) => { if (isFrame(n.id)) select([n.id]); else void openCallee(n.id); }}
-            onNodeContextMenu={(e, n) => { if (n.id !== START) menuAt(e, "box", n.id); else e.preventDefault(); }}
-            onEdgeContextMenu={(e, ed) => menuAt(e, "edge", ed.id)}
-            onPaneContextMenu={(e) => menuAt(e, "pane", "")}
-            onPaneClick={(e) => { set({ menu: null }); if (e.detail === 2) quickAddAt(flow.screenToFlowPosition({ x: e.clientX, y: e.clientY }), { x: e.clientX, y: e.clientY }); }}
-            onMoveStart={moving.onMoveStart} onMoveEnd={moving.onMoveEnd}
-            deleteKeyCode={["Delete", "Backspace"]} multiSelectionKeyCode={["Shift", "Meta", "Control"]}
-            selectionKeyCode="Shift" zoomOnDoubleClick={false} elevateNodesOnSelect={false} minZoom={0.05} fitView fitViewOptions={FIT}
-          >
-            <Background />
-            <MiniMap pannable zoomable ariaLabel="overview of the graph" />
-            <FlowControls />
-          </ReactFlow>
-          <ContextMenu commands={menuCommands} />
-          {quick && <QuickAdd where={quick} groups={palette} onAdd={addFromQuick} onClose={() => setQuick(null)} />}
-        </section>
+        <Canvas section={canvasRef} palette={palette} commands={menuCommands} />
         <aside className="right" aria-label="inspector, problems and debugger">
           <details open>
             <summary>Box</summary>

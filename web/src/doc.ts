@@ -191,6 +191,22 @@ export function boxesIn(doc: ProgramFile, gid: string, frame: FrameBox): string[
     .map(([id]) => id);
 }
 
+/** The room a box takes on the canvas, for finding a free spot. */
+const ROOM = { width: BOX_SIZE.width + 20, height: BOX_SIZE.height };
+
+/** The first spot from `want` (going down, then right) where a box overlaps none
+ *  of the boxes at `taken`. */
+export function freeSpot(want: Pos, taken: Pos[]): Pos {
+  const overlaps = (p: Pos) => taken.some((t) => Math.abs(t.x - p.x) < ROOM.width && Math.abs(t.y - p.y) < ROOM.height);
+  for (let col = 0; col < 20; col++) {
+    for (let row = 0; row < 20; row++) {
+      const p = { x: want.x + col * (ROOM.width + 40), y: want.y + row * (ROOM.height + 30) };
+      if (!overlaps(p)) return p;
+    }
+  }
+  return want;
+}
+
 // -- copy and paste ------------------------------------------------------------------
 
 export type Clip = { nodes: NodeFile[]; positions: Record<string, Pos> };

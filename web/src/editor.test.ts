@@ -2,9 +2,8 @@
 // goes, the palette's search, the route of a loop, where a run is after a step.
 
 import { beforeEach, describe, expect, it, vi } from "vitest";
-import { addNode, connect, emptyProgram, setParams, START } from "./doc";
+import { addNode, connect, emptyProgram, freeSpot, setParams, START } from "./doc";
 import { loopRoute } from "./edges";
-import { freeSpot } from "./hooks/useCanvasModel";
 import { whereAfter } from "./hooks/useDebugSession";
 import { filterPalette, type PaletteItem } from "./panels";
 import { MERGE_MS, useEditor } from "./store";

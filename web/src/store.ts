@@ -16,6 +16,8 @@ export type Scene = { name: string; description: string; default: boolean };
 export type ProgramEntry = { name: string; valid: boolean | null };
 export type Breakpoint = { graph: string; node: string };
 /** A context menu: where it opened (screen and canvas), and on what. */
+/** Quick-add: where it opened (screen and canvas), and the wire that asked for it. */
+export type QuickAdd = { screen: { x: number; y: number }; at: { x: number; y: number }; from?: { source: string; handle: string | null } };
 export type Menu = { x: number; y: number; at: { x: number; y: number }; on: "box" | "edge" | "pane"; id: string };
 
 /** Edits of one field in a row (typing a name, dragging a slider) within this
@@ -46,6 +48,8 @@ type EditorState = {
   message: string | null;
   help: boolean;
   menu: Menu | null;
+  /** quick-add, open where the user asked for a box */
+  quick: QuickAdd | null;
   // debugging and teaching
   choice: WorldChoice;
   session: string | null;
@@ -109,6 +113,7 @@ export const useEditor = create<Store>()((set, get) => ({
   message: null,
   help: false,
   menu: null,
+  quick: null,
   choice: { kind: "dry", scene: "blocks", seed: 0 },
   session: null,
   teaching: false,
@@ -166,6 +171,13 @@ export const useEditor = create<Store>()((set, get) => ({
 /** The document being edited. */
 export const useDoc = () => useEditor((s) => s.hist.present);
 
-/** Whether the document differs from what was last saved or loaded. */
-export const isDirty = (s: Pick<EditorState, "saved" | "hist">) =>
-  s.saved !== null && JSON.stringify(s.hist.present) !== JSON.stringify(s.saved);
+let dirtyOf: { present: ProgramFile; saved: ProgramFile | null; dirty: boolean } | null = null;
+
+/** Whether the document differs from what was last saved or loaded (compared as
+ *  JSON once per pair of documents: selectors run at every render). */
+export function isDirty(s: Pick<EditorState, "saved" | "hist">): boolean {
+  if (dirtyOf?.present !== s.hist.present || dirtyOf.saved !== s.saved) {
+    dirtyOf = { present: s.hist.present, saved: s.saved, dirty: s.saved !== null && JSON.stringify(s.hist.present) !== JSON.stringify(s.saved) };
+  }
+  return dirtyOf.dirty;
+}

@@ -6,12 +6,7 @@
 import { useMemo, useState } from "react";
 import { filterPalette, type PaletteItem } from "../panels";
 import type { NewNode } from "../doc";
-
-export type QuickAddAt = {
-  screen: { x: number; y: number };
-  at: { x: number; y: number };
-  from?: { source: string; handle: string | null };
-};
+import type { QuickAdd as QuickAddAt } from "../store";
 
 export function QuickAdd({ where, groups, onAdd, onClose }: {
   where: QuickAddAt;

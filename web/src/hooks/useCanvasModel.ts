@@ -4,11 +4,12 @@
 // while nothing of theirs changes: React Flow then does no work for them, which
 // keeps dragging and panning smooth with hundreds of boxes.
 
-import { useReactFlow, type Connection, type Edge, type EdgeChange, type NodeChange } from "@xyflow/react";
+import type { Connection, Edge, EdgeChange, NodeChange } from "@xyflow/react";
 import { useCallback, useMemo, useRef, useState } from "react";
 import { FRAME, isFrame, type BoxData, type BoxNode, type FrameNode } from "../boxes";
-import { BOX_SIZE, START, addNode, boxesIn, connect, deleteFrames, deleteNodes, framesOf, outputs, problemsByNode, setFrame, setPositions, targets, type NewNode } from "../doc";
+import { START, boxesIn, connect, deleteFrames, deleteNodes, framesOf, outputs, problemsByNode, setFrame, setPositions, targets } from "../doc";
 import { useEditor } from "../store";
+import { outputIndex, wire } from "./useAddBox";
 import type { Pos, TraceRecord } from "../types";
 
 type Size = { width: number; height: number };
@@ -55,7 +56,6 @@ function sameBox(a: BoxData, b: BoxData): boolean {
 }
 
 export function useCanvasModel() {
-  const flow = useReactFlow();
   const doc = useEditor((s) => s.hist.present);
   const gid = useEditor((s) => s.gid);
   const registry = useEditor((s) => s.registry);
@@ -64,7 +64,7 @@ export function useCanvasModel() {
   const trace = useEditor((s) => s.trace);
   const selection = useEditor((s) => s.selection);
   const breakpointList = useEditor((s) => s.breakpoints);
-  const { edit, select, toggleSelected } = useEditor.getState();
+  const { edit, toggleSelected } = useEditor.getState();
   const [drag, setDrag] = useState<Record<string, Pos>>({});
   const dragging = useRef<Record<string, Pos>>({}); // the drag's positions so far, for its end
   // a group being dragged: where it started and the boxes it takes along
@@ -128,7 +128,7 @@ export function useCanvasModel() {
       const r = resized[id];
       const node: FrameNode = {
         id, type: "frame", position: r ?? drag[id] ?? { x: f.x, y: f.y }, data: { index, title: f.title, color: f.color },
-        width: r?.width ?? f.width, height: r?.height ?? f.height, selected: selection.has(id), zIndex: -1,
+        width: r?.width ?? f.width, height: r?.height ?? f.height, selected: selection.has(id), zIndex: -2000, // behind the boxes, selected too
       };
       return keptFrames.keep(id, node, (old, n) => old.position.x === n.position.x && old.position.y === n.position.y
         && old.width === n.width && old.height === n.height && old.selected === n.selected
@@ -250,47 +250,11 @@ export function useCanvasModel() {
     });
   }, [edit, gid]);
 
-  const outputIndex = useCallback((source: string, handle: string | null) => {
-    if (source === START) return 0;
-    const n = graph?.nodes.find((x) => x.id === source);
-    return n ? outputs(n, outcomesOf).indexOf(handle ?? "") : -1;
-  }, [graph, outcomesOf]);
+  const onConnect = useCallback((c: Connection) => { if (c.target) wire(c.source, c.sourceHandle, c.target); }, []);
 
-  /** Wire the output `handle` of `source` to `target`'s input. */
-  const wire = useCallback((source: string, handle: string | null, target: string) => {
-    const i = outputIndex(source, handle);
-    if (i >= 0) edit((x) => connect(x, gid, source, i, target));
-  }, [edit, gid, outputIndex]);
+  // a wire goes from an output to an input, never into Start (outputIndex reads
+  // the document as it is when asked)
+  const isValidConnection = useCallback((c: Connection | Edge) => c.target !== START && c.source !== undefined && outputIndex(c.source, c.sourceHandle ?? null) >= 0, []);
 
-  const onConnect = useCallback((c: Connection) => { if (c.target) wire(c.source, c.sourceHandle, c.target); }, [wire]);
-
-  const isValidConnection = useCallback((c: Connection | Edge) => c.target !== START && c.source !== undefined && outputIndex(c.source, c.sourceHandle ?? null) >= 0, [outputIndex]);
-
-  /** Add a box at a point of the canvas, or where there is room near the middle
-   *  of the view; it is selected, and returned. */
-  const addAt = useCallback((spec: NewNode, pos?: Pos) => {
-    const at = pos ?? freeSpot(flow.screenToFlowPosition({ x: window.innerWidth / 2, y: window.innerHeight / 2 }), Object.values(useEditor.getState().hist.present.layout[gid] ?? {}));
-    let made = "";
-    edit((x) => { const [d, id] = addNode(x, gid, spec, at); made = id; return d; });
-    select([made]);
-    return made;
-  }, [edit, flow, gid, select]);
-
-  return { graph, nodes, edges, wire, onNodesChange, onEdgesChange, onDelete, onConnect, isValidConnection, addAt };
-}
-
-/** The room a box takes on the canvas, for finding a free spot. */
-const BOX = { width: BOX_SIZE.width + 20, height: BOX_SIZE.height };
-
-/** The first spot from `want` (going down, then right) where a box overlaps none
- *  of the boxes at `taken`. */
-export function freeSpot(want: Pos, taken: Pos[]): Pos {
-  const overlaps = (p: Pos) => taken.some((t) => Math.abs(t.x - p.x) < BOX.width && Math.abs(t.y - p.y) < BOX.height);
-  for (let col = 0; col < 20; col++) {
-    for (let row = 0; row < 20; row++) {
-      const p = { x: want.x + col * (BOX.width + 40), y: want.y + row * (BOX.height + 30) };
-      if (!overlaps(p)) return p;
-    }
-  }
-  return want;
+  return { nodes, edges, onNodesChange, onEdgesChange, onDelete, onConnect, isValidConnection };
 }
