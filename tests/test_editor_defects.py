@@ -275,3 +275,41 @@ def test_the_palette_filters_as_you_type(page: Page, server: str) -> None:
     assert texts and all("drawer" in t.lower() for t in texts), texts
     page.get_by_test_id("palette-search").fill("")
     assert items.count() > len(texts)
+
+
+def test_teaching_shows_what_it_records_and_what_it_sees(page: Page, server: str) -> None:
+    """Defect 7: the "record a run" checkbox did not show its state; "Start
+    demonstrating" showed no detections; detection outlines outlived the view they
+    were seen in; an action saved with no landmarks gave no warning."""
+    open_program(page, server, "blocks_into_box")
+    page.get_by_test_id("world").select_option("sim")
+    page.get_by_test_id("teach").click()
+    expect(page.get_by_test_id("camera-head")).to_be_visible(timeout=20_000)
+    record = page.get_by_test_id("record")
+    expect(record).not_to_be_checked()
+    record.click()
+    expect(record).to_be_checked()
+    # looking ahead, over the table, the head sees nothing: said, not silent
+    page.get_by_test_id("start-action").click()
+    expect(page.get_by_test_id("teach-note")).to_contain_text("sees nothing", timeout=30_000)
+    page.get_by_test_id("jog-z+").click()
+    page.get_by_test_id("save-pose").click()
+    expect(page.get_by_test_id("teach-panel")).to_contain_text("1 pose saved")
+    page.once("dialog", lambda d: d.accept("lift_nothing"))
+    page.get_by_test_id("save-action").click()
+    expect(page.get_by_test_id("teach-note")).to_contain_text("no landmarks", timeout=30_000)
+    expect(record).to_be_checked()
+    # looking down at the table, a demonstration shows what it relates the poses to
+    camera = page.get_by_test_id("camera-head")
+    box = camera.bounding_box()
+    assert box
+    for _ in range(2):  # each click turns the head to where it was clicked
+        camera.click(position={"x": box["width"] / 2, "y": box["height"] - 4})
+        page.wait_for_timeout(500)
+    page.get_by_test_id("start-action").click()
+    outlines = page.locator("[data-testid^=detection-]")
+    expect(outlines.first).to_be_visible(timeout=30_000)
+    # the head turns away: what was seen is not drawn on the new view
+    page.get_by_test_id("camera-head").click(position={"x": 10, "y": 10})
+    expect(outlines).to_have_count(0, timeout=20_000)
+    page.get_by_test_id("stop").click()

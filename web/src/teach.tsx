@@ -10,6 +10,12 @@ import type { TeachState } from "./types";
 
 type Call = (command: string, body?: Record<string, unknown>) => Promise<{ result?: unknown; state?: TeachState } | null>;
 
+/** How many landmarks a saved action has (the library entry the server answers). */
+function landmarksOf(action: unknown): number {
+  const marks = (action as { landmarks?: unknown[] } | undefined)?.landmarks;
+  return Array.isArray(marks) ? marks.length : 0;
+}
+
 const STEP = 0.02; // m per gripper jog
 const TURN = 0.1; // rad per gripper jog
 
@@ -30,7 +36,11 @@ export function TeachPanel({ state, actions, call, onMakeProgram, onSaved }: {
       const out = await call(command, body);
       if (command === "jog_arm" || command === "move_gripper_to") setNote(out?.result ? null : "out of reach, or the arm would run into something there: it stays where it is");
       else if (command === "replay") setNote(`replay: ${String(out?.result)}`);
-      else setNote(null);
+      else if (command === "start_action" && Array.isArray(out?.result) && !out.result.length) {
+        setNote("The head sees nothing to relate the poses to, so they will be relative to the robot's base. To demonstrate on things, point the head at them first (click the camera image, or Look), then start again.");
+      } else if (command === "save_action" && !landmarksOf(out?.result)) {
+        setNote(`⚠ ${String(body.name)} was saved with no landmarks: its poses are relative to the robot's base, so it does the same motion wherever the things are. Demonstrate it again with them in view to have it find them.`);
+      } else setNote(null);
       if (saved) onSaved(saved);
     } catch (e) {
       setNote(e instanceof ApiError ? e.detail : String(e));

@@ -43,7 +43,8 @@ class SimWorld:
         self.sim = Simulation(self.scene, seed, gui=gui)
         self.scene = self.sim.scene  # as this seed placed it
         self.camera = Camera(self.sim, SensorModel.parse(perception_noise), seed)
-        self.last_detections: list[Detection] = []
+        self._detections: list[Detection] = []
+        self._seen_from = self._view()
         self.last_match: dict[str, str] = {}  # landmark -> the object it was matched to
         self.arm_map = collision.known_map(self.scene)
         self._wall_start = time.perf_counter()
@@ -51,6 +52,27 @@ class SimWorld:
 
     def close(self) -> None:
         self.sim.close()
+
+    @property
+    def last_detections(self) -> list[Detection]:
+        """What the head camera's last look showed (planning keeps using it after the
+        head turns away: the robot remembers what it saw)."""
+        return self._detections
+
+    @last_detections.setter
+    def last_detections(self, seen: list[Detection]) -> None:
+        self._detections = seen
+        self._seen_from = self._view()
+
+    def _view(self) -> tuple[float, ...]:
+        """Where the head camera looks from and to: the base pose and the head's angles."""
+        return (*self.sim.robot.base_pose(), *self.sim.robot.head_angles())
+
+    def _looks_where_it_saw(self) -> bool:
+        """The base and the head where they were at the last look, within 2 cm and
+        0.02 rad: about 6 pixels of the head image, so an outline still falls on
+        what it outlines (the head's servos give by 6 mrad as an arm unfolds)."""
+        return max(abs(a - b) for a, b in zip(self._view(), self._seen_from, strict=True)) < 0.02
 
     def __enter__(self) -> SimWorld:
         return self
@@ -195,16 +217,19 @@ class SimWorld:
         return out
 
     def summary(self) -> dict[str, Any]:
-        """The robot's state for debuggers: base pose, head, hands, last detections."""
+        """The robot's state for debuggers: base pose, head, hands, and the last
+        detections while the camera looks where they were seen (drawn on the head
+        image, they would outline nothing once the base or the head moved)."""
         sim = self.sim
+        current = self._looks_where_it_saw()
         x, y, yaw = sim.robot.base_pose()
         pan, tilt = sim.robot.head_angles()
         return {
             "base": {"x": round(x, 4), "y": round(y, 4), "yaw": round(yaw, 4)},
             "head": {"pan": round(pan, 4), "tilt": round(tilt, 4)},
             "holding": {s: (b.name if (b := sim.held(s)) else None) for s in "rl"},
-            "detections": [d.to_json() for d in self.last_detections],
-            "matched": dict(self.last_match),
+            "detections": [d.to_json() for d in self.last_detections] if current else [],
+            "matched": dict(self.last_match) if current else {},
             "sim_time": round(sim.time, 4),
         }
 
