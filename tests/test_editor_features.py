@@ -245,3 +245,54 @@ def test_comments_and_groups_are_layout_and_a_group_takes_its_boxes_along(
         "([x, y]) => { const r = document.querySelector('[data-testid=box-find]')"
         ".getBoundingClientRect(); return Math.abs(r.x - x) < 2 && Math.abs(r.y - y) < 2; }",
         arg=[find0["x"], find0["y"]])
+
+
+def test_fig8a_from_scratch_in_twelve_interactions(page: Page, server: str) -> None:
+    """Fig. 8(a) built as a user would with quick-add: 12 interactions (a click, a
+    drag, or a typed entry ended by Enter), counted here; 13 before (issue 16)."""
+    page.goto(server)
+    expect(page.get_by_test_id("rf-text")).to_contain_text("main {")
+    count = 0
+
+    def drag_to_empty(handle: str, dx: float, dy: float, query: str) -> None:
+        nonlocal count
+        a = page.get_by_test_id(handle).bounding_box()
+        assert a
+        page.mouse.move(a["x"] + a["width"] / 2, a["y"] + a["height"] / 2)
+        page.mouse.down()
+        page.mouse.move(a["x"] + dx, a["y"] + dy, steps=6)
+        page.mouse.up()
+        page.get_by_test_id("quick-add-search").fill(query)
+        page.get_by_test_id("quick-add-search").press("Enter")
+        count += 2
+
+    def wire_to(handle: str, target: str) -> None:
+        nonlocal count
+        a = page.get_by_test_id(handle).bounding_box()
+        b = page.get_by_test_id(target).bounding_box()
+        assert a and b
+        page.mouse.move(a["x"] + a["width"] / 2, a["y"] + a["height"] / 2)
+        page.mouse.down()
+        page.mouse.move(b["x"] + b["width"] / 2, b["y"] + b["height"] / 2, steps=8)
+        page.mouse.up()
+        count += 1
+
+    page.once("dialog", lambda d: d.accept("fig8a_quick"))
+    page.get_by_test_id("new").click()
+    count += 1
+    expect(page.get_by_test_id("breadcrumb")).to_contain_text("fig8a_quick/main")
+    page.get_by_test_id("palette-LookAt").click()
+    count += 1
+    drag_to_empty("out-look-success", 120, 0, "block into box")
+    select(page, "box-block_into_box")
+    page.get_by_test_id("node-name").fill("find")
+    page.get_by_test_id("node-name").press("Enter")
+    count += 2
+    wire_to("out-find-success", "in-look")
+    drag_to_empty("out-find-not_found", 40, -230, "success")
+    drag_to_empty("out-find-unreachable", -250, 150, "failure")
+    wire_to("out-find-failed", "box-fail")
+    expect(page.get_by_test_id("rf-text")).to_contain_text(
+        "find -> Op(Manipulate(action=\"block_into_box\"), [look, done, fail, fail])")
+    expect(page.get_by_test_id("problems")).to_have_text("No problems.")
+    assert count == 12

@@ -51,10 +51,13 @@ export function Canvas({ section, palette, commands }: {
       from: { source: state.fromNode.id, handle: state.fromHandle.id ?? null } } });
   }, [flow, set]);
 
+  // the new box goes where quick-add was asked for, but within the view
   const addFromQuick = useCallback((spec: NewNode, where: NonNullable<typeof quick>) => {
-    const made = addAt(spec, where.at);
+    const view = section.current?.getBoundingClientRect();
+    const far = view ? flow.screenToFlowPosition({ x: view.right - 220, y: view.bottom - 170 }) : where.at;
+    const made = addAt(spec, { x: Math.min(where.at.x, far.x), y: Math.min(where.at.y, far.y) });
     if (where.from) wire(where.from.source, where.from.handle, made);
-  }, [addAt]);
+  }, [addAt, flow, section]);
 
   const menuAt = (e: React.MouseEvent | MouseEvent, on: "box" | "edge" | "pane", id: string) => {
     e.preventDefault();

@@ -1,5 +1,5 @@
 // Adding a box: where the user asked (a drop, a click of the canvas) or, from the
-// palette, near the middle of the view where no box is; the new box is selected.
+// palette, near the middle of the canvas where no box is; the new box is selected.
 // And wiring an output to a box's input, as connecting two handles does.
 
 import { useReactFlow } from "@xyflow/react";
@@ -28,7 +28,9 @@ export function useAddBox() {
   const flow = useReactFlow();
   return useCallback((spec: NewNode, pos?: Pos) => {
     const { hist, gid, edit, select } = useEditor.getState();
-    const at = pos ?? freeSpot(flow.screenToFlowPosition({ x: window.innerWidth / 2, y: window.innerHeight / 2 }), Object.values(hist.present.layout[gid] ?? {}));
+    const view = document.querySelector(".react-flow")?.getBoundingClientRect();
+    const middle = view ? { x: view.left + view.width / 2 - 80, y: view.top + view.height / 2 - 60 } : { x: window.innerWidth / 2, y: window.innerHeight / 2 };
+    const at = pos ?? freeSpot(flow.screenToFlowPosition(middle), Object.values(hist.present.layout[gid] ?? {}));
     let made = "";
     edit((x) => { const [d, id] = addNode(x, gid, spec, at); made = id; return d; });
     select([made]);
