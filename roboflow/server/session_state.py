@@ -118,7 +118,8 @@ class SessionState(_Out):
     world: WorldOut = Field(default_factory=WorldOut)
     teach: TeachingOut | None = Field(None, description="In a sim session: what is being "
                                       "taught (a teaching session has only this and world)")
-    error: str | None = Field(None, description="The session broke: why")
+    error: str | None = Field(None, exclude_if=lambda v: v is None,
+                              description="The session broke: why (only then there)")
 
 
 class TeachReport(WorldOut, TeachingOut):

@@ -1343,9 +1343,9 @@ export interface components {
             teach: components["schemas"]["TeachingOut"] | null;
             /**
              * Error
-             * @description The session broke: why
+             * @description The session broke: why (only then there)
              */
-            error: string | null;
+            error?: string | null;
         };
         /**
          * SetRecording
