@@ -59,10 +59,24 @@ export function Canvas({ section, palette, commands }: {
     if (where.from) wire(where.from.source, where.from.handle, made);
   }, [addAt, flow, section]);
 
-  const menuAt = (e: React.MouseEvent | MouseEvent, on: "box" | "edge" | "pane", id: string) => {
+  // React Flow hands its event props to every box and wire: they stay the same
+  // functions, or each step of a drag re-renders all 500 boxes' wires
+  const menuAt = useCallback((e: React.MouseEvent | MouseEvent, on: "box" | "edge" | "pane", id: string) => {
     e.preventDefault();
     set({ menu: { x: e.clientX, y: e.clientY, at: flow.screenToFlowPosition({ x: e.clientX, y: e.clientY }), on, id } });
-  };
+  }, [flow, set]);
+  const onNodeDoubleClick = useCallback((_: React.MouseEvent, n: BoxNode) => {
+    if (isFrame(n.id)) select([n.id]); else commands.openCallee(n.id);
+  }, [commands, select]);
+  const onNodeContextMenu = useCallback((e: React.MouseEvent, n: BoxNode) => {
+    if (n.id !== START && !n.id.startsWith(FRAME)) menuAt(e, "box", n.id); else e.preventDefault();
+  }, [menuAt]);
+  const onEdgeContextMenu = useCallback((e: React.MouseEvent, ed: { id: string }) => menuAt(e, "edge", ed.id), [menuAt]);
+  const onPaneContextMenu = useCallback((e: React.MouseEvent | MouseEvent) => menuAt(e, "pane", ""), [menuAt]);
+  const onPaneClick = useCallback((e: React.MouseEvent) => {
+    set({ menu: null });
+    if (e.detail === 2) set({ quick: { at: flow.screenToFlowPosition({ x: e.clientX, y: e.clientY }), screen: { x: e.clientX, y: e.clientY } } });
+  }, [flow, set]);
 
   return (
     <section className="canvas" ref={section} onPointerDownCapture={moving.onPointerDownCapture} onDrop={onDrop}
@@ -71,14 +85,8 @@ export function Canvas({ section, palette, commands }: {
         nodes={canvas.nodes} edges={canvas.edges} nodeTypes={boxTypes} edgeTypes={edgeTypes}
         onNodesChange={canvas.onNodesChange} onEdgesChange={canvas.onEdgesChange} onDelete={canvas.onDelete} onConnect={canvas.onConnect}
         onConnectEnd={onConnectEnd} isValidConnection={canvas.isValidConnection}
-        onNodeDoubleClick={(_, n) => { if (isFrame(n.id)) select([n.id]); else commands.openCallee(n.id); }}
-        onNodeContextMenu={(e, n) => { if (n.id !== START && !n.id.startsWith(FRAME)) menuAt(e, "box", n.id); else e.preventDefault(); }}
-        onEdgeContextMenu={(e, ed) => menuAt(e, "edge", ed.id)}
-        onPaneContextMenu={(e) => menuAt(e, "pane", "")}
-        onPaneClick={(e) => {
-          set({ menu: null });
-          if (e.detail === 2) set({ quick: { at: flow.screenToFlowPosition({ x: e.clientX, y: e.clientY }), screen: { x: e.clientX, y: e.clientY } } });
-        }}
+        onNodeDoubleClick={onNodeDoubleClick} onNodeContextMenu={onNodeContextMenu} onEdgeContextMenu={onEdgeContextMenu}
+        onPaneContextMenu={onPaneContextMenu} onPaneClick={onPaneClick}
         onMoveStart={moving.onMoveStart} onMoveEnd={moving.onMoveEnd}
         deleteKeyCode={["Delete", "Backspace"]} multiSelectionKeyCode={["Shift", "Meta", "Control"]}
         selectionKeyCode="Shift" zoomOnDoubleClick={false} minZoom={0.05} fitView fitViewOptions={FIT}
