@@ -77,6 +77,10 @@ def test_dry_world_outcomes_chosen_per_box_end_fig8a(page: Page, server: str) ->
     expect(page.get_by_test_id("status")).to_contain_text("success after 7 steps")
     # the run on the canvas: how often each box ran and each wire was taken
     expect(page.get_by_test_id("runs-find")).to_contain_text("×3 · not_found")
+    expect(page.get_by_test_id("box-find")).to_have_class(re.compile(r"\blast-not_found\b"))
+    tint = page.evaluate("() => getComputedStyle(document.querySelector("
+                         "'[data-testid=box-find] .box-body')).backgroundColor")
+    assert tint == "rgb(255, 246, 216)", tint
     label = page.locator('[data-testid="rf__edge-find:0"] .react-flow__edge-text')
     expect(label).to_have_text("2×")
     page.get_by_test_id("stop").click()
