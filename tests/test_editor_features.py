@@ -172,6 +172,23 @@ def test_the_keyboard_alone_adds_wires_and_moves_a_box(page: Page, server: str) 
     expect(page.get_by_test_id("save")).to_have_text("Save*")
 
 
+def test_a_box_menu_from_the_keyboard_forces_an_outcome(page: Page, server: str) -> None:
+    open_program(page, server, "blocks_into_box")
+    page.get_by_test_id("run").click()
+    select(page, "box-find")
+    page.keyboard.press("Shift+F10")
+    menu = page.get_by_test_id("box-menu")
+    expect(menu).to_be_visible()
+    expect(menu.get_by_role("menuitem").first).to_be_focused()
+    for _ in range(2):  # from the breakpoint, past force "success", to "not_found"
+        page.keyboard.press("Tab")
+    expect(page.get_by_test_id("force-not_found")).to_be_focused()
+    page.keyboard.press("Enter")
+    expect(page.get_by_test_id("forced-find")).to_be_visible()
+    expect(page.get_by_test_id("box-find")).to_contain_text("forced not_found")
+    page.get_by_test_id("stop").click()
+
+
 def test_every_control_has_a_name_and_no_meaning_is_colour_alone(page: Page,
                                                                    server: str) -> None:
     open_program(page, server, "blocks_into_box")

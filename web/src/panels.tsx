@@ -299,6 +299,7 @@ export const SHORTCUTS: [string, string][] = [
   ["Ctrl+G", "a comment frame around the selected boxes"],
   ["/ or double-click", "add a box by searching"],
   ["arrows", "move the selected boxes"],
+  ["Shift+F10 or the menu key", "the selected box's menu (breakpoint, force an outcome, ...)"],
   ["Shift+drag", "select with a rectangle"],
   ["Ctrl+S", "save"],
   ["L", "auto-layout"],

@@ -2,6 +2,7 @@
 // copy, delete), on a wire (delete it) and on the empty canvas (add a box there,
 // paste, lay out, fit).
 
+import { useEffect, useRef } from "react";
 import { connect, deleteNodes, outputs, START } from "../doc";
 import { forceOutcome, toggleBreakpoint } from "../hooks/useDebugSession";
 import { useEditor } from "../store";
@@ -23,6 +24,9 @@ export function ContextMenu({ commands }: { commands: MenuCommands }) {
   const gid = useEditor((s) => s.gid);
   const registry = useEditor((s) => s.registry);
   const sstate = useEditor((s) => s.sstate);
+  const box = useRef<HTMLDivElement>(null);
+  // the first item takes the focus, so the keyboard can go on from it (Tab, Enter)
+  useEffect(() => { box.current?.querySelector("button")?.focus(); }, [menu]);
   if (!menu) return null;
   const { set, edit, select } = useEditor.getState();
   const close = () => set({ menu: null });
@@ -64,5 +68,5 @@ export function ContextMenu({ commands }: { commands: MenuCommands }) {
       </>
     );
   }
-  return <div className="menu" role="menu" style={{ left: menu.x, top: menu.y }} data-testid={`${menu.on}-menu`}>{items}</div>;
+  return <div className="menu" role="menu" ref={box} style={{ left: menu.x, top: menu.y }} data-testid={`${menu.on}-menu`}>{items}</div>;
 }

@@ -8,6 +8,17 @@ import { useEditor } from "../store";
 import { command } from "./useDebugSession";
 import { FIT } from "./useProgramFile";
 
+/** The context menu of the selected box, by its box (Shift+F10 or the menu key):
+ *  forcing an outcome or a breakpoint without a mouse. */
+function openMenuOfSelected() {
+  const s = useEditor.getState();
+  const ids = [...s.selection].filter((id) => !id.includes(":"));
+  if (ids.length !== 1) return;
+  const box = document.querySelector(`.react-flow__node[data-id="${CSS.escape(ids[0])}"]`)?.getBoundingClientRect();
+  if (!box) return;
+  s.set({ menu: { x: box.right - 20, y: box.top + 20, at: { x: 0, y: 0 }, on: "box", id: ids[0] } });
+}
+
 export function useShortcuts({ save, copySelection, pasteClip, quickAdd, group }: {
   save: () => void; copySelection: () => void; pasteClip: () => void; quickAdd: () => void; group: () => void;
 }) {
@@ -31,6 +42,7 @@ export function useShortcuts({ save, copySelection, pasteClip, quickAdd, group }
         s.select(s.hist.present.graphs.find((g) => g.id === s.gid)?.nodes.map((n) => n.id) ?? []);
       }
       else if (mod || e.altKey) return;
+      else if (e.key === "ContextMenu" || (e.shiftKey && e.key === "F10")) { e.preventDefault(); openMenuOfSelected(); }
       else if (e.key === "?") s.set({ help: !s.help });
       else if (k === "l") s.edit((x) => autoLayout(x, s.gid));
       else if (k === "f") void flow.fitView(FIT);
