@@ -1,7 +1,7 @@
 // Editing a program document: pure functions from one document to the next, so
 // undo/redo is a list of documents and every operation is easy to test.
 
-import type { FrameBox, GraphFile, NodeFile, OpNode, Pos, Problem, ProgramFile } from "./types";
+import type { FrameBox, GraphFile, NodeFile, OpNode, Pos, Problem, ProgramFile, Registry } from "./types";
 
 export const START = "__start";
 
@@ -17,6 +17,12 @@ export function graphOf(doc: ProgramFile, gid: string): GraphFile {
 
 function withGraph(doc: ProgramFile, gid: string, f: (g: GraphFile) => GraphFile): ProgramFile {
   return { ...doc, graphs: doc.graphs.map((g) => (g.id === gid ? f(g) : g)) };
+}
+
+/** The outcomes of each operation type, as the registry names them ([] for a type
+ *  it does not have): what `outputs` takes. */
+export function outcomesIn(registry: Registry | null): (type: string) => string[] {
+  return (type) => registry?.operations.find((o) => o.name === type)?.outcomes ?? [];
 }
 
 /** The outputs of a node: outcome names for an Op, success/failure for a Call. */

@@ -3,7 +3,7 @@
 // paste, lay out, fit).
 
 import { useEffect, useRef } from "react";
-import { connect, deleteNodes, outputs, START } from "../doc";
+import { connect, deleteNodes, outputs, START, outcomesIn } from "../doc";
 import { forceOutcome, toggleBreakpoint } from "../hooks/useDebugSession";
 import { useEditor } from "../store";
 
@@ -37,7 +37,7 @@ export function ContextMenu({ commands }: { commands: MenuCommands }) {
   let items: React.ReactNode;
   if (menu.on === "box") {
     const n = graph?.nodes.find((x) => x.id === menu.id);
-    const outs = n && n.type === "Op" ? outputs(n, (t) => registry?.operations.find((o) => o.name === t)?.outcomes ?? []) : [];
+    const outs = n && n.type === "Op" ? outputs(n, outcomesIn(registry)) : [];
     const forced = sstate?.forced.find((f) => f.graph === gid && f.node === menu.id)?.outcome;
     items = (
       <>

@@ -4,7 +4,7 @@
 
 import { useReactFlow } from "@xyflow/react";
 import { useCallback } from "react";
-import { START, addNode, connect, freeSpot, outputs, type NewNode } from "../doc";
+import { START, addNode, connect, freeSpot, outputs, type NewNode, outcomesIn } from "../doc";
 import { useEditor } from "../store";
 import type { Pos } from "../types";
 
@@ -13,8 +13,7 @@ export function outputIndex(source: string, handle: string | null): number {
   if (source === START) return 0;
   const { hist, gid, registry } = useEditor.getState();
   const n = hist.present.graphs.find((g) => g.id === gid)?.nodes.find((x) => x.id === source);
-  const outcomesOf = (t: string) => registry?.operations.find((o) => o.name === t)?.outcomes ?? [];
-  return n ? outputs(n, outcomesOf).indexOf(handle ?? "") : -1;
+  return n ? outputs(n, outcomesIn(registry)).indexOf(handle ?? "") : -1;
 }
 
 /** Wire the output `handle` of `source` to `target`'s input (one edit). */

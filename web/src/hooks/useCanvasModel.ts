@@ -7,7 +7,7 @@
 import type { Connection, Edge, EdgeChange, NodeChange } from "@xyflow/react";
 import { useCallback, useMemo, useRef, useState } from "react";
 import { FRAME, isFrame, type BoxData, type BoxNode, type FrameNode } from "../boxes";
-import { START, boxesIn, connect, deleteFrames, deleteNodes, framesOf, outputs, problemsByNode, setFrame, setPositions, targets } from "../doc";
+import { START, boxesIn, connect, deleteFrames, deleteNodes, framesOf, outputs, problemsByNode, setFrame, setPositions, targets, outcomesIn } from "../doc";
 import { useEditor } from "../store";
 import { outputIndex, wire } from "./useAddBox";
 import type { Pos, TraceRecord } from "../types";
@@ -73,7 +73,7 @@ export function useCanvasModel() {
   const [sizes, setSizes] = useState<Record<string, Size>>({});
 
   const graph = doc.graphs.find((g) => g.id === gid) ?? doc.graphs[0];
-  const outcomesOf = useCallback((t: string) => registry?.operations.find((o) => o.name === t)?.outcomes ?? [], [registry]);
+  const outcomesOf = useMemo(() => outcomesIn(registry), [registry]);
   const breakpoints = useMemo(() => new Set(breakpointList.filter((b) => b.graph === gid).map((b) => b.node)), [breakpointList, gid]);
   const forced = useMemo(() => new Map((sstate?.forced ?? []).filter((f) => f.graph === gid).map((f) => [f.node, f.outcome])), [sstate, gid]);
   const cover = useMemo(() => coverage(trace, gid), [trace, gid]);

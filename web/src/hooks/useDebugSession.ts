@@ -6,7 +6,7 @@
 
 import { useEffect, useRef } from "react";
 import { api } from "../api";
-import { outputs, targets } from "../doc";
+import { outputs, targets, outcomesIn } from "../doc";
 import { isDirty, useEditor, type Breakpoint } from "../store";
 import { appendSteps } from "../trace";
 import type { ProgramFile, Registry, SessionState, TraceRecord } from "../types";
@@ -31,7 +31,7 @@ export function whereAfter(doc: ProgramFile, registry: Registry | null, r: Trace
   const n = g?.nodes.find((x) => x.id === r.node);
   if (!n) return null;
   if (r.rule === "op" && r.outcome) {
-    const outs = outputs(n, (t) => registry?.operations.find((o) => o.name === t)?.outcomes ?? []);
+    const outs = outputs(n, outcomesIn(registry));
     const to = targets(n)[outs.indexOf(r.outcome)];
     return to ? { graph: r.graph, node: to } : null;
   }
