@@ -39,6 +39,7 @@ from .collision import ArmCollision, Attached, Thing, solid_of, together
 from .kinematics import ArmKinematics
 from .motion import Path, hand_line, plan_path
 from .perception import Detection
+from .robot import READY
 
 APPROACH = 0.05  # m
 LIFT = 0.03  # m
@@ -378,5 +379,21 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
         return f"going back: {rest}"
     found = planner.path(held, gone, back[-1], rest)
     if isinstance(found, str):
+        found = _by_the_side(planner, held, gone, back[-1], rest) or found
+    if isinstance(found, str):
         return f"going back: {found}"
     return motions, back + found[1:]
+
+
+def _by_the_side(planner: Planner, held: Attached | None, gone: Sequence[str],
+                 a: np.ndarray, b: np.ndarray) -> list[np.ndarray] | None:
+    """A path from ``a`` to ``b`` through the arm's ready posture (folded, out to
+    its side, :data:`.robot.READY`), or None. Folding the left arm under the
+    right is a narrow passage that RRT-Connect may not find in its budget from
+    where an action ended; from the side it is the way the arm unfolds."""
+    ready = np.array(READY[planner.side])
+    there = planner.path(held, gone, a, ready)
+    if isinstance(there, str):
+        return None
+    home = planner.path(held, gone, ready, b)
+    return None if isinstance(home, str) else there + home[1:]

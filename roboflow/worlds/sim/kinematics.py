@@ -94,6 +94,16 @@ class ArmKinematics:
         self.lower = np.where(cont, -np.pi, lo)
         self.upper = np.where(cont, np.pi, hi)
         self._bounded = ~cont
+        self.continuous = cont
+        """Which joints turn without limits (forearm roll, wrist roll)."""
+
+    def nearest(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """``goal`` with each continuous joint's angle the one nearest ``start``'s
+        (a turn more or less is the same posture)."""
+        out = np.array(goal, dtype=float)
+        d = (out - start + np.pi) % (2 * np.pi) - np.pi
+        out[self.continuous] = np.asarray(start)[self.continuous] + d[self.continuous]
+        return out
 
     def _q(self, theta: np.ndarray) -> np.ndarray:
         q = np.zeros(self.model.nq)

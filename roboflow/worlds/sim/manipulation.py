@@ -351,12 +351,13 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
     touchable = {d.name for d in matched} | together(things, handles)
     problem = planner(sim, side, things, touchable, seen, posture)
     tucked = is_tucked(sim, side)
-    start = np.array(TUCKED[side]) if tucked else sim.robot.arm_angles(side)
+    start = sim.arms[side].nearest(sim.robot.arm_angles(side), np.array(TUCKED[side])) \
+        if tucked else sim.robot.arm_angles(side)
 
     def home(check: ArmCollision, q: np.ndarray, holding: bool) -> np.ndarray | str:
-        """Where it started; or, holding what it took and having started tucked,
-        the posture for carrying it."""
-        if not (tucked and holding):
+        """Where it started; or, holding what it took and having started tucked
+        (or where what it holds would collide), the posture for carrying it."""
+        if not holding or not tucked and not check.collides(start):
             return start
         carry = carry_posture(sim, side, check, q)
         return "no posture to carry what the hand holds" if carry is None else carry
@@ -420,7 +421,10 @@ def reach(sim: Simulation, side: str, target: np.ndarray, things: Sequence[Thing
 
 
 def is_tucked(sim: Simulation, side: str) -> bool:
-    return bool(np.max(np.abs(sim.robot.arm_angles(side) - TUCKED[side])) < 0.05)
+    """Whether the arm is folded for driving (a roll joint a turn off is as folded)."""
+    tucked = np.array(TUCKED[side])
+    q = sim.arms[side].nearest(tucked, sim.robot.arm_angles(side))
+    return bool(np.max(np.abs(q - tucked)) < 0.05)
 
 
 CARRY_AT = (0.25, 0.4, 1.0)  # m, base frame, y out to the arm's side: a carrying hand
@@ -472,6 +476,7 @@ def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = (),
     feels = sim.robot.feels_held
     holding = feels(side)
     motions, back = list(p.motions), p.back
+    trail: list[np.ndarray] = []  # the postures the arm passed through, in order
     for k in range(1, len(motions) + 1):
         if look is not None and holding and motions[k - 1].gripper == "open":
             better = look_before_release(sim, p, motions, k - 1, look)
@@ -488,8 +493,10 @@ def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = (),
             shift = sim.robot.arm_angles(side) - waypoints[0]
             waypoints = [w + shift for w in waypoints]
         if not follow(sim, side, waypoints, within):
+            trail += _passed(waypoints, sim.robot.arm_angles(side))
             failure = ("motion", f"the arm was blocked on its way to pose {k}")
             break
+        trail += waypoints
         if holding and not feels(side):
             failure = ("grasp", f"what the hand held slipped on the way to pose {k}")
             break
@@ -515,9 +522,36 @@ def execute(sim: Simulation, p: Plan, things: Sequence[Thing] = (),
     if failure is None:
         if not follow(sim, side, back):
             failure = ("motion", "the arm was blocked on its way back")
-    else:
-        reach(sim, side, back[-1], things)
+    else:  # it holds nothing now: back to where it started, not to carrying
+        recover(sim, side, trail, motions[0].waypoints[0], things)
     return failure
+
+
+def _passed(waypoints: Sequence[np.ndarray], q: np.ndarray) -> list[np.ndarray]:
+    """The waypoints a motion stopped at ``q`` went through: those up to the
+    one nearest ``q``."""
+    nearest = min(range(len(waypoints)),
+                  key=lambda i: float(np.max(np.abs(waypoints[i] - q))))
+    return list(waypoints[:nearest + 1])
+
+
+def recover(sim: Simulation, side: str, trail: Sequence[np.ndarray], home: np.ndarray,
+            things: Sequence[Thing]) -> None:
+    """After a failed action, take the arm ``home`` on a path planned afresh. Where
+    it cannot start (fingers closed on nothing beside what they were to take, so
+    the hand touches it), the arm first backs out the way it came, through the
+    postures of ``trail`` in reverse, to the first that is clear: the way in was
+    clear when it was planned, and the hand came the last centimetres straight in."""
+    if reach(sim, side, home, things) is None or not trail:
+        return
+    check = planner(sim, side, things).checker(sim.carried.get(side))
+    out = [sim.robot.arm_angles(side)]
+    for q in reversed(trail):
+        out.append(q)
+        if not check.collides(q):
+            break
+    if follow(sim, side, out):
+        reach(sim, side, home, things)
 
 
 def look_before_release(sim: Simulation, p: Plan, motions: Sequence[Motion], k: int,

@@ -85,14 +85,6 @@ class Path:
     checks: int = 0  # collision checks it took
 
 
-def _unwrapped(start: np.ndarray, goal: np.ndarray, continuous: np.ndarray) -> np.ndarray:
-    """``goal`` with each continuous joint's angle the one nearest ``start``'s."""
-    out = np.array(goal, dtype=float)
-    d = (out - start + np.pi) % (2 * np.pi) - np.pi
-    out[continuous] = start[continuous] + d[continuous]
-    return out
-
-
 def line_free(checker: ArmCollision, a: np.ndarray, b: np.ndarray) -> bool:
     """Whether the straight joint-space line from ``a`` to ``b`` is free (``a``
     and ``b`` included)."""
@@ -111,7 +103,7 @@ def _escape(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray
     rng = np.random.default_rng(SEED)
     for reach in (ESCAPE / 4, ESCAPE / 2, ESCAPE):
         near = start + rng.uniform(-reach, reach, (ESCAPE_TRIES, len(start)))
-        bounded = arm._bounded  # continuous joints (forearm roll, wrist roll) wrap
+        bounded = ~arm.continuous  # continuous joints (forearm roll, wrist roll) wrap
         near[:, bounded] = np.clip(near[:, bounded], arm.lower[bounded], arm.upper[bounded])
         free = [q for q in near if not checker.collides(q)]
         if free:
@@ -131,8 +123,8 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
     or why there is none."""
     t0, checks0 = time.perf_counter(), checker.checks
     start = np.asarray(start, dtype=float)
-    continuous = ~arm._bounded
-    goal = _unwrapped(start, np.asarray(goal, dtype=float), continuous)
+    continuous = arm.continuous
+    goal = arm.nearest(start, np.asarray(goal, dtype=float))
     if checker.collides(goal):
         return "the goal posture collides" + _in_the_way(checker, goal)
     first: list[np.ndarray] = []  # where the arm is, when a free posture near it starts
@@ -217,10 +209,10 @@ def hand_line(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
     for k in range(1, steps + 1):
         target = pin.SE3.Interpolate(begin, end, k / steps)
         solution = arm.ik(target, q, restarts=0)
-        if solution is None or float(np.max(np.abs(_unwrapped(q, solution.q, ~arm._bounded)
+        if solution is None or float(np.max(np.abs(arm.nearest(q, solution.q)
                                                     - q))) > JUMP:
             return f"the hand cannot keep to a straight line ({k * HAND_STEP:.2f} m along)"
-        nxt = _unwrapped(q, solution.q, ~arm._bounded)
+        nxt = arm.nearest(q, solution.q)
         if checker.collides(nxt):
             return "a straight line of the hand collides" + _in_the_way(checker, nxt)
         out.append(nxt)
