@@ -151,25 +151,29 @@ def test_a_hand_that_loses_what_it_held_closes_on_feels_it_and_forgets_it(
     assert "r" not in sim.carried
 
 
-def test_a_hold_whose_assist_broke_stays_while_a_pad_is_on_what_it_held(
+def test_a_hold_whose_assist_broke_is_held_again_while_both_pads_press_on_it(
         world: SimWorld) -> None:
     """With the assist gone but the block still between the pads, the fingers stay
-    where they stopped and friction carries it: the gripper does not squeeze on (that
-    pushed cups out of the hand that friction had carried)."""
+    where they stopped (the gripper does not squeeze on: that pushed cups out of the
+    hand that friction had carried), and as both pads press on it from opposite
+    sides, the assist forms again, once, on the same block."""
     sim = world.sim
     block = _holding_a_block(world)
     q = sim.robot.gripper_opening("r")
     g = sim.grasps["r"]
     sim.release("r")  # the assist alone goes, as when a pad lifts for a moment
+    assert p.getNumConstraints(physicsClientId=sim.client) == 0
     sim.loose["r"] = (g, None)
     sim.settle(1.0)
-    assert "r" in sim.loose and "r" not in sim.closing
+    assert "r" not in sim.loose and "r" not in sim.closing
+    assert sim.grasps["r"].body.id == block
+    assert p.getNumConstraints(physicsClientId=sim.client) == 1
     assert abs(sim.robot.gripper_opening("r") - q) < 0.01
     assert sim.robot.feels_held("r")
     assert sim.position(g.body)[2] > TABLE_TOP + 0.05, "the block fell"
     touching = {cp[3] for cp in p.getContactPoints(sim.robot.id, block,
                                                    physicsClientId=sim.client)}
-    assert touching & set(sim.robot.pads["r"])
+    assert set(sim.robot.pads["r"]) <= touching
 
 
 def test_the_grasp_assist_holds_what_friction_can_and_no_more(world: SimWorld) -> None:

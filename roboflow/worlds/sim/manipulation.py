@@ -42,7 +42,7 @@ from roboflow.procedures.library import Action, Effect, Landmark
 
 from . import placing
 from .arm_plan import Motion, Planner, Step, plan_action
-from .collision import ArmCollision, Thing, together
+from .collision import ArmCollision, Attached, Thing, together
 from .furniture import Point, drawer_at, opening_at, short_of_closed, stands_in
 from .kinematics import arm_joint_names, quat_to_rot
 from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
@@ -282,6 +282,13 @@ def planner(sim: Simulation, side: str, things: Sequence[Thing],
                    list(things), set(touchable), list(seen))
 
 
+def carried(sim: Simulation, side: str) -> Attached | None:
+    """What the arm planner attaches to the hand of ``side``: what it took, for as
+    long as the gripper's opening says it holds something. A cup that slipped
+    out on the way is not carried on into the torso when the arm folds."""
+    return sim.carried.get(side) if sim.robot.feels_held(side) else None
+
+
 def other(side: str) -> str:
     return "l" if side == "r" else "r"
 
@@ -362,7 +369,7 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
         carry = carry_posture(sim, side, check, q)
         return "no posture to carry what the hand holds" if carry is None else carry
 
-    found = plan_action(problem, steps, start, home, sim.carried.get(side))
+    found = plan_action(problem, steps, start, home, carried(sim, side))
     if isinstance(found, str):
         return found if found.startswith("pose ") else f"{action.name}, {found}"
     motions, back = found
@@ -373,7 +380,7 @@ def _plan(sim: Simulation, action: Action, matched: Sequence[Detection],
                                  if s.gripper == "closed" and s.on is not None])
         again = planner(sim, side, [t for t in things if not t.of(gone)], touchable, seen)
         return plan_action(again, rest, sim.robot.arm_angles(side), home,
-                           sim.carried.get(side))
+                           carried(sim, side))
 
     return Plan(side, motions, back, base, frames,
                 {lm.name: d.size for lm, d in zip(action.landmarks, matched, strict=True)},
@@ -414,7 +421,7 @@ def reach(sim: Simulation, side: str, target: np.ndarray, things: Sequence[Thing
     """Move one arm to joint angles on a collision-free path among ``things`` (the
     hand may touch ``touchable`` ones); None when it got there, else why not."""
     found = planner(sim, side, things, touchable).path(
-        sim.carried.get(side), (), sim.robot.arm_angles(side), np.asarray(target, dtype=float))
+        carried(sim, side), (), sim.robot.arm_angles(side), np.asarray(target, dtype=float))
     if isinstance(found, str):
         return found
     return None if follow(sim, side, found) else "the arm was blocked"
@@ -454,7 +461,7 @@ def tuck(sim: Simulation, side: str, things: Sequence[Thing]) -> str | None:
         return None
     if not sim.robot.feels_held(side):
         return reach(sim, side, np.array(TUCKED[side]), things)
-    check = planner(sim, side, things).checker(sim.carried.get(side))
+    check = planner(sim, side, things).checker(carried(sim, side))
     carry = carry_posture(sim, side, check, sim.robot.arm_angles(side))
     if carry is None:
         return "no posture to carry what the hand holds"
@@ -544,7 +551,7 @@ def recover(sim: Simulation, side: str, trail: Sequence[np.ndarray], home: np.nd
     clear when it was planned, and the hand came the last centimetres straight in."""
     if reach(sim, side, home, things) is None or not trail:
         return
-    check = planner(sim, side, things).checker(sim.carried.get(side))
+    check = planner(sim, side, things).checker(carried(sim, side))
     out = [sim.robot.arm_angles(side)]
     for q in reversed(trail):
         out.append(q)

@@ -370,17 +370,24 @@ class Simulation:
         touched what it held). Its fingers stay where they stopped, as the PR2's
         gripper holds a stalled grasp, for as long as either pad still touches what
         they held: the fingers are one linkage, so one pad pressed on it stalls
-        both, and friction alone carries what it can. Once both have been off it
+        both, and friction alone carries what it can. Where both pads press on it
+        from opposite sides again (:meth:`grasp`), it is held again: a paper cup
+        that turned in the hand as the wrist rolled, and came off one pad for a
+        tick, was lost (trash_cleanup, seed 18). Once both have been off it
         for LOST_AFTER, nothing stalls the fingers and the gripper, still told to
         close, closes on (:meth:`_close_on`). Closing on at once instead pushed a
         cup that friction carried out of the hand (trash_cleanup, seeds 10-29:
         80 of 80 goals fell to 68)."""
+        del self.loose[side]
+        if self.grasp(side) is not None:
+            return  # both pads press on it from opposite sides again: held again
         if any(self._pads_on(side, g)):
             self.loose[side] = (g, None)
         elif off is None:
             self.loose[side] = (g, now)
-        elif now - off >= LOST_AFTER:
-            del self.loose[side]
+        elif now - off < LOST_AFTER:
+            self.loose[side] = (g, off)
+        else:
             self.closing[side] = 0
 
     def _close_on(self) -> None:

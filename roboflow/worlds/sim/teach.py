@@ -200,7 +200,7 @@ class Teacher:
         moving = together(known, handles)  # it goes with the hand
         known = [k for k in known if not k.of(moving)]
         check = manipulation.planner(self.sim, rec.side, known, self._touchable()).checker(
-            self.sim.carried.get(rec.side))
+            manipulation.carried(self.sim, rec.side))
         here = self.sim.robot.arm_angles(rec.side)
         solution = self.sim.arms[rec.side].ik(target, here, restarts=restarts,
                                               accept=lambda q: not check.collides(q))
