@@ -13,11 +13,11 @@ import pytest
 
 from conftest import PROGRAMS
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import goals
+from roboflow.worlds.sim import goals, manipulation
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.manipulation import symmetry
 from roboflow.worlds.sim.perception import Detection
-from roboflow.worlds.sim.robot import GRIPPER_EMPTY
+from roboflow.worlds.sim.robot import GRIPPER_EMPTY, GRIPPER_OPEN, TUCKED
 from roboflow.worlds.sim.scene import load_scene, vary_scene
 from roboflow.worlds.sim.world import SimWorld
 
@@ -234,3 +234,44 @@ def test_a_block_behind_the_drawer_s_front_seen_in_part_is_taken_as_square() -> 
         sim = world.sim
         block = next(b for b in sim.bodies.values() if b.role == "object")
         assert goals.inside(sim, block, sim.bodies["box"])
+
+
+def test_an_arm_that_closed_on_nothing_beside_the_bottle_backs_out_and_folds() -> None:
+    """Seed 15 of the bottle scene: the right grasp closes on nothing, its fingertips
+    against the bottle, where no path can start. The arm backs out the way it came
+    and folds again (before, it stayed where it closed, and the left arm's push
+    found the right gripper in its way: supported_right_grasp missed its goal)."""
+    with SimWorld("bottle", 15, LIBRARY) as w:
+        w.look_at({"pose": "table_left"})
+        bottle = next(b for b in w.sim.bodies.values() if b.role == "object")
+        before = w.sim.position(bottle)
+        outcome = w.manipulate({"action": "right_grasp_bottle"})
+        assert outcome == "failed" and "nothing grasped" in (outcome.detail or ""), \
+            "seed 15 no longer closes on nothing: choose a seed that does"
+        assert manipulation.is_tucked(w.sim, "r")
+        assert abs(w.sim.position(bottle)[2] - before[2]) < 0.01  # nudged, still standing
+        assert w.manipulate({"action": "push_bottle_right"}) == "success"
+
+
+def test_a_roll_joint_a_turn_off_is_as_folded(world: SimWorld) -> None:
+    sim = world.sim
+    q = np.array(TUCKED["r"])
+    q[4] += 2 * math.pi  # the forearm roll turns without limits
+    sim.robot.reset_joint(sim.robot.arm["r"], q.tolist())
+    assert manipulation.is_tucked(sim, "r")
+    q[4] += 0.2
+    sim.robot.reset_joint(sim.robot.arm["r"], q.tolist())
+    assert not manipulation.is_tucked(sim, "r")
+
+
+def test_the_arm_planner_carries_only_what_the_gripper_feels(world: SimWorld) -> None:
+    """A block that slipped out unseen is no longer attached to the hand the arm
+    plans for: folding the arm does not plan around a block that is not there."""
+    sim = world.sim
+    _holding_a_block(world)
+    assert manipulation.carried(sim, "r") is sim.carried["r"]
+    sim.release("r")
+    sim.robot.command_gripper("r", GRIPPER_OPEN)
+    sim.settle(1.0)
+    assert "r" in sim.carried  # the memory of what it took...
+    assert manipulation.carried(sim, "r") is None  # ...but the gripper feels nothing
