@@ -70,7 +70,7 @@ def test_empty_graph_and_duplicates_are_representable() -> None:
         ("", 1, 1, "empty"),
         ("main {\n  a -> Op(LookAt(pan=0.0, tilt=0.5), [b]\n}", 3, 1, "expected ')'"),
         ("main {\n  a => Success\n}", 2, 5, "expected '->'"),
-        ("main {\n  a -> Succes\n}", 2, 8, "expected Op, Call, Success or Failure"),
+        ("main {\n  a -> Succes\n}", 2, 8, "expected Op, Call, Set, Test, Success or Failure"),
         ("main {\n  a -> Op(LookAt(pan=0.0,\n     tilt=0.5x), [b])\n}", 3, 14, "expected ')'"),
         ("main {\n  a -> Op(LookAt(pan=[1,), [b])\n}", 2, 25, "not valid JSON"),
         ("main {\n  a -> Op(LookAt(pan=NaN), [b])\n}", 2, 22, "NaN"),

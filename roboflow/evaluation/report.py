@@ -7,9 +7,20 @@ import html
 import json
 import math
 from collections.abc import Sequence
-from typing import IO, Any
+from typing import IO, Any, assert_never
 
-from roboflow.lang import CALL_OUTCOMES, CAUSES, Call, Op, Program, Registry
+from roboflow.lang import (
+    CALL_OUTCOMES,
+    CAUSES,
+    Call,
+    Failure,
+    Op,
+    Program,
+    Registry,
+    Set,
+    Success,
+    Test,
+)
 
 from . import failures
 from .runner import RunRecord
@@ -34,10 +45,17 @@ def branches(program: Program, registry: Registry) -> dict[str, list[str]]:
     out: dict[str, list[str]] = {}
     for g in program.graphs:
         for nid, node in g.nodes:
-            if isinstance(node, Op) and node.operation.type in registry:
-                out[f"{g.id}.{nid}"] = list(registry[node.operation.type].outcomes)
-            elif isinstance(node, Call):
-                out[f"{g.id}.{nid}"] = list(CALL_OUTCOMES)
+            match node:
+                case Op(operation=o) if o.type in registry:
+                    out[f"{g.id}.{nid}"] = list(registry[o.type].outcomes)
+                case Call():
+                    out[f"{g.id}.{nid}"] = list(CALL_OUTCOMES)
+                case Test():
+                    out[f"{g.id}.{nid}"] = ["true", "false"]
+                case Op() | Set() | Success() | Failure():
+                    pass  # one way on (an unknown operation is E010)
+                case _:
+                    assert_never(node)
     return out
 
 

@@ -13,7 +13,7 @@ import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, assert_never
 
 from roboflow.lang import Machine, RunResult, StepEvent, check_file, validate
 from roboflow.procedures import REGISTRY
@@ -60,17 +60,28 @@ class Coverage:
         by[outcome] = by.get(outcome, 0) + 1
 
     def on_step(self, event: StepEvent) -> None:
-        if event.rule == "op" and event.outcome is not None:
-            self._count(f"{event.graph}.{event.node}", event.outcome)
-            if event.detail is not None and len(self.reasons) < MAX_REASONS:
-                self.reasons.append({"step": event.step, "node": f"{event.graph}.{event.node}",
-                                     "outcome": str(event.outcome),
-                                     "cause": getattr(event.outcome, "cause", None),
-                                     "detail": event.detail})
-        elif event.rule == "call":
-            self._calls.append(f"{event.graph}.{event.node}")
-        elif self._calls:  # success or failure returning to a caller
-            self._count(self._calls.pop(), event.rule)
+        match event.rule:
+            case "op":
+                assert event.outcome is not None
+                self._count(f"{event.graph}.{event.node}", event.outcome)
+                if event.detail is not None and len(self.reasons) < MAX_REASONS:
+                    self.reasons.append({
+                        "step": event.step, "node": f"{event.graph}.{event.node}",
+                        "outcome": str(event.outcome),
+                        "cause": getattr(event.outcome, "cause", None),
+                        "detail": event.detail})
+            case "test":
+                assert event.outcome is not None
+                self._count(f"{event.graph}.{event.node}", event.outcome)
+            case "call":
+                self._calls.append(f"{event.graph}.{event.node}")
+            case "success" | "failure":
+                if self._calls:  # returning to a caller
+                    self._count(self._calls.pop(), event.rule)
+            case "set":
+                pass
+            case _:
+                assert_never(event.rule)
 
     def on_halt(self, result: RunResult) -> None:
         pass

@@ -21,13 +21,14 @@ the run, blocked paths. A scenarios file is JSON::
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from roboflow.jsonfile import JsonFileError, first_error, read_json
-from roboflow.lang import Graph, Op, Operation, Program, validate
+from roboflow.lang import Op, Operation, Program, validate
 from roboflow.procedures import REGISTRY
 
 
@@ -129,7 +130,7 @@ def apply_settings(program: Program, settings: dict[str, Any]) -> Program:
                 params = {**node.operation.params, **change}
                 node = Op(Operation(node.operation.type, params), node.successors)
             nodes.append((nid, node))
-        graphs.append(Graph(g.id, tuple(nodes)))
+        graphs.append(replace(g, nodes=tuple(nodes)))
     if changes:
         missing = ", ".join(f"{g}.{n}" for g, n in changes)
         raise ScenarioError(f"set: the program has no Op node {missing}")

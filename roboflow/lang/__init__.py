@@ -3,6 +3,7 @@ small-step semantics and trace events. It knows no robot, no web and no files
 beyond parsing; worlds and operation types are handed in."""
 
 from .events import JsonLinesTrace, Observer, RunResult, StepEvent, TraceRecorder
+from .expressions import eval_expr
 from .fileformat import FORMAT_VERSION, Document, dump_document, json_schema, load_document
 from .files import (
     Checked,
@@ -14,7 +15,31 @@ from .files import (
     read_document,
 )
 from .linking import Finder, link
-from .model import Call, Failure, Graph, Node, Op, Operation, Program, Success, is_ident
+from .model import (
+    Binary,
+    BoolType,
+    Call,
+    EnumType,
+    Expr,
+    Failure,
+    Graph,
+    IntType,
+    Lit,
+    Local,
+    Node,
+    Op,
+    Operation,
+    Param,
+    Program,
+    Set,
+    Success,
+    Test,
+    Type,
+    Unary,
+    Value,
+    Var,
+    is_ident,
+)
 from .operations import CALL_OUTCOMES, OperationType, Registry
 from .problems import CODES, Problem, ProgramError, has_errors
 from .semantics import (
@@ -27,18 +52,21 @@ from .semantics import (
     State,
     run,
 )
-from .syntax import format_node, parse, print_program
+from .syntax import format_expr, format_node, parse, parse_expr, parse_type, print_program
 from .validate import validate
-from .values import Params, freeze, thaw
+from .values import Params, VarRef, freeze, thaw
 from .world import CAUSES, Configuration, OpSite, Outcome, World, WorldFault
 
 __all__ = [
     "BOTTOM", "CALL_OUTCOMES", "CAUSES", "CODES", "DEFAULT_MAX_DEPTH", "DEFAULT_MAX_STEPS",
-    "FORMAT_VERSION", "TOP", "Call", "Checked", "Configuration", "Document", "Failure",
-    "FileError", "Finder", "Frame", "Graph", "JsonLinesTrace", "Machine", "Node", "Observer",
-    "Op", "OpSite", "Operation", "Outcome", "OperationType", "Params", "Problem", "Program",
-    "ProgramError", "Registry", "RunResult", "State", "StepEvent", "Success", "TraceRecorder",
-    "World", "WorldFault", "check_document", "check_file", "dump_document", "format_document",
-    "format_node", "freeze", "has_errors", "is_ident", "json_schema", "link", "load_document",
-    "parse", "parse_document", "print_program", "read_document", "run", "thaw", "validate",
+    "FORMAT_VERSION", "TOP", "Binary", "BoolType", "Call", "Checked", "Configuration",
+    "Document", "EnumType", "Expr", "Failure", "FileError", "Finder", "Frame", "Graph",
+    "IntType", "JsonLinesTrace", "Lit", "Local", "Machine", "Node", "Observer", "Op", "OpSite",
+    "Operation", "Outcome", "OperationType", "Param", "Params", "Problem", "Program",
+    "ProgramError", "Registry", "RunResult", "Set", "State", "StepEvent", "Success", "Test",
+    "TraceRecorder", "Type", "Unary", "Value", "Var", "VarRef", "World", "WorldFault",
+    "check_document", "check_file", "dump_document", "eval_expr", "format_document",
+    "format_expr", "format_node", "freeze", "has_errors", "is_ident", "json_schema", "link",
+    "load_document", "parse", "parse_document", "parse_expr", "parse_type", "print_program",
+    "read_document", "run", "thaw", "validate",
 ]

@@ -9,18 +9,25 @@ when the run ends.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import IO, Any, Literal, Protocol
 
-Rule = Literal["op", "call", "success", "failure"]
+from .values import thaw
+
+Rule = Literal["op", "call", "success", "failure", "set", "test"]
 Result = Literal["success", "failure", "error"]
 
 
 class StepEvent:
     """One rule application. ``graph``, ``node`` and ``depth`` describe the state
-    *before* the step; ``outcome`` is set on op steps only."""
+    *before* the step; ``outcome`` is set on op steps (the world's answer) and test
+    steps (``"true"`` or ``"false"``) only. A set step has the variable and the
+    value it stored (``var``, ``value``); an op step with ``$x`` parameters has
+    the parameters it ran with (``params``, spec 7.5)."""
 
-    __slots__ = ("step", "graph", "node", "rule", "outcome", "depth")
+    __slots__ = ("step", "graph", "node", "rule", "outcome", "depth", "var", "value",
+                 "params")
 
     def __init__(
         self, step: int, graph: str, node: str, rule: Rule, outcome: str | None, depth: int
@@ -31,6 +38,9 @@ class StepEvent:
         self.rule = rule
         self.outcome = outcome
         self.depth = depth
+        self.var: str | None = None
+        self.value: Any = None
+        self.params: Mapping[str, Any] | None = None
 
     @property
     def detail(self) -> str | None:
@@ -43,6 +53,9 @@ class StepEvent:
         out: dict[str, Any] = {
             "step": self.step, "graph": self.graph, "node": self.node, "rule": self.rule,
         }
+        if self.var is not None:
+            out["var"] = self.var
+            out["value"] = self.value
         if self.outcome is not None:
             out["outcome"] = str(self.outcome)
             detail = self.detail
@@ -51,6 +64,8 @@ class StepEvent:
                 cause = getattr(self.outcome, "cause", None)
                 if cause is not None:
                     out["cause"] = cause
+        if self.params is not None:
+            out["params"] = thaw(self.params)
         out["depth"] = self.depth
         return out
 
@@ -125,7 +140,8 @@ class JsonLinesTrace:
         self._fixed: dict[tuple[str, str, str, str | None], str] = {}
 
     def on_step(self, event: StepEvent) -> None:
-        if event.detail is not None:  # a reason: not the cached fixed part
+        if event.detail is not None or event.var is not None or event.params is not None:
+            # a reason, a stored value, substituted parameters: not the cached fixed part
             self._write(json.dumps(event.to_json()) + "\n")
             return
         key = (event.graph, event.node, event.rule, event.outcome)

@@ -27,7 +27,7 @@ def _rename_calls(graph: Graph, old: str, new: str) -> Graph:
         (nid, replace(node, graph=new) if isinstance(node, Call) and node.graph == old else node)
         for nid, node in graph.nodes
     )
-    return Graph(new if graph.id == old else graph.id, nodes)
+    return replace(graph, id=new if graph.id == old else graph.id, nodes=nodes)
 
 
 def link(doc: Document, find: Finder) -> tuple[Program, list[Problem]]:

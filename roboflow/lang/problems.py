@@ -23,6 +23,12 @@ CODES: dict[str, tuple[Severity, str]] = {
     "W102": ("warning", "a node from which no terminal can be reached"),
     "W103": ("warning", "the main graph's Success cannot be reached from its entry"),
     "W104": ("warning", "graphs that call each other in a cycle (recursion)"),
+    "E011": ("error", "a variable used but not declared in its graph, or declared twice"),
+    "E012": ("error", "a type error: wrong kinds, a bad range, enum or initial value"),
+    "E013": ("error", "a Call whose arguments do not match the callee's parameters, or a "
+                      "main graph with parameters"),
+    "E014": ("error", "an operation parameter $x that some value of x would make invalid"),
+    "W105": ("warning", "a variable that is never read"),
 }
 """Every problem code, with its severity and a one-line summary."""
 

@@ -1,31 +1,54 @@
-"""The small-step semantics of spec section 4, and the runner with its limits.
+"""The small-step semantics of spec sections 4 and 7.2, and the runner with its
+limits.
 
 A state is ``(n, Γ, σ)``: the current node, a non-empty call stack of frames
-``(G, n_s, n_f)`` whose head is the running graph, and the world configuration.
-The four rules:
+``(G, n_s, n_f, ρ)`` whose head is the running graph, and the world
+configuration; ρ holds the frame's variables. The six rules:
 
-- op:      ``G[n] = Op(o, ns)``, ``[[o]](σ, ns) = (σ', n')``  →  ``(n', Γ, σ')``
-- call:    ``G[n] = Call(g, n's, n'f)``  →  ``(entry(P[g]), (P[g], n's, n'f) :: Γ, σ)``
+- op:      ``G[n] = Op(o, ns)``, ``[[o[ρ]]](σ, ns) = (σ', n')``  →  ``(n', Γ, σ')``
+- call:    ``G[n] = Call(g(es), n's, n'f)``  →
+           ``(entry(P[g]), (P[g], n's, n'f, init(P[g])[xs ↦ [[es]]ρ]) :: Γ, σ)``
 - success: ``G[n] = Success``  →  ``(n_s, tail Γ, σ)``
 - failure: ``G[n] = Failure``  →  ``(n_f, tail Γ, σ)``
+- set:     ``G[n] = Set(x, e, n')``  →  ``(n', (G, n_s, n_f, ρ[x ↦ [[e]]ρ]) :: tail Γ, σ)``
+- test:    ``G[n] = Test(e, n_t, n_f')``  →  ``(n_t or n_f', Γ, σ)`` as ``[[e]]ρ`` says
 
 A :class:`Machine` compiles a valid program once into flat tables (node
-indices, successor maps, call frames) so a step is a few list look-ups; the
-rules are applied in exactly one place, :meth:`Machine.advance`, which both
-single-stepping (the debugger) and whole runs use.
+indices, successor maps, call frames, expressions as Python functions of a
+frame's slots, :func:`.expressions.compile_expr`) so a step is a few list
+look-ups; the rules are applied in exactly one place, :meth:`Machine.advance`,
+which both single-stepping (the debugger) and whole runs use. A frame's ρ is a
+list of slots (the graph's parameters, then its locals); a version 1 program's
+frames have none.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, assert_never
 
 from .events import Observer, Result, Rule, RunResult, StepEvent
-from .model import Call, Failure, Op, Operation, Program, Success
+from .expressions import Compiled, compile_expr
+from .model import (
+    Call,
+    Failure,
+    IntType,
+    Op,
+    Operation,
+    Program,
+    Set,
+    Success,
+    Test,
+    Type,
+    Value,
+    fits,
+    value_text,
+)
 from .operations import Registry
 from .problems import ProgramError, has_errors
 from .validate import validate
+from .values import Params
 from .world import Configuration, OpSite, World, WorldFault
 
 DEFAULT_MAX_STEPS = 100_000
@@ -36,20 +59,41 @@ TOP = -1
 BOTTOM = -2
 """The halting mark ⊥ (failure): not a node index."""
 
-_OP, _CALL, _SUCCESS, _FAILURE = 0, 1, 2, 3
+_OP, _CALL, _SUCCESS, _FAILURE, _SET, _TEST = 0, 1, 2, 3, 4, 5
 _NO_SITE = OpSite("", "", Operation(""), (), "")
 _NO_NEXT: dict[str, int] = {}
 _NO_FRAME = (-3, -3, -3)
+_NO_ARGS: tuple[Compiled, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
 class Frame:
-    """A call-stack frame ``(G, n_s, n_f)``: the running graph and where its caller
-    goes on when it succeeds or fails (None for the halting marks ⊤ and ⊥)."""
+    """A call-stack frame ``(G, n_s, n_f, ρ)``: the running graph, where its caller
+    goes on when it succeeds or fails (None for the halting marks ⊤ and ⊥), and
+    its variables with their values, in declaration order (none in version 1)."""
 
     graph: str
     on_success: str | None
     on_failure: str | None
+    variables: tuple[tuple[str, Value], ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class _Bound:
+    """An Op with ``$x`` parameters: its site is made afresh at each step, o[ρ]."""
+
+    site: OpSite
+    slots: tuple[tuple[str, int], ...]  # parameter -> slot of the variable
+
+
+@dataclass(frozen=True, slots=True)
+class _Store:
+    """Where a Set or a Call argument stores a value: the slot, and the type whose
+    range the value must be within (None: no range to check)."""
+
+    slot: int
+    name: str
+    type: Type
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,7 +146,8 @@ class Machine:
         self._final_fields = final_fields
         self._compile(program, registry)
         self._n = self._entries[0]
-        self._stack: list[tuple[int, int, int]] = [(0, TOP, BOTTOM)]
+        self._stack: list[tuple[int, int, int, list[Value]]] = [
+            (0, TOP, BOTTOM, list(self._inits[0]))]
         self._config = config
         self._steps = 0
         self._result: RunResult | None = None
@@ -122,38 +167,74 @@ class Machine:
         self._names = names
         self._graph_ids = [g.id for g in program.graphs]
         self._entries = [index[i][g.nodes[0][0]] for i, g in enumerate(program.graphs)]
+        # a frame's slots: the graph's parameters, then its locals
+        self._variables = [tuple(v.name for v in g.variables()) for g in program.graphs]
+        self._inits: list[tuple[Value, ...]] = [
+            tuple(None for _ in g.params) + tuple(v.init for v in g.locals)  # type: ignore[misc]
+            for g in program.graphs]
         # Tables indexed by node; slots that do not apply to a kind hold placeholders.
         kinds: list[int] = []
         sites: list[OpSite] = []
         nexts: list[dict[str, int]] = []
         frames: list[tuple[int, int, int]] = []
+        exprs: list[Compiled | None] = []  # a Set's value, a Test's condition
+        stores: list[_Store | None] = []  # where a Set stores
+        args: list[tuple[Compiled, ...]] = []  # a Call's arguments
+        bound: list[_Bound | None] = []  # an Op's $x
         for gi, g in enumerate(program.graphs):
             local = index[gi]
+            slots = {name: i for i, name in enumerate(self._variables[gi])}
+            types = {v.name: v.type for v in g.variables()}
             for nid, node in g.nodes:
-                site, nxt, frame = _NO_SITE, _NO_NEXT, _NO_FRAME
-                if isinstance(node, Op):
-                    kinds.append(_OP)
-                    outcomes = registry[node.operation.type].outcomes
-                    site = OpSite(g.id, nid, node.operation, outcomes, f"{g.id}.{nid}")
-                    # a valid program has every output connected (no E007)
-                    nxt = {o: local[str(s)] for o, s in zip(outcomes, node.successors,
-                                                            strict=True)}
-                elif isinstance(node, Call):
-                    kinds.append(_CALL)
-                    frame = (graph_index[node.graph], local[str(node.on_success)],
-                             local[str(node.on_failure)])
-                elif isinstance(node, Success):
-                    kinds.append(_SUCCESS)
-                else:
-                    assert isinstance(node, Failure)
-                    kinds.append(_FAILURE)
+                site, nxt, frame, expr, store, arg, bind = (
+                    _NO_SITE, _NO_NEXT, _NO_FRAME, None, None, _NO_ARGS, None)
+                match node:
+                    case Op(operation=o, successors=successors):
+                        kinds.append(_OP)
+                        outcomes = registry[o.type].outcomes
+                        site = OpSite(g.id, nid, o, outcomes, f"{g.id}.{nid}")
+                        # a valid program has every output connected (no E007)
+                        nxt = {o: local[str(s)] for o, s in zip(outcomes, successors,
+                                                                strict=True)}
+                        variables = o.variables()
+                        if variables:
+                            bind = _Bound(site, tuple((p, slots[x]) for p, x in variables.items()))
+                    case Call(graph=callee, on_success=ns, on_failure=nf, args=call_args):
+                        kinds.append(_CALL)
+                        frame = (graph_index[callee], local[str(ns)], local[str(nf)])
+                        arg = tuple(compile_expr(a, slots) for a in call_args)
+                    case Set(var=x, expr=e, next=n):
+                        kinds.append(_SET)
+                        expr = compile_expr(e, slots)
+                        store = _Store(slots[x], x, types[x])
+                        nxt = {"next": local[str(n)]}
+                    case Test(expr=e, on_true=t, on_false=f):
+                        kinds.append(_TEST)
+                        expr = compile_expr(e, slots)
+                        nxt = {"true": local[str(t)], "false": local[str(f)]}
+                    case Success():
+                        kinds.append(_SUCCESS)
+                    case Failure():
+                        kinds.append(_FAILURE)
+                    case _:
+                        assert_never(node)
                 sites.append(site)
                 nexts.append(nxt)
                 frames.append(frame)
+                exprs.append(expr)
+                stores.append(store)
+                args.append(arg)
+                bound.append(bind)
         self._kinds = kinds
         self._sites = sites
         self._nexts = nexts
         self._frames = frames
+        self._exprs = exprs
+        self._stores = stores
+        self._args = args
+        self._bound = bound
+        self._params = [tuple(_Store(i, p.name, p.type) for i, p in enumerate(g.params))
+                        for g in program.graphs]
 
     # -- inspection ------------------------------------------------------------
 
@@ -202,8 +283,9 @@ class Machine:
                 self._graph_ids[g],
                 self._names[s][1] if s >= 0 else None,
                 self._names[f][1] if f >= 0 else None,
+                tuple(zip(self._variables[g], rho, strict=True)),
             )
-            for g, s, f in reversed(self._stack)
+            for g, s, f, rho in reversed(self._stack)
         )
         halted = None
         if self._result is not None:
@@ -217,21 +299,26 @@ class Machine:
         if self._result is not None:
             return self._result
         kinds, sites, nexts, frames = self._kinds, self._sites, self._nexts, self._frames
-        entries = self._entries
+        exprs, stores, args, bound = self._exprs, self._stores, self._args, self._bound
+        entries, inits, params = self._entries, self._inits, self._params
         perform = self.world.perform
         observers = self.observers
         stack = self._stack
         max_depth = self.max_depth
         n, config, steps = self._n, self._config, self._steps
+        rho = stack[-1][3]
         stop = min(self.max_steps, steps + budget)
         error: str | None = None
         rule: Rule
         outcome = ""
+        value: Value = None  # type: ignore[assignment]
+        site = _NO_SITE
         try:
             while n >= 0 and steps < stop:
                 kind = kinds[n]
                 if kind == _OP:
-                    site = sites[n]
+                    bind = bound[n]
+                    site = sites[n] if bind is None else _substitute(bind, rho)
                     try:
                         config, outcome = perform(site, config)
                     except WorldFault as exc:
@@ -246,8 +333,35 @@ class Machine:
                         )
                         break
                     rule = "op"
+                elif kind == _SET:
+                    value = exprs[n](rho)  # type: ignore[misc]
+                    store = stores[n]
+                    assert store is not None
+                    if type(store.type) is IntType and not fits(value, store.type):
+                        error = _out_of_range(self._names[n], f"store {value_text(value)} in "
+                                              f"'{store.name}'", store.type)
+                        break
+                    rho[store.slot] = value
+                    nxt = nexts[n]["next"]
+                    rule = "set"
+                elif kind == _TEST:
+                    outcome = "true" if exprs[n](rho) else "false"  # type: ignore[misc]
+                    nxt = nexts[n][outcome]
+                    rule = "test"
                 elif kind == _CALL:
                     frame = frames[n]
+                    callee = frame[0]
+                    new = list(inits[callee])
+                    for a, p in zip(args[n], params[callee], strict=True):
+                        v = a(rho)
+                        if type(p.type) is IntType and not fits(v, p.type):
+                            error = _out_of_range(
+                                self._names[n], f"pass {value_text(v)} to parameter "
+                                f"'{p.name}' of '{self._graph_ids[callee]}'", p.type)
+                            break
+                        new[p.slot] = v
+                    if error is not None:
+                        break
                     if len(stack) >= max_depth:
                         graph, node = self._names[n]
                         error = (
@@ -256,14 +370,19 @@ class Machine:
                             f"or raise --max-depth"
                         )
                         break
-                    stack.append(frame)
-                    nxt = entries[frame[0]]
+                    stack.append((*frame, new))
+                    rho = new
+                    nxt = entries[callee]
                     rule = "call"
                 elif kind == _SUCCESS:
                     nxt = stack.pop()[1]
+                    if stack:
+                        rho = stack[-1][3]
                     rule = "success"
                 else:
                     nxt = stack.pop()[2]
+                    if stack:
+                        rho = stack[-1][3]
                     rule = "failure"
                 steps += 1
                 if observers:
@@ -271,6 +390,13 @@ class Machine:
                     graph, node = self._names[n]
                     if kind == _OP:
                         event = StepEvent(steps, graph, node, rule, outcome, len(stack))
+                        if bound[n] is not None:
+                            event.params = site.operation.params
+                    elif kind == _TEST:
+                        event = StepEvent(steps, graph, node, rule, outcome, len(stack))
+                    elif kind == _SET:
+                        event = StepEvent(steps, graph, node, rule, None, len(stack))
+                        event.var, event.value = stores[n].name, value  # type: ignore[union-attr]
                     else:
                         depth = len(stack) + (-1 if kind == _CALL else 1)
                         event = StepEvent(steps, graph, node, rule, None, depth)
@@ -311,6 +437,23 @@ class Machine:
         result = self.advance(max(self.max_steps - self._steps, 0))
         assert result is not None  # the budget reaches max_steps, so the run has ended
         return result
+
+
+def _substitute(bind: _Bound, rho: Sequence[Value]) -> OpSite:
+    """The site of an Op with ``$x`` parameters at this step: o[ρ]."""
+    site = bind.site
+    params = dict(site.operation.params)
+    for name, slot in bind.slots:
+        params[name] = rho[slot]
+    return OpSite(site.graph, site.node, Operation(site.operation.type, Params(params)),
+                  site.outcomes, site.key)
+
+
+def _out_of_range(where: tuple[str, str], what: str, t: Type) -> str:
+    """The range error of spec 7.2: names the node, the variable, the value, the range."""
+    graph, node = where
+    return (f"{graph}.{node} would {what}, outside {t}: widen the range, or change the "
+            f"program so the value stays within it")
 
 
 def run(

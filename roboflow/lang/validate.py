@@ -1,4 +1,4 @@
-"""Validity of programs (spec section 5): every problem in one pass.
+"""Validity of programs (spec sections 5 and 7.4): every problem in one pass.
 
 Errors make a program invalid (it is not run); warnings do not. The paper's
 rules (i)-(v) are E003, E004, E005, E006/E007 and E009. Reachability and call
@@ -9,12 +9,28 @@ so one broken edge (E007) does not hide the other problems.
 from __future__ import annotations
 
 from collections import Counter
+from typing import assert_never
 
 import networkx as nx
 
-from .model import Call, Failure, Graph, Op, Program, Success
-from .operations import Registry
+from .model import (
+    SET_OUTCOMES,
+    TEST_OUTCOMES,
+    Call,
+    Failure,
+    Graph,
+    Node,
+    Op,
+    Program,
+    Set,
+    Success,
+    Test,
+    Type,
+)
+from .operations import CALL_OUTCOMES, Registry
 from .problems import Problem
+from .validate_state import candidates, state_problems, type_problems
+from .values import Params, VarRef
 
 _END = "<end>"  # not an identifier, so never a node id
 
@@ -38,6 +54,7 @@ def validate(program: Program, registry: Registry) -> list[Problem]:
     graph_ids = set(counts)
     for i, g in enumerate(program.graphs):
         problems += _graph_problems(g, graph_ids, registry, is_main=(i == 0))
+        problems += state_problems(g, program, registry, is_main=(i == 0))
     problems += _recursion_problems(program)
     return problems
 
@@ -71,16 +88,22 @@ def _graph_problems(
     edges: nx.DiGraph[str] = nx.DiGraph()
     edges.add_nodes_from(ids)
     pointed_at: set[str] = set()
+    scope = {v.name: v.type for v in reversed(g.variables())}
     for nid, node in g.nodes:
-        if isinstance(node, Op):
-            out += _op_problems(gid, nid, node, registry)
-        elif isinstance(node, Call) and node.graph not in graph_ids:
-            out.append(Problem(
-                "E008",
-                f"node '{nid}' calls '{node.graph}', which is no graph of this program "
-                f"and no program beside it: create it or call an existing one",
-                graph=gid, node=nid,
-            ))
+        match node:
+            case Op():
+                out += _op_problems(gid, nid, node, registry, scope)
+            case Call(graph=callee) if callee not in graph_ids:
+                out.append(Problem(
+                    "E008",
+                    f"node '{nid}' calls '{node.graph}', which is no graph of this program "
+                    f"and no program beside it: create it or call an existing one",
+                    graph=gid, node=nid,
+                ))
+            case Call() | Set() | Test() | Success() | Failure():
+                pass
+            case _:
+                assert_never(node)
         for i, target in enumerate(node.targets()):
             if target is None:
                 out.append(Problem(
@@ -122,8 +145,13 @@ def _graph_problems(
 
     # One reverse search from a sink that every terminal leads to.
     for nid, node in g.nodes:
-        if isinstance(node, Success | Failure):
-            edges.add_edge(nid, _END)
+        match node:
+            case Success() | Failure():
+                edges.add_edge(nid, _END)
+            case Op() | Call() | Set() | Test():
+                pass
+            case _:
+                assert_never(node)
     can_end = nx.ancestors(edges, _END) if _END in edges else set()
     for nid in ids:
         if nid not in can_end:
@@ -146,17 +174,23 @@ def _graph_problems(
     return out
 
 
-def _output_name(node: Op | Call | Success | Failure, i: int, registry: Registry) -> str:
-    if isinstance(node, Call):
-        return ("success", "failure")[i]
-    if isinstance(node, Op) and node.operation.type in registry:
-        outcomes = registry[node.operation.type].outcomes
-        if i < len(outcomes):
-            return outcomes[i]
-    return str(i + 1)
+def _output_name(node: Node, i: int, registry: Registry) -> str:
+    match node:
+        case Call():
+            return CALL_OUTCOMES[i]
+        case Set():
+            return SET_OUTCOMES[i]
+        case Test():
+            return TEST_OUTCOMES[i]
+        case Op(operation=o) if o.type in registry and i < len(registry[o.type].outcomes):
+            return registry[o.type].outcomes[i]
+        case Op() | Success() | Failure():
+            return str(i + 1)
+    assert_never(node)
 
 
-def _op_problems(gid: str, nid: str, node: Op, registry: Registry) -> list[Problem]:
+def _op_problems(gid: str, nid: str, node: Op, registry: Registry,
+                 scope: dict[str, Type]) -> list[Problem]:
     otype = registry.get(node.operation.type)
     if otype is None:
         known = ", ".join(sorted(registry))
@@ -166,9 +200,16 @@ def _op_problems(gid: str, nid: str, node: Op, registry: Registry) -> list[Probl
             f"use one of {known}",
             graph=gid, node=nid,
         )]
+    params = node.operation.params
+    bound = node.operation.variables()
+    if bound:
+        # each $x at one value of its type; what a value of x makes invalid is E014
+        params = Params({k: _one_value(scope.get(v.name)) if isinstance(v, VarRef) else v
+                         for k, v in params.items()})
     out = [
         Problem("E010", f"node '{nid}' ({otype.name}): {msg}", graph=gid, node=nid)
-        for msg in otype.check_params(node.operation.params)
+        for msg in otype.check_params(params)
+        if not any(f"'{p}'" in msg for p in bound)
     ]
     want, got = len(otype.outcomes), len(node.successors)
     if want != got:
@@ -182,6 +223,12 @@ def _op_problems(gid: str, nid: str, node: Op, registry: Registry) -> list[Probl
     return out
 
 
+def _one_value(t: Type | None) -> object:
+    """A value of ``t`` to check an operation's other parameters with (None for an
+    undeclared variable, E011: whatever it makes of its parameter is not reported)."""
+    return None if t is None or type_problems(t) else candidates(t)[0]
+
+
 def _recursion_problems(program: Program) -> list[Problem]:
     calls: nx.DiGraph[str] = nx.DiGraph()
     first_call: dict[tuple[str, str], str] = {}
@@ -189,9 +236,14 @@ def _recursion_problems(program: Program) -> list[Problem]:
     for g in program.graphs:
         calls.add_node(g.id)
         for nid, node in g.nodes:
-            if isinstance(node, Call) and node.graph in graph_ids:
-                calls.add_edge(g.id, node.graph)
-                first_call.setdefault((g.id, node.graph), nid)
+            match node:
+                case Call(graph=callee) if callee in graph_ids:
+                    calls.add_edge(g.id, callee)
+                    first_call.setdefault((g.id, callee), nid)
+                case Op() | Call() | Set() | Test() | Success() | Failure():
+                    pass
+                case _:
+                    assert_never(node)
     order = {gid: i for i, gid in reversed(list(enumerate(program.graph_ids())))}
     out = []
     for component in nx.strongly_connected_components(calls):

@@ -54,6 +54,29 @@ def _path(where: str, path: tuple[str | int, ...]) -> str:
     return ".".join(str(p) for p in (where, *path) if p != "") or "the value"
 
 
+class VarRef:
+    """``$x``: an operation parameter whose value is the variable ``x`` of the running
+    frame (spec 7.1). Immutable and hashable, like the frozen JSON around it."""
+
+    __slots__ = ("name",)
+    name: str
+
+    def __init__(self, name: str) -> None:
+        object.__setattr__(self, "name", name)
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError("VarRef is immutable")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, VarRef) and other.name == self.name
+
+    def __hash__(self) -> int:
+        return hash(("$", self.name))
+
+    def __repr__(self) -> str:
+        return f"${self.name}"
+
+
 class Params(Mapping[str, JSONValue]):
     """An immutable, hashable mapping from parameter names to frozen JSON values.
 
@@ -98,7 +121,7 @@ def freeze(value: JSONValue) -> JSONValue:
     """Return an immutable copy of a JSON value (lists to tuples, objects to Params)."""
     if isinstance(value, list | tuple):
         return tuple(freeze(v) for v in value)
-    if isinstance(value, Params):
+    if isinstance(value, Params | VarRef):
         return value
     if isinstance(value, Mapping):
         return Params(value)

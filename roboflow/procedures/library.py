@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from roboflow.atomic import atomic_write_text
 from roboflow.jsonfile import JsonFileError, first_error, read_json
-from roboflow.lang import Op, Problem, Program
+from roboflow.lang import EnumType, Op, Problem, Program, VarRef
 from roboflow.names import Name, check_name
 
 Vec3 = tuple[float, float, float]
@@ -154,18 +154,25 @@ def check_library(program: Program, library: Library, where: str) -> list[Proble
               ("LookAt", "pose", library.head_poses, "head pose"))
     out = []
     for g in program.graphs:
+        types = {v.name: v.type for v in g.variables()}
         for nid, node in g.nodes:
             if not isinstance(node, Op):
                 continue
             for otype, param, entries, what in wanted:
                 value = node.operation.params.get(param)
-                if node.operation.type == otype and isinstance(value, str) \
-                        and value not in entries:
-                    known = ", ".join(sorted(entries)) or "none"
-                    out.append(Problem(
-                        "E010",
-                        f"node '{nid}' uses {what} '{value}', which the library {where} does "
-                        f"not have (it has: {known}): demonstrate it or pick another",
-                        graph=g.id, node=nid,
-                    ))
+                if node.operation.type != otype:
+                    continue
+                # $x: each symbol of its enum must be in the library
+                t = types.get(value.name) if isinstance(value, VarRef) else None
+                values = list(t.symbols) if isinstance(t, EnumType) else [value]
+                for v in values:
+                    if isinstance(v, str) and v not in entries:
+                        known = ", ".join(sorted(entries)) or "none"
+                        via = f" (a value of ${value.name})" if isinstance(value, VarRef) else ""
+                        out.append(Problem(
+                            "E010",
+                            f"node '{nid}' uses {what} '{v}'{via}, which the library {where} "
+                            f"does not have (it has: {known}): demonstrate it or pick another",
+                            graph=g.id, node=nid,
+                        ))
     return out
