@@ -5,9 +5,15 @@
 - py_trees ticking an equivalent sequence of 10 behaviours that always succeed:
   behaviour updates per second (one update is the work of one of our steps).
 - Parse and validation time of a generated 1,000-node program.
+- Language version 2: a loop that counts with a Set and a Test (2 steps a turn),
+  untraced and traced, against py_trees ticking a Sequence of two behaviours that
+  count on its blackboard the same way (one increments a blackboard variable,
+  one checks it), in the same run.
 
 Goals (issue 2): untraced >= 1,000,000 steps/s and >= 10x py_trees; traced
->= 200,000 steps/s; parse and validation < 20 ms each. Prints figures and ratios.
+>= 200,000 steps/s; parse and validation < 20 ms each. Goals (issue 17): the
+counting loop untraced >= 1,000,000 steps/s and >= 10x py_trees' blackboard
+counter. Prints figures and ratios.
 Run with `make bench` or `.venv/bin/python bench/interpreter.py`.
 """
 
@@ -47,6 +53,60 @@ def big_program(n: int = 1000) -> str:
             lines.append(f"n{i} -> Op(LookAt(pan=0.1, tilt=0.2), [{nxt}])")
     lines += ["ok -> Success", "ko -> Failure"]
     return "main {\n  " + "\n  ".join(lines) + "\n}\n"
+
+
+COUNTER = """
+main {
+  var i: int[0..1000000000] = 0
+  inc  -> Set(i, i + 1, more)
+  more -> Test(i < 1000000000, inc, look)
+  look -> Op(LookAt(pan=0.0, tilt=0.5), [done])
+  done -> Success
+}
+"""
+"""The version 2 loop: it counts until max_steps stops it."""
+
+
+class _Increment(py_trees.behaviour.Behaviour):  # type: ignore[misc]
+    def __init__(self) -> None:
+        super().__init__(name="increment")
+        self.board = self.attach_blackboard_client(name="counter")
+        self.board.register_key(key="i", access=py_trees.common.Access.WRITE)
+
+    def update(self) -> py_trees.common.Status:
+        self.board.i = self.board.i + 1
+        return py_trees.common.Status.SUCCESS
+
+
+class _Below(py_trees.behaviour.Behaviour):  # type: ignore[misc]
+    def __init__(self, limit: int) -> None:
+        super().__init__(name="below")
+        self.limit = limit
+        self.board = self.attach_blackboard_client(name="check")
+        self.board.register_key(key="i", access=py_trees.common.Access.READ)
+
+    def update(self) -> py_trees.common.Status:
+        ok = self.board.i < self.limit
+        return py_trees.common.Status.SUCCESS if ok else py_trees.common.Status.FAILURE
+
+
+def py_trees_counter_updates_per_second(ticks: int) -> float:
+    """Behaviour updates per second of a Sequence of an increment and a check on the
+    blackboard: one update does what one of our Set or Test steps does."""
+    py_trees.blackboard.Blackboard.clear()
+    writer = py_trees.blackboard.Client(name="init")
+    writer.register_key(key="i", access=py_trees.common.Access.WRITE)
+    writer.i = 0
+    root = py_trees.composites.Sequence(name="count", memory=False,
+                                        children=[_Increment(), _Below(10**9)])
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup()
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        tree.tick()
+    elapsed = time.perf_counter() - t0
+    assert writer.i == ticks and root.status == py_trees.common.Status.SUCCESS
+    return ticks * 2 / elapsed
 
 
 def best_of(fn: Callable[[], object], repeats: int) -> float:
@@ -96,6 +156,12 @@ def main() -> None:
     traced = min(run_interpreter(loop, args.steps, True) for _ in range(args.repeats))
     baseline = max(py_trees_updates_per_second(args.ticks) for _ in range(args.repeats))
 
+    counter = parse(COUNTER)
+    counted = min(run_interpreter(counter, args.steps, False) for _ in range(args.repeats))
+    counted_traced = min(run_interpreter(counter, args.steps // 4, True)
+                         for _ in range(args.repeats))
+    board = max(py_trees_counter_updates_per_second(args.ticks) for _ in range(args.repeats))
+
     text = big_program()
     program = parse(text)
     n_nodes = sum(len(g.nodes) for g in program.graphs)
@@ -119,6 +185,12 @@ def main() -> None:
         (f"validate {n_nodes}-node program", f"{validate_t * 1e3:.2f} ms", "< 20 ms",
          validate_t < 0.02),
         (f"print {n_nodes}-node program", f"{print_t * 1e3:.2f} ms", "", None),
+        ("v2 counter (Set + Test), untraced", f"{args.steps / counted:,.0f} steps/s",
+         ">= 1,000,000", args.steps / counted >= 1e6),
+        ("v2 counter, traced", f"{args.steps // 4 / counted_traced:,.0f} steps/s", "", None),
+        ("py_trees blackboard counter", f"{board:,.0f} updates/s", "baseline", None),
+        ("v2 counter / py_trees counter", f"{args.steps / counted / board:.1f}x", ">= 10x",
+         args.steps / counted / board >= 10),
     ]
     print_table(rows)
 

@@ -364,8 +364,9 @@ class RemoteSession:
             except OSError:
                 pass
 
-    def set_breakpoint(self, graph: str, node: str, on: bool = True) -> None:
-        self._call("set_breakpoint", graph, node, on)
+    def set_breakpoint(self, graph: str, node: str, on: bool = True,
+                       condition: str | None = None) -> None:
+        self._call("set_breakpoint", graph, node, on, condition)
 
     def force(self, graph: str, node: str, outcome: str | None) -> None:
         self._call("force", graph, node, outcome)

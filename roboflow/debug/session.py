@@ -2,9 +2,11 @@
 
 A :class:`Session` steps the interpreter's :class:`~roboflow.lang.Machine` and
 adds what a debugger needs: stepping over a Call and out of a graph, running
-to a breakpoint (interruptible between steps), forcing the outcome of an Op
-the next time it runs ("what if the grasp fails here?"), and rewinding to any
-earlier step. Rewinding replays the run from the start in a new world with the
+to a breakpoint (interruptible between steps; a breakpoint may carry a
+condition over the running frame's variables, ``thrown >= 2``), forcing the
+outcome of an Op or a Test the next time it runs ("what if the grasp fails
+here?"), and rewinding to any earlier step (which restores the variables with
+the rest of the state). Rewinding replays the run from the start in a new world with the
 same forced outcomes: worlds are deterministic, so the state reached is exactly
 the one left (trace and world alike), whatever the world is.
 
@@ -23,14 +25,20 @@ from typing import Any
 from roboflow.lang import (
     DEFAULT_MAX_DEPTH,
     DEFAULT_MAX_STEPS,
+    ConditionError,
+    Expr,
     Machine,
+    Node,
     Op,
     OpSite,
     Program,
     Registry,
     RunResult,
     StepEvent,
+    Test,
     World,
+    eval_expr,
+    parse_condition,
 )
 
 from .tracelog import TraceLog
@@ -61,13 +69,7 @@ class _Forcing:
     session: Session
 
     def perform(self, site: OpSite, config: Any) -> tuple[Any, str]:
-        s = self.session
-        step = s.machine.steps + 1
-        outcome = s._forced_at.get(step)
-        if outcome is None:
-            outcome = s._forces.pop((site.graph, site.node), None)
-            if outcome is not None:
-                s._forced_at[step] = outcome
+        outcome = self.session._take_forced(site.graph, site.node)
         if outcome is not None:
             return config, outcome
         return self.inner.perform(site, config)
@@ -85,7 +87,7 @@ class _Recorder:
         sim_time = s._sim_time()
         if sim_time is not None:
             record["sim_time"] = sim_time
-        if s._forced_at.get(event.step) is not None and event.rule == "op":
+        if s._forced_at.get(event.step) is not None and event.rule in ("op", "test"):
             record["forced"] = True
         self.records.append(record)
         if not s._replaying:
@@ -109,10 +111,15 @@ class Session:
     ) -> None:
         self.program = program
         self.registry = registry
+        self._types = {g.id: {v.name: v.type for v in g.variables()}
+                       for g in reversed(program.graphs)}
         self.make_world = make_world
         self.max_steps = max_steps
         self.max_depth = max_depth
         self.breakpoints: set[tuple[str, str]] = set()
+        self.conditions: dict[tuple[str, str], tuple[str, Expr]] = {}
+        """The breakpoints that stop only where their condition holds: its text and
+        its expression."""
         self.listeners: list[Listener] = []
         self._forces: dict[tuple[str, str], str] = {}
         self._forced_at: dict[int, str] = {}
@@ -138,7 +145,7 @@ class Session:
         self.machine = Machine(
             self.program, self.registry, _Forcing(self.world, self),
             max_steps=self.max_steps, max_depth=self.max_depth,
-            observers=[self._recorder], final_fields=final,
+            observers=[self._recorder], final_fields=final, decide=self._take_forced,
         )
 
     def close(self) -> None:
@@ -174,12 +181,16 @@ class Session:
             "graph": st.graph,
             "node": st.node,
             "kind": self.node_kind(),
-            "stack": [{"graph": f.graph, "on_success": f.on_success, "on_failure": f.on_failure}
+            "stack": [{"graph": f.graph, "on_success": f.on_success, "on_failure": f.on_failure,
+                       "variables": [{"name": name, "type": str(self._types[f.graph][name]),
+                                      "value": value} for name, value in f.variables]}
                       for f in st.stack],
             "steps": st.steps,
             "running": self.running,
             "result": None if result is None else result.to_json(),
-            "breakpoints": [{"graph": g, "node": n} for g, n in sorted(self.breakpoints)],
+            "breakpoints": [{"graph": g, "node": n,
+                             "condition": self.conditions.get((g, n), (None,))[0]}
+                            for g, n in sorted(self.breakpoints)],
             "forced": [{"graph": g, "node": n, "outcome": o}
                        for (g, n), o in sorted(self._forces.items())],
             "world": summary() if callable(summary) else {"config": _plain(st.config)},
@@ -223,7 +234,11 @@ class Session:
         return state
 
     def _at_breakpoint(self) -> bool:
-        return self.machine.at in self.breakpoints
+        at = self.machine.at
+        if at not in self.breakpoints:
+            return False
+        condition = self.conditions.get(at)
+        return condition is None or eval_expr(condition[1], self.machine.variables()) is True
 
     def step(self) -> dict[str, Any]:
         """One small step of the semantics."""
@@ -281,34 +296,64 @@ class Session:
 
     # -- breakpoints and forced outcomes ------------------------------------------------
 
-    def _op(self, graph: str, node: str) -> Op | None:
+    def _node(self, graph: str, node: str) -> Node:
         try:
-            found = self.program.graph(graph).node(node)
+            return self.program.graph(graph).node(node)
         except KeyError:
             raise SessionError(f"the program has no node {graph}.{node}") from None
-        return found if isinstance(found, Op) else None
 
-    def set_breakpoint(self, graph: str, node: str, on: bool = True) -> None:
-        self._op(graph, node)  # checks that the node exists
-        if on:
-            self.breakpoints.add((graph, node))
-        else:
+    def set_breakpoint(self, graph: str, node: str, on: bool = True,
+                       condition: str | None = None) -> None:
+        """Stop before ``graph.node`` runs (``on``), or no longer (not ``on``). With a
+        ``condition``, a bool expression over the variables of ``graph``, only where
+        it holds then."""
+        self._node(graph, node)  # checks that the node exists
+        if not on:
             self.breakpoints.discard((graph, node))
+            self.conditions.pop((graph, node), None)
+            return
+        if condition is not None and condition.strip():
+            self.conditions[(graph, node)] = (condition, self._condition(graph, condition))
+        else:
+            self.conditions.pop((graph, node), None)
+        self.breakpoints.add((graph, node))
+
+    def _condition(self, graph: str, text: str) -> Expr:
+        """A breakpoint's condition, checked as a Test's expression is (spec 7.4)."""
+        try:
+            return parse_condition(self.program.graph(graph), text)
+        except ConditionError as exc:
+            raise SessionError(f"condition: {exc}") from None
 
     def force(self, graph: str, node: str, outcome: str | None) -> None:
-        """The next time Op ``graph.node`` runs it takes ``outcome`` (None: undo)."""
-        op = self._op(graph, node)
-        if op is None:
-            raise SessionError(f"{graph}.{node} is not an Op: only an operation's outcome "
-                               f"can be forced")
+        """The next time Op or Test ``graph.node`` runs it takes ``outcome`` (None: undo)."""
+        found = self._node(graph, node)
+        if isinstance(found, Op):
+            kind, outcomes = found.operation.type, self.registry[found.operation.type].outcomes
+        elif isinstance(found, Test):
+            kind, outcomes = "Test", ("true", "false")
+        else:
+            raise SessionError(f"{graph}.{node} is a {found.kind} node: only the outcome of an "
+                               f"Op or a Test can be forced")
         if outcome is None:
             self._forces.pop((graph, node), None)
             return
-        outcomes = self.registry[op.operation.type].outcomes
         if outcome not in outcomes:
-            raise SessionError(f"{op.operation.type} has no outcome '{outcome}': use one of "
+            raise SessionError(f"{kind} has no outcome '{outcome}': use one of "
                                f"{', '.join(outcomes)}")
         self._forces[(graph, node)] = outcome
+
+    def _take_forced(self, graph: str, node: str) -> str | None:
+        """The outcome forced for the step about to be taken at ``graph.node``, if
+        any: one forced at that step before (a rewind replays it), or the one
+        pending for the node, used up now."""
+        step = self.machine.steps + 1
+        outcome = self._forced_at.get(step)
+        if outcome is None:
+            outcome = self._forces.pop((graph, node), None)
+            if outcome is not None:
+                self._forced_at[step] = outcome
+        return outcome
 
     def progress(self, data: dict[str, Any]) -> None:
         """For worlds: report progress during a long operation."""

@@ -54,19 +54,20 @@ from .semantics import (
 )
 from .syntax import format_expr, format_node, parse, parse_expr, parse_type, print_program
 from .validate import validate
+from .validate_state import ConditionError, parse_condition
 from .values import Params, VarRef, freeze, thaw
 from .world import CAUSES, Configuration, OpSite, Outcome, World, WorldFault
 
 __all__ = [
     "BOTTOM", "CALL_OUTCOMES", "CAUSES", "CODES", "DEFAULT_MAX_DEPTH", "DEFAULT_MAX_STEPS",
-    "FORMAT_VERSION", "TOP", "Binary", "BoolType", "Call", "Checked", "Configuration",
-    "Document", "EnumType", "Expr", "Failure", "FileError", "Finder", "Frame", "Graph",
-    "IntType", "JsonLinesTrace", "Lit", "Local", "Machine", "Node", "Observer", "Op", "OpSite",
-    "Operation", "Outcome", "OperationType", "Param", "Params", "Problem", "Program",
+    "FORMAT_VERSION", "TOP", "Binary", "BoolType", "Call", "Checked", "ConditionError",
+    "Configuration", "Document", "EnumType", "Expr", "Failure", "FileError", "Finder", "Frame",
+    "Graph", "IntType", "JsonLinesTrace", "Lit", "Local", "Machine", "Node", "Observer", "Op",
+    "OpSite", "Operation", "OperationType", "Outcome", "Param", "Params", "Problem", "Program",
     "ProgramError", "Registry", "RunResult", "Set", "State", "StepEvent", "Success", "Test",
     "TraceRecorder", "Type", "Unary", "Value", "Var", "VarRef", "World", "WorldFault",
     "check_document", "check_file", "dump_document", "eval_expr", "format_document",
     "format_expr", "format_node", "freeze", "has_errors", "is_ident", "json_schema", "link",
-    "load_document", "parse", "parse_document", "parse_expr", "parse_type", "print_program",
-    "read_document", "run", "thaw", "validate",
+    "load_document", "parse", "parse_condition", "parse_document", "parse_expr", "parse_type",
+    "print_program", "read_document", "run", "thaw", "validate",
 ]

@@ -130,9 +130,14 @@ class Machine:
         max_depth: int = DEFAULT_MAX_DEPTH,
         observers: Iterable[Observer] = (),
         final_fields: Callable[[], dict[str, Any]] | None = None,
+        decide: Callable[[str, str], str | None] | None = None,
     ) -> None:
         """``final_fields``, if given, is called when the run ends; what it returns is
-        added to the final record (the sim world's goal and times)."""
+        added to the final record (the sim world's goal and times). ``decide``, if
+        given, is asked at each Test step (graph, node) and may answer the outcome
+        (``"true"`` or ``"false"``) in place of the expression: the debugger's
+        forced outcome, as a forcing world answers for an Op; None lets the
+        expression decide."""
         problems = validate(program, registry)
         if has_errors(problems):
             raise ProgramError([p for p in problems if p.is_error])
@@ -144,6 +149,7 @@ class Machine:
         self.max_depth = max_depth
         self.observers: list[Observer] = list(observers)
         self._final_fields = final_fields
+        self._decide = decide
         self._compile(program, registry)
         self._n = self._entries[0]
         self._stack: list[tuple[int, int, int, list[Value]]] = [
@@ -267,6 +273,14 @@ class Machine:
         """The number of frames on the call stack, without building them."""
         return len(self._stack)
 
+    def variables(self) -> dict[str, Value]:
+        """The running frame's variables and their values (empty once halted): what
+        a breakpoint's condition is evaluated with, without building the stack."""
+        if not self._stack:
+            return {}
+        g, _, _, rho = self._stack[-1]
+        return dict(zip(self._variables[g], rho, strict=True))
+
     def site(self, graph: str, node: str) -> OpSite | None:
         """The operation site of an Op node, or None for other nodes."""
         for i, name in enumerate(self._names):
@@ -302,6 +316,7 @@ class Machine:
         exprs, stores, args, bound = self._exprs, self._stores, self._args, self._bound
         entries, inits, params = self._entries, self._inits, self._params
         perform = self.world.perform
+        decide = self._decide
         observers = self.observers
         stack = self._stack
         max_depth = self.max_depth
@@ -345,7 +360,16 @@ class Machine:
                     nxt = nexts[n]["next"]
                     rule = "set"
                 elif kind == _TEST:
-                    outcome = "true" if exprs[n](rho) else "false"  # type: ignore[misc]
+                    decided = None if decide is None else decide(*self._names[n])
+                    if decided is None:
+                        outcome = "true" if exprs[n](rho) else "false"  # type: ignore[misc]
+                    elif decided in ("true", "false"):
+                        outcome = decided
+                    else:
+                        graph, node = self._names[n]
+                        error = f"the outcome {decided!r} forced at {graph}.{node} is not " \
+                                f"one of a Test's (true, false)"
+                        break
                     nxt = nexts[n][outcome]
                     rule = "test"
                 elif kind == _CALL:

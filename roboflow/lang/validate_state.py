@@ -24,6 +24,7 @@ from .model import (
     BoolType,
     Call,
     EnumType,
+    Expr,
     Failure,
     Graph,
     IntType,
@@ -39,7 +40,8 @@ from .model import (
     value_text,
 )
 from .operations import Registry
-from .problems import Problem
+from .problems import Problem, ProgramError
+from .syntax import parse_expr
 from .values import Params, VarRef
 
 
@@ -116,6 +118,33 @@ def state_problems(g: Graph, program: Program, registry: Registry, *, is_main: b
             problem("W105", f"{kind} '{v.name}' of graph '{gid}' is never read: use it in a "
                             f"Test, an expression or a parameter ($" f"{v.name}), or delete it")
     return out
+
+
+class ConditionError(ValueError):
+    """A condition (a debugger's breakpoint) that is not a bool expression over the
+    variables of its graph: says why."""
+
+
+def parse_condition(graph: Graph, text: str) -> Expr:
+    """``text`` as a bool expression over the variables of ``graph``, checked as a
+    Test's expression is; raises :class:`ConditionError` saying what to fix."""
+    try:
+        e = parse_expr(text)
+    except ProgramError as exc:
+        raise ConditionError(exc.problems[0].message) from None
+    scope = {v.name: v.type for v in reversed(graph.variables())}
+    unknown = [v for v in variables_read(e) if v not in scope]
+    if unknown:
+        known = ", ".join(scope) or "none"
+        raise ConditionError(f"graph '{graph.id}' has no variable '{unknown[0]}' (its "
+                             f"variables: {known})")
+    errors: list[str] = []
+    t = infer(e, scope, errors)
+    if errors:
+        raise ConditionError(errors[0])
+    if t != BoolType():
+        raise ConditionError("it must be true or false: compare, e.g. x >= 2")
+    return e
 
 
 def type_problems(t: Type) -> list[str]:

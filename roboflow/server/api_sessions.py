@@ -19,10 +19,12 @@ from roboflow.debug.remote import SimSpec
 from roboflow.lang import (
     DEFAULT_MAX_DEPTH,
     DEFAULT_MAX_STEPS,
+    ConditionError,
     Program,
     ProgramError,
     check_document,
     load_document,
+    parse_condition,
     print_program,
 )
 from roboflow.names import NAME_PATTERN
@@ -74,6 +76,18 @@ class NodeRef(_In):
     node: Ident
 
 
+class BreakpointIn(NodeRef):
+    condition: str | None = Field(
+        None, max_length=2000, description="Stop only where this bool expression over the "
+        "graph's variables holds (language version 2), e.g. \"thrown >= 2\"")
+
+
+class ConditionIn(_In):
+    condition: str | None = Field(None, max_length=2000, description=(
+        "Stop only where this bool expression over the graph's variables holds; none: "
+        "always"))
+
+
 class SessionIn(_In):
     program: str | None = Field(None, pattern=NAME_PATTERN,
                                 description="A saved program's name")
@@ -83,7 +97,7 @@ class SessionIn(_In):
     world: DryWorldIn | SimWorldIn = Field(discriminator="kind")
     max_steps: int = Field(DEFAULT_MAX_STEPS, ge=0)
     max_depth: int = Field(DEFAULT_MAX_DEPTH, ge=1, le=100_000)
-    breakpoints: list[NodeRef] = Field(default_factory=list)
+    breakpoints: list[BreakpointIn] = Field(default_factory=list)
 
 
 class SessionOut(BaseModel):
@@ -187,12 +201,14 @@ async def create_session(body: SessionIn, settings: SettingsDep, store: StoreDep
     _check_breakpoints(program, body.breakpoints)
     entry = await manager.create(make, world.kind, name)
     for b in body.breakpoints:
-        await manager.run(entry, functools.partial(entry.session.set_breakpoint, b.graph, b.node))
+        await manager.run(entry, functools.partial(entry.session.set_breakpoint, b.graph, b.node,
+                                                   True, b.condition))
     return _out(entry)
 
 
-def _check_breakpoints(program: Program | None, breakpoints: list[NodeRef]) -> None:
-    """Breakpoints name nodes of the program (422 before any session starts)."""
+def _check_breakpoints(program: Program | None, breakpoints: list[BreakpointIn]) -> None:
+    """Breakpoints name nodes of the program, their conditions hold expressions of
+    their graphs (422 before any session starts)."""
     if not breakpoints:
         return
     if program is None:
@@ -203,6 +219,11 @@ def _check_breakpoints(program: Program | None, breakpoints: list[NodeRef]) -> N
         except KeyError:
             raise ApiError(422, f"breakpoints.{i}: the program has no node "
                                 f"{b.graph}.{b.node}") from None
+        if b.condition and b.condition.strip():
+            try:
+                parse_condition(program.graph(b.graph), b.condition)
+            except ConditionError as exc:
+                raise ApiError(422, f"breakpoints.{i}.condition: {exc}") from None
 
 
 @router.get("", response_model=list[SessionOut], summary="Open sessions")
@@ -292,8 +313,9 @@ NodePath = Annotated[str, Path(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=2
 @router.put("/{sid}/breakpoints/{graph}/{node}", response_model=SessionOut,
             summary="Set a breakpoint", responses=COMMAND_ERRORS)
 async def set_breakpoint(sid: SessionId, graph: NodePath, node: NodePath,
-                         manager: SessionsDep) -> SessionOut:
-    return await _breakpoint(manager, sid, graph, node, True)
+                         manager: SessionsDep, body: ConditionIn | None = None) -> SessionOut:
+    return await _breakpoint(manager, sid, graph, node, True,
+                             None if body is None else body.condition)
 
 
 @router.delete("/{sid}/breakpoints/{graph}/{node}", response_model=SessionOut,
@@ -304,16 +326,16 @@ async def clear_breakpoint(sid: SessionId, graph: NodePath, node: NodePath,
 
 
 async def _breakpoint(manager: SessionManager, sid: str, graph: str, node: str,
-                      on: bool) -> SessionOut:
+                      on: bool, condition: str | None = None) -> SessionOut:
     entry = manager.get(sid)
     session = entry.session
     if isinstance(session, Session):  # local: may change while running
         try:
-            session.set_breakpoint(graph, node, on)
+            session.set_breakpoint(graph, node, on, condition)
         except Exception as exc:  # noqa: BLE001 - SessionError, answered as 409
             raise ApiError(409, str(exc)) from None
         return _out(entry)
-    await manager.run(entry, lambda: session.set_breakpoint(graph, node, on))
+    await manager.run(entry, lambda: session.set_breakpoint(graph, node, on, condition))
     return _out(entry)
 
 

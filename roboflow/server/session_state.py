@@ -24,15 +24,28 @@ class _Out(BaseModel):
     model_config = ConfigDict(json_schema_serialization_defaults_required=True)
 
 
-class NodeAt(_Out):
-    graph: str
-    node: str
+class VariableOut(_Out):
+    """A frame's variable (language version 2): its name, type and value now."""
+
+    name: str
+    type: str = Field(description='As the text syntax writes it: bool, int[0..10], '
+                                  'enum("a", "b")')
+    value: bool | int | str
 
 
 class StackFrame(_Out):
     graph: str
     on_success: str | None
     on_failure: str | None
+    variables: list[VariableOut] = Field(
+        default_factory=list, description="The frame's parameters, then its locals")
+
+
+class BreakpointOut(_Out):
+    graph: str
+    node: str
+    condition: str | None = Field(None, description="Stops only where this bool expression "
+                                                    "over the graph's variables holds")
 
 
 class Forced(_Out):
@@ -113,7 +126,7 @@ class SessionState(_Out):
     steps: int = 0
     running: bool = False
     result: RunResultOut | None = None
-    breakpoints: list[NodeAt] = Field(default_factory=list)
+    breakpoints: list[BreakpointOut] = Field(default_factory=list)
     forced: list[Forced] = Field(default_factory=list)
     world: WorldOut = Field(default_factory=WorldOut)
     teach: TeachingOut | None = Field(None, description="In a sim session: what is being "
