@@ -16,7 +16,8 @@ import { FrameInspector } from "./components/FrameInspector";
 import { HistoryPanel } from "./components/HistoryPanel";
 import { ImportDialog } from "./components/ImportDialog";
 import { Toolbar } from "./components/Toolbar";
-import { CallStack, Controls, RobotView, Trace } from "./debugger";
+import { VariablesPanel } from "./components/VariablesPanel";
+import { CallStack, Controls, RobotView, Trace, Variables } from "./debugger";
 import { START, addFrame, autoLayout, connect, copy, extractProgram, frameAround, paste, renameNode, renameProblem, setParams, type Clip } from "./doc";
 import { exportGraph, exportProgram } from "./exportImage";
 import { useAddBox } from "./hooks/useAddBox";
@@ -186,6 +187,10 @@ export default function App() {
               onWire={(i, target) => selectedNode && edit((x) => connect(x, gid, selectedNode.id, i, target))}
               onCallee={(g) => selectedNode && edit((x) => ({ ...x, graphs: x.graphs.map((gr) => gr.id !== gid ? gr : { ...gr, nodes: gr.nodes.map((n) => n.id === selectedNode.id && n.type === "Call" ? { ...n, graph: g } : n) }) }))} />}
           </details>
+          <details>
+            <summary>Variables of {gid}</summary>
+            <VariablesPanel />
+          </details>
           <details open>
             <summary>Problems ({problems.length})</summary>
             <ProblemList problems={problems} onShow={showProblem} />
@@ -196,6 +201,7 @@ export default function App() {
               onStart={() => void startRun()} onTeach={() => void startTeaching()} onCommand={(c) => void command(c)} onStop={() => void stopSession()}
               onRewind={(k) => void command("rewind", { step: k })} />
             <CallStack state={sstate} onOpen={(g) => doc.graphs.some((x) => x.id === g) && showGraph(g)} />
+            <Variables state={sstate} />
             {session && choice.kind === "sim" && (
               <RobotView session={session} version={frame} state={sstate ?? ({ world: teachState ?? {} } as unknown as SessionState)}
                 onLook={(u, v) => void teach("look_at_pixel", { u, v }).catch(fail)} />

@@ -792,6 +792,38 @@ export interface paths {
 export type webhooks = Record<string, never>;
 export interface components {
     schemas: {
+        /** BreakpointIn */
+        BreakpointIn: {
+            /** Graph */
+            graph: string;
+            /** Node */
+            node: string;
+            /**
+             * Condition
+             * @description Stop only where this bool expression over the graph's variables holds (language version 2), e.g. "thrown >= 2"
+             */
+            condition?: string | null;
+        };
+        /** BreakpointOut */
+        BreakpointOut: {
+            /** Graph */
+            graph: string;
+            /** Node */
+            node: string;
+            /**
+             * Condition
+             * @description Stops only where this bool expression over the graph's variables holds
+             */
+            condition: string | null;
+        };
+        /** ConditionIn */
+        ConditionIn: {
+            /**
+             * Condition
+             * @description Stop only where this bool expression over the graph's variables holds; none: always
+             */
+            condition?: string | null;
+        };
         /** ConvertOut */
         ConvertOut: {
             /** Program */
@@ -1022,20 +1054,6 @@ export interface components {
                 number,
                 number
             ];
-        };
-        /** NodeAt */
-        NodeAt: {
-            /** Graph */
-            graph: string;
-            /** Node */
-            node: string;
-        };
-        /** NodeRef */
-        NodeRef: {
-            /** Graph */
-            graph: string;
-            /** Node */
-            node: string;
         };
         /** OperationOut */
         OperationOut: {
@@ -1298,7 +1316,7 @@ export interface components {
              */
             max_depth: number;
             /** Breakpoints */
-            breakpoints?: components["schemas"]["NodeRef"][];
+            breakpoints?: components["schemas"]["BreakpointIn"][];
         };
         /** SessionOut */
         SessionOut: {
@@ -1335,7 +1353,7 @@ export interface components {
             running: boolean;
             result: components["schemas"]["RunResultOut"] | null;
             /** Breakpoints */
-            breakpoints: components["schemas"]["NodeAt"][];
+            breakpoints: components["schemas"]["BreakpointOut"][];
             /** Forced */
             forced: components["schemas"]["Forced"][];
             world: components["schemas"]["WorldOut"];
@@ -1413,6 +1431,11 @@ export interface components {
             on_success: string | null;
             /** On Failure */
             on_failure: string | null;
+            /**
+             * Variables
+             * @description The frame's parameters, then its locals
+             */
+            variables: components["schemas"]["VariableOut"][];
         };
         /**
          * StartAction
@@ -1539,6 +1562,21 @@ export interface components {
             valid: boolean;
             /** Problems */
             problems: components["schemas"]["ProblemModel"][];
+        };
+        /**
+         * VariableOut
+         * @description A frame's variable (language version 2): its name, type and value now.
+         */
+        VariableOut: {
+            /** Name */
+            name: string;
+            /**
+             * Type
+             * @description As the text syntax writes it: bool, int[0..10], enum("a", "b")
+             */
+            type: string;
+            /** Value */
+            value: boolean | number | string;
         };
         /** VersionOut */
         VersionOut: {
@@ -4354,7 +4392,11 @@ export interface operations {
             };
             cookie?: never;
         };
-        requestBody?: never;
+        requestBody?: {
+            content: {
+                "application/json": components["schemas"]["ConditionIn"] | null;
+            };
+        };
         responses: {
             /** @description Successful Response */
             200: {
@@ -4403,6 +4445,15 @@ export interface operations {
             };
             /** @description Conflict */
             409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The body is too large */
+            413: {
                 headers: {
                     [name: string]: unknown;
                 };

@@ -65,7 +65,7 @@ export const api = {
   /** A program document from .rf text (the server's parser: problems come back as an ApiError). */
   fromRf: async (rf: string, name: string) => (await call<{ program: ProgramFile }>("POST", "/api/convert", { rf, name })).data.program,
   convert: async (program: ProgramFile) => (await call<{ rf: string; complete: boolean }>("POST", "/api/convert", { program })).data,
-  startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string }[]) =>
+  startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string; condition?: string | null }[]) =>
     (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,
   startTeaching: async (scene: string, seed: number) =>
     (await call<SessionOut>("POST", "/api/sessions", { world: { kind: "sim", scene, seed } })).data,
@@ -75,8 +75,8 @@ export const api = {
     (await call<{ name: string }>("POST", `/api/sessions/${id}/teach_program`, { name })).data,
   session: async (id: string) => (await call<SessionOut>("GET", `/api/sessions/${id}`)).data,
   command: async (id: string, cmd: string, body?: unknown) => (await call<SessionOut>("POST", `/api/sessions/${id}/${cmd}`, body)).data,
-  breakpoint: async (id: string, graph: string, node: string, on: boolean) =>
-    (await call<SessionOut>(on ? "PUT" : "DELETE", `/api/sessions/${id}/breakpoints/${graph}/${node}`)).data,
+  breakpoint: async (id: string, graph: string, node: string, on: boolean, condition: string | null = null) =>
+    (await call<SessionOut>(on ? "PUT" : "DELETE", `/api/sessions/${id}/breakpoints/${graph}/${node}`, on && condition ? { condition } : undefined)).data,
   force: async (id: string, graph: string, node: string, outcome: string | null) =>
     (await call<SessionOut>("POST", `/api/sessions/${id}/force`, { graph, node, outcome })).data,
   trace: async (id: string) => (await call<{ total: number; records: TraceRecord[] }>("GET", `/api/sessions/${id}/trace?limit=10000`)).data,

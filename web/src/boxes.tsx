@@ -1,6 +1,8 @@
 // The boxes on the canvas: procedures with their internal structure (paper Fig. 2:
 // pre-condition diamonds, the operation, the post-condition), Calls, terminals and
-// the start. One input on the left, one labelled output per outcome on the right.
+// the start; from language version 2, a Set (an assignment) and a Test drawn as a
+// decision with its true and false outputs. One input on the left, one labelled
+// output per outcome on the right.
 
 import { Handle, NodeResizer, Position, type Node, type NodeProps } from "@xyflow/react";
 import { memo } from "react";
@@ -10,7 +12,7 @@ import type { Problem } from "./types";
 
 export type BoxData = {
   nid: string;
-  kind: "Op" | "Call" | "Success" | "Failure" | "Start";
+  kind: "Op" | "Call" | "Set" | "Test" | "Success" | "Failure" | "Start";
   opType?: string;
   label: string;
   detail?: string;
@@ -117,14 +119,65 @@ function ProcedureBox({ data, selected }: NodeProps<Node<BoxData>>) {
           {style.post && <span className="diamond" title={`post-condition: ${style.post}`}>◇</span>}
         </div>
       </div>
-      <div className="outputs">
-        {data.outputs.map((o, i) => (
-          <div key={o} className={`output ${data.connected[i] ? "" : "open"} ${data.taken === i ? "taken" : ""} ${data.forced === o ? "forced" : ""}`}>
-            <span>{data.forced === o && <b className="forced-mark" data-testid={`forced-${data.nid}`} title="the next run of this box takes this outcome">⚑ forced </b>}{o}</span>
-            <Handle type="source" position={Position.Right} id={o} data-testid={`out-${data.nid}-${o}`} />
-          </div>
-        ))}
+      <Outputs data={data} />
+      <Problems problems={data.problems} />
+      <RunStatus data={data} />
+    </div>
+  );
+}
+
+function Outputs({ data }: { data: BoxData }) {
+  return (
+    <div className="outputs">
+      {data.outputs.map((o, i) => (
+        <div key={o} className={`output ${data.connected[i] ? "" : "open"} ${data.taken === i ? "taken" : ""} ${data.forced === o ? "forced" : ""}`}>
+          <span>{data.forced === o && <b className="forced-mark" data-testid={`forced-${data.nid}`} title="the next run of this box takes this outcome">⚑ forced </b>}{o}</span>
+          <Handle type="source" position={Position.Right} id={o} data-testid={`out-${data.nid}-${o}`} />
+        </div>
+      ))}
+    </div>
+  );
+}
+
+/** A Set: stores a value in one of the graph's variables, then goes on. */
+function AssignBox({ data, selected }: NodeProps<Node<BoxData>>) {
+  return (
+    <div className={boxClasses(data, selected, "assign")} data-testid={`box-${data.nid}`}
+      data-current={data.current ? "true" : "false"} data-running={data.running ? "true" : "false"}>
+      <Handle type="target" position={Position.Left} id="in" data-testid={`in-${data.nid}`} />
+      <div className="box-head">
+        <span className="icon">≔</span>
+        <span className="type">Set</span>
+        <BreakpointButton nid={data.nid} on={data.breakpoint} />
       </div>
+      <div className="box-body">
+        <div className="name" title={data.label}>{data.label}</div>
+        {data.detail && <div className="detail expr" data-testid={`detail-${data.nid}`}>{data.detail}</div>}
+      </div>
+      <Outputs data={data} />
+      <Problems problems={data.problems} />
+      <RunStatus data={data} />
+    </div>
+  );
+}
+
+/** A Test: a decision on a bool expression, with its true and false outputs. */
+function DecisionBox({ data, selected }: NodeProps<Node<BoxData>>) {
+  return (
+    <div className={boxClasses(data, selected, "decision")} data-testid={`box-${data.nid}`}
+      data-current={data.current ? "true" : "false"} data-running={data.running ? "true" : "false"}>
+      <Handle type="target" position={Position.Left} id="in" data-testid={`in-${data.nid}`} />
+      <div className="box-head">
+        <span className="icon">◆</span>
+        <span className="type">Test</span>
+        <BreakpointButton nid={data.nid} on={data.breakpoint} />
+      </div>
+      <div className="box-body">
+        <div className="name" title={data.label}>{data.label}</div>
+        <div className="diamond-shape" aria-hidden><span>?</span></div>
+        {data.detail && <div className="detail expr" data-testid={`detail-${data.nid}`}>{data.detail}</div>}
+      </div>
+      <Outputs data={data} />
       <Problems problems={data.problems} />
       <RunStatus data={data} />
     </div>
@@ -156,6 +209,8 @@ function StartBox({ data }: NodeProps<Node<BoxData>>) {
 export const boxTypes = {
   procedure: memo(ProcedureBox),
   terminal: memo(TerminalBox),
+  assign: memo(AssignBox),
+  decision: memo(DecisionBox),
   start: memo(StartBox),
   frame: memo(FrameBoxView),
 };

@@ -2,6 +2,7 @@
 // the call stack, the trace and a timeline, and the live robot view.
 
 import { useMemo, useState } from "react";
+import { useEditor } from "./store";
 import { api } from "./api";
 import type { Detection, SessionState, TraceRecord } from "./types";
 
@@ -176,6 +177,36 @@ export function RobotView({ session, version, state, onLook }: {
           {state?.world.holding && ` · holding: ${Object.values(state.world.holding).filter(Boolean).join(", ") || "nothing"}`}
         </figcaption>
       </figure>
+    </div>
+  );
+}
+
+/** The running frame's variables (and its callers'), each value marked where it
+ *  differs from the state before (a Set, a Call's arguments). */
+export function Variables({ state }: { state: SessionState | null }) {
+  const before = useEditor((s) => s.varsBefore);
+  const frames = state?.stack ?? [];
+  if (!frames.some((f) => f.variables.length)) return null;
+  return (
+    <div className="frame-variables" data-testid="frame-variables">
+      {frames.map((f, i) => f.variables.length > 0 && (
+        <table key={i} className={i === 0 ? "head" : ""}>
+          <caption>{f.graph}{i === 0 ? " (running)" : ""}</caption>
+          <tbody>
+            {f.variables.map((v) => {
+              const key = `${frames.length - i}:${v.name}`;
+              const changed = key in before && before[key] !== v.value;
+              return (
+                <tr key={v.name} className={changed ? "changed" : ""} data-testid={`var-${f.graph}-${v.name}`} data-changed={changed ? "true" : "false"}>
+                  <th title={v.type}>{v.name}</th>
+                  <td data-testid={`value-${f.graph}-${v.name}`}>{JSON.stringify(v.value)}</td>
+                  <td className="muted">{v.type}</td>
+                </tr>
+              );
+            })}
+          </tbody>
+        </table>
+      ))}
     </div>
   );
 }

@@ -1,7 +1,8 @@
 import { describe, expect, it } from "vitest";
 import {
-  START, addNode, autoLayout, connect, copy, deleteNodes, emptyProgram, extractProgram,
-  graphOf, history, paste, problemsByNode, push, redo, renameNode, undo,
+  START, addNode, autoLayout, bindParam, connect, copy, deleteNodes, emptyProgram, extractProgram,
+  graphOf, history, outputs, paste, problemsByNode, push, redo, renameNode, setNodeFields, setVariables,
+  targets, typeText, undo, variablesFor,
 } from "./doc";
 import type { Problem, ProgramFile } from "./types";
 
@@ -128,5 +129,64 @@ describe("auto-layout", () => {
     expect(l.look.x).toBeLessThan(l.find.x);
     expect(l.find.x).toBeLessThan(l.done.x);
     expect(l.done.x).toBe(l.fail.x);
+  });
+});
+
+describe("program state (language version 2)", () => {
+  const counting = (): ProgramFile => {
+    let doc = setVariables(emptyProgram("count"), "main", [], [{ name: "n", type: { kind: "int", lo: 0, hi: 3 }, init: 0 }]);
+    let set: string, test: string;
+    [doc, set] = addNode(doc, "main", { type: "Set" }, { x: 0, y: 0 });
+    [doc, test] = addNode(doc, "main", { type: "Test" }, { x: 200, y: 0 });
+    doc = setNodeFields(doc, "main", set, { expr: "n + 1" });
+    doc = setNodeFields(doc, "main", test, { expr: "n >= 3" });
+    doc = connect(doc, "main", set, 0, test);
+    doc = connect(doc, "main", test, 1, set);
+    return doc;
+  };
+
+  it("makes Set and Test boxes with their outputs, on the graph's first variable", () => {
+    const g = graphOf(counting(), "main");
+    const [set, test] = g.nodes;
+    expect(set).toEqual({ id: "set", type: "Set", var: "n", expr: "n + 1", next: "test" });
+    expect(test).toEqual({ id: "test", type: "Test", expr: "n >= 3", true: null, false: "set" });
+    expect(outputs(test, () => [])).toEqual(["true", "false"]);
+    expect(targets(set)).toEqual(["test"]);
+  });
+
+  it("renames a box in the wires of Sets and Tests, and pastes them wired", () => {
+    let doc = renameNode(counting(), "main", "set", "bump");
+    const g = graphOf(doc, "main");
+    expect(targets(g.nodes[1])).toEqual([null, "bump"]);
+    [doc] = paste(doc, "main", copy(doc, "main", ["bump", "test"]));
+    const pasted = graphOf(doc, "main").nodes.slice(2);
+    expect(pasted.map((n) => [n.id, targets(n)])).toEqual([["bump2", ["test2"]], ["test2", [null, "bump2"]]]);
+  });
+
+  it("binds a parameter to a variable and back", () => {
+    let doc = setVariables(emptyProgram("b"), "main", [], [{ name: "where", type: { kind: "enum", symbols: ["a", "b"] }, init: "a" }]);
+    let go: string;
+    [doc, go] = addNode(doc, "main", { type: "Op", opType: "Navigate", params: { location: "a" }, outcomes: 2 }, { x: 0, y: 0 });
+    doc = bindParam(doc, "main", go, "location", "where");
+    const op = graphOf(doc, "main").nodes[0];
+    expect(op.type === "Op" && op.operation).toEqual({ type: "Navigate", params: {}, bind: { location: "where" } });
+    expect(variablesFor(graphOf(doc, "main"), "string")).toEqual(["where"]);
+    expect(variablesFor(graphOf(doc, "main"), "number")).toEqual([]);
+    doc = bindParam(doc, "main", go, "location", null);
+    const back = graphOf(doc, "main").nodes[0];
+    expect(back.type === "Op" && back.operation).toEqual({ type: "Navigate", params: {} });
+    expect(typeText({ kind: "enum", symbols: ["a", "b"] })).toBe('enum("a", "b")');
+  });
+
+  it("gives a Call one argument per parameter of the graph it calls", () => {
+    let doc = emptyProgram("c");
+    doc = { ...doc, graphs: [...doc.graphs, { id: "g", entry: null, nodes: [], params: [{ name: "k", type: { kind: "int", lo: 1, hi: 5 } }] }] };
+    let call: string;
+    [doc, call] = addNode(doc, "main", { type: "Call", graph: "g" }, { x: 0, y: 0 });
+    const node = graphOf(doc, "main").nodes.find((n) => n.id === call);
+    expect(node?.type === "Call" && node.args).toEqual(["1"]);
+    doc = setNodeFields(doc, "main", call, { args: [] });
+    const none = graphOf(doc, "main").nodes.find((n) => n.id === call);
+    expect(none && "args" in none).toBe(false);
   });
 });

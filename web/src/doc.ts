@@ -1,7 +1,7 @@
 // Editing a program document: pure functions from one document to the next, so
 // undo/redo is a list of documents and every operation is easy to test.
 
-import type { FrameBox, GraphFile, NodeFile, OpNode, Pos, Problem, ProgramFile, Registry } from "./types";
+import type { FrameBox, GraphFile, LocalFile, NodeFile, OpNode, ParamFile, Pos, Problem, ProgramFile, Registry, VarType } from "./types";
 
 export const START = "__start";
 
@@ -25,28 +25,52 @@ export function outcomesIn(registry: Registry | null): (type: string) => string[
   return (type) => registry?.operations.find((o) => o.name === type)?.outcomes ?? [];
 }
 
-/** The outputs of a node: outcome names for an Op, success/failure for a Call. */
+/** The outputs of a node: outcome names for an Op, success/failure for a Call,
+ *  next for a Set, true/false for a Test. */
 export function outputs(node: NodeFile, outcomesOf: (type: string) => string[]): string[] {
-  if (node.type === "Op") return outcomesOf(node.operation.type);
-  if (node.type === "Call") return ["success", "failure"];
-  return [];
+  switch (node.type) {
+    case "Op": return outcomesOf(node.operation.type);
+    case "Call": return ["success", "failure"];
+    case "Set": return ["next"];
+    case "Test": return ["true", "false"];
+    default: return [];
+  }
 }
 
 export function targets(node: NodeFile): (string | null)[] {
-  if (node.type === "Op") return node.next;
-  if (node.type === "Call") return [node.success, node.failure];
-  return [];
+  switch (node.type) {
+    case "Op": return node.next;
+    case "Call": return [node.success, node.failure];
+    case "Set": return [node.next];
+    case "Test": return [node.true, node.false];
+    default: return [];
+  }
+}
+
+/** The node with each of its targets mapped by `f` (renames, pastes). */
+function mapTargets(node: NodeFile, f: (t: string | null) => string | null): NodeFile {
+  switch (node.type) {
+    case "Op": return { ...node, next: node.next.map(f) };
+    case "Call": return { ...node, success: f(node.success), failure: f(node.failure) };
+    case "Set": return { ...node, next: f(node.next) };
+    case "Test": return { ...node, true: f(node.true), false: f(node.false) };
+    default: return node;
+  }
 }
 
 function setTarget(node: NodeFile, index: number, target: string | null): NodeFile {
-  if (node.type === "Op") {
-    const next = [...node.next];
-    while (next.length <= index) next.push(null);
-    next[index] = target;
-    return { ...node, next };
+  switch (node.type) {
+    case "Op": {
+      const next = [...node.next];
+      while (next.length <= index) next.push(null);
+      next[index] = target;
+      return { ...node, next };
+    }
+    case "Call": return index === 0 ? { ...node, success: target } : { ...node, failure: target };
+    case "Set": return { ...node, next: target };
+    case "Test": return index === 0 ? { ...node, true: target } : { ...node, false: target };
+    default: return node;
   }
-  if (node.type === "Call") return index === 0 ? { ...node, success: target } : { ...node, failure: target };
-  return node;
 }
 
 /** A node id not yet used in the graph, from a base such as "look". */
@@ -60,6 +84,7 @@ export function uniqueId(g: GraphFile, base: string): string {
 export type NewNode =
   | { type: "Op"; opType: string; params: Record<string, unknown>; outcomes: number; base?: string }
   | { type: "Call"; graph: string }
+  | { type: "Set" | "Test" }
   | { type: "Success" | "Failure" };
 
 export function addNode(doc: ProgramFile, gid: string, spec: NewNode, pos: Pos): [ProgramFile, string] {
@@ -69,11 +94,19 @@ export function addNode(doc: ProgramFile, gid: string, spec: NewNode, pos: Pos):
     const id = uniqueId(g, spec.base ?? spec.opType.toLowerCase());
     node = { id, type: "Op", operation: { type: spec.opType, params: spec.params }, next: Array(spec.outcomes).fill(null) };
   } else if (spec.type === "Call") {
-    node = { id: uniqueId(g, spec.graph), type: "Call", graph: spec.graph, success: null, failure: null };
+    const callee = doc.graphs.find((x) => x.id === spec.graph);
+    const args = (callee?.params ?? []).map((p) => defaultText(p.type));
+    node = { id: uniqueId(g, spec.graph), type: "Call", graph: spec.graph, ...(args.length ? { args } : {}), success: null, failure: null };
+  } else if (spec.type === "Set") {
+    const v = variablesOf(g)[0];
+    node = { id: uniqueId(g, "set"), type: "Set", var: v?.name ?? "", expr: v ? defaultText(v.type) : "", next: null };
+  } else if (spec.type === "Test") {
+    const v = variablesOf(g)[0];
+    node = { id: uniqueId(g, "test"), type: "Test", expr: v ? `${v.name} == ${defaultText(v.type)}` : "true", true: null, false: null };
   } else {
     node = { id: uniqueId(g, spec.type === "Success" ? "done" : "fail"), type: spec.type };
   }
-  let out = withGraph(doc, gid, (x) => ({ ...x, nodes: [...x.nodes, node], entry: x.entry ?? (node.type === "Op" || node.type === "Call" ? node.id : null) }));
+  let out = withGraph(doc, gid, (x) => ({ ...x, nodes: [...x.nodes, node], entry: x.entry ?? (node.type === "Success" || node.type === "Failure" ? null : node.id) }));
   out = setPositions(out, gid, { [node.id]: pos });
   return [out, node.id];
 }
@@ -131,9 +164,7 @@ export function renameNode(doc: ProgramFile, gid: string, from: string, to: stri
     entry: swap(x.entry),
     nodes: x.nodes.map((n) => {
       const m = n.id === from ? { ...n, id: to } : n;
-      if (m.type === "Op") return { ...m, next: m.next.map(swap) };
-      if (m.type === "Call") return { ...m, success: swap(m.success), failure: swap(m.failure) };
-      return m;
+      return mapTargets(m, swap);
     }),
   }));
   const boxes = { ...(out.layout[gid] ?? {}) };
@@ -143,6 +174,91 @@ export function renameNode(doc: ProgramFile, gid: string, from: string, to: stri
   }
   out = { ...out, layout: { ...out.layout, [gid]: boxes } };
   return out;
+}
+
+// -- program state (language version 2) -----------------------------------------------
+
+/** A graph's variables: its parameters, then its locals. */
+export function variablesOf(g: GraphFile): (ParamFile | LocalFile)[] {
+  return [...(g.params ?? []), ...(g.locals ?? [])];
+}
+
+/** A type as the text syntax writes it: bool, int[0..10], enum("a", "b"). */
+export function typeText(t: VarType): string {
+  if (t.kind === "bool") return "bool";
+  if (t.kind === "int") return `int[${t.lo}..${t.hi}]`;
+  return `enum(${t.symbols.map((s) => JSON.stringify(s)).join(", ")})`;
+}
+
+/** The first value of a type, as an expression: what a new Set or argument starts with. */
+export function defaultText(t: VarType): string {
+  if (t.kind === "bool") return "false";
+  if (t.kind === "int") return String(Math.max(t.lo, Math.min(0, t.hi)));
+  return JSON.stringify(t.symbols[0] ?? "");
+}
+
+/** The first value of a type: a new local's initial value. */
+export function defaultValue(t: VarType): boolean | number | string {
+  if (t.kind === "bool") return false;
+  if (t.kind === "int") return Math.max(t.lo, Math.min(0, t.hi));
+  return t.symbols[0] ?? "";
+}
+
+/** Replace a graph's parameters and locals (empty lists are left out of the file). */
+export function setVariables(doc: ProgramFile, gid: string, params: ParamFile[], locals: LocalFile[]): ProgramFile {
+  return withGraph(doc, gid, (g) => {
+    const { params: _p, locals: _l, ...rest } = g;
+    void _p; void _l;
+    return { ...rest, ...(params.length ? { params } : {}), ...(locals.length ? { locals } : {}) };
+  });
+}
+
+/** Change a Set's variable or expression, a Test's expression, or a Call's arguments. */
+export function setNodeFields(doc: ProgramFile, gid: string, nid: string,
+  patch: { var?: string; expr?: string; args?: string[] }): ProgramFile {
+  return withGraph(doc, gid, (g) => ({
+    ...g,
+    nodes: g.nodes.map((n) => {
+      if (n.id !== nid) return n;
+      if (n.type === "Set") return { ...n, ...(patch.var !== undefined ? { var: patch.var } : {}), ...(patch.expr !== undefined ? { expr: patch.expr } : {}) };
+      if (n.type === "Test" && patch.expr !== undefined) return { ...n, expr: patch.expr };
+      if (n.type === "Call" && patch.args !== undefined) {
+        const { args: _a, ...rest } = n;
+        void _a;
+        return patch.args.length ? { ...rest, args: patch.args } : rest;
+      }
+      return n;
+    }),
+  }));
+}
+
+/** Give an Op's parameter the value of a variable ($x), or (null) take it back. */
+export function bindParam(doc: ProgramFile, gid: string, nid: string, param: string, variable: string | null): ProgramFile {
+  return withGraph(doc, gid, (g) => ({
+    ...g,
+    nodes: g.nodes.map((n) => {
+      if (n.id !== nid || n.type !== "Op") return n;
+      const bind = { ...(n.operation.bind ?? {}) };
+      const params = { ...n.operation.params };
+      if (variable === null) delete bind[param];
+      else {
+        bind[param] = variable;
+        delete params[param];
+      }
+      const { bind: _b, ...op } = n.operation;
+      void _b;
+      return { ...n, operation: { ...op, params, ...(Object.keys(bind).length ? { bind } : {}) } };
+    }),
+  }));
+}
+
+/** The variables of graph `g` that may stand for a parameter of this JSON Schema
+ *  type: enums for a name, ints for a number, bools for a flag. */
+export function variablesFor(g: GraphFile, schemaType: string | undefined): string[] {
+  return variablesOf(g).filter((v) =>
+    (schemaType === "string" && v.type.kind === "enum")
+    || ((schemaType === "number" || schemaType === "integer") && v.type.kind === "int")
+    || (schemaType === "boolean" && v.type.kind === "bool")).map((v) => v.name);
 }
 
 export function setPositions(doc: ProgramFile, gid: string, positions: Record<string, Pos>): ProgramFile {
@@ -237,12 +353,7 @@ export function paste(doc: ProgramFile, gid: string, clip: Clip, offset: Pos = {
     g = { ...g, nodes: [...g.nodes, { ...n, id }] }; // reserve the id
   }
   const map = (t: string | null) => (t !== null && t in rename ? rename[t] : null);
-  const pasted = clip.nodes.map((n): NodeFile => {
-    const id = rename[n.id];
-    if (n.type === "Op") return { ...n, id, next: n.next.map(map) };
-    if (n.type === "Call") return { ...n, id, success: map(n.success), failure: map(n.failure) };
-    return { ...n, id };
-  });
+  const pasted = clip.nodes.map((n): NodeFile => mapTargets({ ...n, id: rename[n.id] }, map));
   let out = withGraph(doc, gid, (x) => ({ ...x, nodes: [...x.nodes, ...pasted], entry: x.entry ?? pasted[0]?.id ?? null }));
   const positions: Record<string, Pos> = {};
   for (const n of clip.nodes) {

@@ -2,7 +2,8 @@
 // list, the .rf text view and the keyboard help.
 
 import { useState } from "react";
-import type { NewNode } from "./doc";
+import { BindField, BoxProblems, BreakWhen, CallArgs, SetFields, TestFields } from "./components/StateFields";
+import { targets as nodeTargets, type NewNode } from "./doc";
 import type { JsonSchema, NodeFile, Problem, Registry } from "./types";
 
 export type PaletteItem = { label: string; hint: string; spec: NewNode; testid: string };
@@ -34,6 +35,13 @@ export function paletteItems(reg: Registry, programName: string, graphIds: strin
       items: [
         ...graphIds.filter((g) => g !== "main").map((g) => ({ label: g, hint: "graph", testid: `palette-graph-${g}`, spec: { type: "Call", graph: g } as NewNode })),
         ...reg.programs.filter((p) => p !== programName).map((p) => ({ label: p, hint: "program", testid: `palette-program-${p}`, spec: { type: "Call", graph: p } as NewNode })),
+      ],
+    },
+    {
+      title: "State",
+      items: [
+        { label: "Set", hint: "store a value in a variable", testid: "palette-Set", spec: { type: "Set" } },
+        { label: "Test", hint: "go on as a condition says (true or false)", testid: "palette-Test", spec: { type: "Test" } },
       ],
     },
     {
@@ -179,7 +187,7 @@ function DryOutcomes({ outcomes, names, onChange }: { outcomes: string[]; names:
 
 /** Where each output of a box goes, chosen from a list: wiring without a mouse. */
 function Wires({ node, outputs, boxes, onWire }: { node: NodeFile; outputs: string[]; boxes: string[]; onWire: (index: number, target: string | null) => void }) {
-  const targets = node.type === "Op" ? node.next : node.type === "Call" ? [node.success, node.failure] : [];
+  const targets = nodeTargets(node);
   if (!outputs.length) return null;
   return (
     <fieldset className="wires" data-testid="wires">
@@ -245,17 +253,36 @@ export function Inspector({ node, registry, graphs, onParams, onRename, checkNam
         {header}
         {op && <p className="muted">{op.description}</p>}
         {Object.entries(props).map(([k, schema]) => (
-          <ParamField key={k} name={k} schema={schema} value={params[k]} options={options[k] ?? []}
-            onChange={(v) => {
-              const next = { ...params };
-              if (v === undefined) delete next[k];
-              else next[k] = v;
-              onParams(next, k);
-            }} />
+          <div key={k}>
+            {node.operation.bind?.[k]
+              ? <p className="field bound-param" data-testid={`bound-${k}`}>{k} = <code>${node.operation.bind[k]}</code></p>
+              : <ParamField name={k} schema={schema} value={params[k]} options={options[k] ?? []}
+                  onChange={(v) => {
+                    const next = { ...params };
+                    if (v === undefined) delete next[k];
+                    else next[k] = v;
+                    onParams(next, k);
+                  }} />}
+            <BindField node={node} param={k} schemaType={variants(schema)[0]?.type} />
+          </div>
         ))}
+        <BoxProblems nid={node.id} />
         <p className="muted">Outcomes: {op?.outcomes.join(", ")}</p>
         {op && <DryOutcomes outcomes={outcomes} names={op.outcomes} onChange={onOutcomes} />}
         <Wires node={node} outputs={op?.outcomes ?? []} boxes={boxes} onWire={onWire} />
+        <BreakWhen nid={node.id} />
+      </div>
+    );
+  }
+  if (node.type === "Set" || node.type === "Test") {
+    return (
+      <div className="inspector" data-testid="inspector">
+        <h3>{node.type}</h3>
+        {header}
+        {node.type === "Set" ? <SetFields node={node} /> : <TestFields node={node} />}
+        <BoxProblems nid={node.id} />
+        <Wires node={node} outputs={node.type === "Set" ? ["next"] : ["true", "false"]} boxes={boxes} onWire={onWire} />
+        <BreakWhen nid={node.id} />
       </div>
     );
   }
@@ -270,8 +297,11 @@ export function Inspector({ node, registry, graphs, onParams, onRename, checkNam
             {[...new Set([node.graph, ...graphs, ...registry.programs])].map((g) => <option key={g} value={g}>{g}</option>)}
           </select>
         </label>
+        <CallArgs node={node} />
+        <BoxProblems nid={node.id} />
         <p className="muted">Double-click the box to open what it calls.</p>
         <Wires node={node} outputs={registry.call_outcomes} boxes={boxes} onWire={onWire} />
+        <BreakWhen nid={node.id} />
       </div>
     );
   }

@@ -14,7 +14,9 @@ import type { Problem, ProgramFile, Registry, SessionState, TeachState, TraceRec
 export type Crumb = { name: string; gid: string };
 export type Scene = { name: string; description: string; default: boolean };
 export type ProgramEntry = { name: string; valid: boolean | null };
-export type Breakpoint = { graph: string; node: string };
+/** A breakpoint; with a condition (a bool expression over the graph's variables) it
+ *  stops only where that holds. */
+export type Breakpoint = { graph: string; node: string; condition?: string | null };
 /** A context menu: where it opened (screen and canvas), and on what. */
 /** Quick-add: where it opened (screen and canvas), and the wire that asked for it. */
 export type QuickAdd = { screen: { x: number; y: number }; at: { x: number; y: number }; from?: { source: string; handle: string | null } };
@@ -56,6 +58,9 @@ type EditorState = {
   teaching: boolean;
   teachState: TeachState | null;
   sstate: SessionState | null;
+  /** The variables of the state before this one ("depth:name" -> value, depth
+   *  counted from the main frame): what the debugger marks a changed value against. */
+  varsBefore: Record<string, unknown>;
   trace: TraceRecord[];
   frame: number;
   /** Breakpoints of the program, kept with the editor: set before a run, given
@@ -119,6 +124,7 @@ export const useEditor = create<Store>()((set, get) => ({
   teaching: false,
   teachState: null,
   sstate: null,
+  varsBefore: {},
   trace: [],
   frame: 0,
   breakpoints: [],

@@ -9,19 +9,37 @@ type S = components["schemas"];
 export type OpNode = {
   id: string;
   type: "Op";
-  operation: { type: string; params: Record<string, unknown> };
+  /** bind (language version 2): parameters whose value is a variable ($x) */
+  operation: { type: string; params: Record<string, unknown>; bind?: Record<string, string> };
   next: (string | null)[];
 };
 export type CallNode = {
   id: string;
   type: "Call";
   graph: string;
+  /** (version 2) one expression per parameter of the callee */
+  args?: string[];
   success: string | null;
   failure: string | null;
 };
+/** (version 2) store the expression's value in the variable, go on at next */
+export type SetNode = { id: string; type: "Set"; var: string; expr: string; next: string | null };
+/** (version 2) go on at true or false as the bool expression says */
+export type TestNode = { id: string; type: "Test"; expr: string; true: string | null; false: string | null };
 export type TerminalNode = { id: string; type: "Success" | "Failure" };
-export type NodeFile = OpNode | CallNode | TerminalNode;
-export type GraphFile = { id: string; entry: string | null; nodes: NodeFile[] };
+export type NodeFile = OpNode | CallNode | SetNode | TestNode | TerminalNode;
+/** A variable's type, as the file format writes it. */
+export type VarType = { kind: "bool" } | { kind: "int"; lo: number; hi: number } | { kind: "enum"; symbols: string[] };
+export type ParamFile = { name: string; type: VarType };
+export type LocalFile = { name: string; type: VarType; init: boolean | number | string };
+export type GraphFile = {
+  id: string;
+  entry: string | null;
+  /** (version 2) parameters, bound by each Call, and local variables */
+  params?: ParamFile[];
+  locals?: LocalFile[];
+  nodes: NodeFile[];
+};
 export type Pos = { x: number; y: number };
 /** A comment or a group: a titled, coloured frame behind boxes (layout only). */
 export type FrameBox = { title: string; color: string; x: number; y: number; width: number; height: number };
@@ -66,8 +84,13 @@ export type TraceRecord = {
   step: number;
   graph: string;
   node: string;
-  rule: "op" | "call" | "success" | "failure";
+  rule: "op" | "call" | "success" | "failure" | "set" | "test";
   outcome?: string;
+  /** a Set's variable and the value it stored */
+  var?: string;
+  value?: boolean | number | string;
+  /** an Op's parameters with its $x replaced by their values */
+  params?: Record<string, unknown>;
   depth: number;
   wall_time?: number;
   sim_time?: number;
@@ -81,6 +104,7 @@ export type TraceRecord = {
 export type Problem = S["ProblemModel"];
 export type SessionState = S["SessionState"];
 export type Frame = S["StackFrame"];
+export type Variable = S["VariableOut"];
 export type Detection = S["DetectionOut"];
 export type TeachState = S["TeachReport"];
 export type Saved = S["ProgramOut"];

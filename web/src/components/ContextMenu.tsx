@@ -37,7 +37,7 @@ export function ContextMenu({ commands }: { commands: MenuCommands }) {
   let items: React.ReactNode;
   if (menu.on === "box") {
     const n = graph?.nodes.find((x) => x.id === menu.id);
-    const outs = n && n.type === "Op" ? outputs(n, outcomesIn(registry)) : [];
+    const outs = n && (n.type === "Op" || n.type === "Test") ? outputs(n, outcomesIn(registry)) : [];
     const forced = sstate?.forced.find((f) => f.graph === gid && f.node === menu.id)?.outcome;
     items = (
       <>

@@ -10,7 +10,7 @@ import { FRAME, isFrame, type BoxData, type BoxNode, type FrameNode } from "../b
 import { START, boxesIn, connect, deleteFrames, deleteNodes, framesOf, outputs, problemsByNode, setFrame, setPositions, targets, outcomesIn } from "../doc";
 import { useEditor } from "../store";
 import { outputIndex, wire } from "./useAddBox";
-import type { Pos, TraceRecord } from "../types";
+import type { NodeFile, Pos, TraceRecord } from "../types";
 
 type Size = { width: number; height: number };
 
@@ -21,7 +21,7 @@ function coverage(trace: TraceRecord[], gid: string) {
   const taken = new Map<string, number>();
   const lastOutcome = new Map<string, string>();
   for (const r of trace) {
-    if (r.graph !== gid || (r.rule !== "op" && r.rule !== "call")) continue;
+    if (r.graph !== gid || (r.rule !== "op" && r.rule !== "call" && r.rule !== "set" && r.rule !== "test")) continue;
     runs.set(r.node, (runs.get(r.node) ?? 0) + 1);
     if (r.outcome) {
       const key = `${r.node}:${r.outcome}`;
@@ -30,6 +30,23 @@ function coverage(trace: TraceRecord[], gid: string) {
     }
   }
   return { runs, taken, lastOutcome };
+}
+
+/** What a box says of what it does, under its name. */
+function boxDetail(n: NodeFile): string | undefined {
+  switch (n.type) {
+    case "Op":
+      return [...Object.entries(n.operation.params).map(([k, v]) => `${k}=${JSON.stringify(v)}`),
+        ...Object.entries(n.operation.bind ?? {}).map(([k, v]) => `${k}=$${v}`)].join(", ");
+    case "Call":
+      return `calls ${n.graph}${n.args?.length ? `(${n.args.join(", ")})` : ""}`;
+    case "Set":
+      return `${n.var} ← ${n.expr}`;
+    case "Test":
+      return `${n.expr} ?`;
+    default:
+      return undefined;
+  }
 }
 
 /** The object kept for each key while a new one is the same: React Flow does no
@@ -78,7 +95,7 @@ export function useCanvasModel() {
   const forced = useMemo(() => new Map((sstate?.forced ?? []).filter((f) => f.graph === gid).map((f) => [f.node, f.outcome])), [sstate, gid]);
   const cover = useMemo(() => coverage(trace, gid), [trace, gid]);
   const last = useMemo(() => {
-    for (let i = trace.length - 1; i >= 0; i--) if (trace[i].graph === gid && trace[i].rule === "op") return trace[i];
+    for (let i = trace.length - 1; i >= 0; i--) if (trace[i].graph === gid && (trace[i].rule === "op" || trace[i].rule === "test" || trace[i].rule === "set")) return trace[i];
     return undefined;
   }, [trace, gid]);
 
@@ -98,9 +115,7 @@ export function useCanvasModel() {
       const outs = outputs(n, outcomesOf);
       const tg = targets(n);
       const taken = last && last.node === n.id && last.outcome ? outs.indexOf(last.outcome) : -1;
-      const detail = n.type === "Op"
-        ? Object.entries(n.operation.params).map(([k, v]) => `${k}=${JSON.stringify(v)}`).join(", ")
-        : n.type === "Call" ? `calls ${n.graph}` : undefined;
+      const detail = boxDetail(n);
       fresh({
         nid: n.id, kind: n.type, opType: n.type === "Op" ? n.operation.type : undefined,
         label: n.id, detail, outputs: outs, connected: outs.map((_, i) => !!tg[i]),
@@ -139,7 +154,8 @@ export function useCanvasModel() {
       const position = id === START ? drag[id] ?? layout[id] ?? startSpot() : place(id, i - 1);
       const node: BoxNode = {
         id, position, data, measured: sizes[id], selected: selection.has(id), deletable: id !== START,
-        type: id === START ? "start" : data.kind === "Success" || data.kind === "Failure" ? "terminal" : "procedure",
+        type: id === START ? "start" : data.kind === "Success" || data.kind === "Failure" ? "terminal"
+          : data.kind === "Test" ? "decision" : data.kind === "Set" ? "assign" : "procedure",
       };
       return keptNodes.keep(id, node, (old, n) => old.data === n.data && old.position.x === n.position.x
         && old.position.y === n.position.y && old.selected === n.selected && old.measured === n.measured && old.type === n.type);

@@ -17,9 +17,18 @@ let lastFrame = 0;
 
 /** Take a state the session reported; a run that stopped in another graph of the
  *  program opens it. */
+/** Each frame's variables, keyed "depth:name" with the main frame at depth 1. */
+export function frameValues(s: SessionState | null): Record<string, unknown> {
+  const out: Record<string, unknown> = {};
+  const stack = s?.stack ?? [];
+  stack.forEach((f, i) => f.variables.forEach((v) => { out[`${stack.length - i}:${v.name}`] = v.value; }));
+  return out;
+}
+
 function applyState(s: SessionState) {
-  const { hist, gid, showGraph, set } = store();
-  set(Array.isArray(s.breakpoints) ? { sstate: s, breakpoints: s.breakpoints } : { sstate: s });
+  const { hist, gid, showGraph, set, sstate } = store();
+  const varsBefore = sstate && sstate.steps !== s.steps ? frameValues(sstate) : store().varsBefore;
+  set(Array.isArray(s.breakpoints) ? { sstate: s, breakpoints: s.breakpoints, varsBefore } : { sstate: s, varsBefore });
   if (s.graph && !s.running && s.graph !== gid && hist.present.graphs.some((g) => g.id === s.graph)) showGraph(s.graph);
 }
 
@@ -30,11 +39,12 @@ export function whereAfter(doc: ProgramFile, registry: Registry | null, r: Trace
   const g = doc.graphs.find((x) => x.id === r.graph);
   const n = g?.nodes.find((x) => x.id === r.node);
   if (!n) return null;
-  if (r.rule === "op" && r.outcome) {
+  if ((r.rule === "op" || r.rule === "test") && r.outcome) {
     const outs = outputs(n, outcomesIn(registry));
     const to = targets(n)[outs.indexOf(r.outcome)];
     return to ? { graph: r.graph, node: to } : null;
   }
+  if (r.rule === "set" && n.type === "Set") return n.next ? { graph: r.graph, node: n.next } : null;
   if (r.rule === "call" && n.type === "Call") {
     const callee = doc.graphs.find((x) => x.id === n.graph);
     return callee?.entry ? { graph: callee.id, node: callee.entry } : null;
@@ -142,6 +152,19 @@ export async function toggleBreakpoint(graph: string, node: string) {
   if (!session || teaching) { set({ breakpoints: local }); return; }
   try {
     const s = await api.breakpoint(session, graph, node, on);
+    applyState(s.state);
+  } catch (e) { fail(e); }
+}
+
+/** Set a breakpoint on `graph.node` that stops only where `condition` holds (empty:
+ *  always), or change the condition of the one there. */
+export async function setBreakpointCondition(graph: string, node: string, condition: string) {
+  const { session, teaching, breakpoints, set, fail } = store();
+  const cond = condition.trim() || null;
+  const local = [...breakpoints.filter((b) => b.graph !== graph || b.node !== node), { graph, node, condition: cond }];
+  if (!session || teaching) { set({ breakpoints: local }); return; }
+  try {
+    const s = await api.breakpoint(session, graph, node, true, cond);
     applyState(s.state);
   } catch (e) { fail(e); }
 }
