@@ -24,10 +24,14 @@ class StepEvent:
     *before* the step; ``outcome`` is set on op steps (the world's answer) and test
     steps (``"true"`` or ``"false"``) only. A set step has the variable and the
     value it stored (``var``, ``value``); an op step with ``$x`` parameters has
-    the parameters it ran with (``params``, spec 7.5)."""
+    the parameters it ran with (``params``, spec 7.5): those are
+    :class:`StateEvent`, so every other step costs what it did in version 1."""
 
-    __slots__ = ("step", "graph", "node", "rule", "outcome", "depth", "var", "value",
-                 "params")
+    __slots__ = ("step", "graph", "node", "rule", "outcome", "depth")
+
+    var: str | None = None
+    value: Any = None
+    params: Mapping[str, Any] | None = None
 
     def __init__(
         self, step: int, graph: str, node: str, rule: Rule, outcome: str | None, depth: int
@@ -38,9 +42,6 @@ class StepEvent:
         self.rule = rule
         self.outcome = outcome
         self.depth = depth
-        self.var: str | None = None
-        self.value: Any = None
-        self.params: Mapping[str, Any] | None = None
 
     @property
     def detail(self) -> str | None:
@@ -76,6 +77,21 @@ class StepEvent:
 
     def __repr__(self) -> str:
         return f"StepEvent({self.to_json()!r})"
+
+
+class StateEvent(StepEvent):
+    """A set step (``var``, ``value``) or an op step with ``$x`` parameters
+    (``params``)."""
+
+    __slots__ = ("var", "value", "params")
+
+    def __init__(
+        self, step: int, graph: str, node: str, rule: Rule, outcome: str | None, depth: int
+    ) -> None:
+        super().__init__(step, graph, node, rule, outcome, depth)
+        self.var = None
+        self.value = None
+        self.params = None
 
 
 @dataclass(frozen=True)
@@ -140,7 +156,7 @@ class JsonLinesTrace:
         self._fixed: dict[tuple[str, str, str, str | None], str] = {}
 
     def on_step(self, event: StepEvent) -> None:
-        if event.detail is not None or event.var is not None or event.params is not None:
+        if event.detail is not None or type(event) is StateEvent:
             # a reason, a stored value, substituted parameters: not the cached fixed part
             self._write(json.dumps(event.to_json()) + "\n")
             return

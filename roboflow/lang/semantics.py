@@ -28,7 +28,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, assert_never
 
-from .events import Observer, Result, Rule, RunResult, StepEvent
+from .events import Observer, Result, Rule, RunResult, StateEvent, StepEvent
 from .expressions import Compiled, compile_expr
 from .model import (
     Call,
@@ -59,7 +59,9 @@ TOP = -1
 BOTTOM = -2
 """The halting mark ⊥ (failure): not a node index."""
 
-_OP, _CALL, _SUCCESS, _FAILURE, _SET, _TEST = 0, 1, 2, 3, 4, 5
+_OP, _CALL, _SUCCESS, _FAILURE, _BOUND, _SET, _TEST = 0, 1, 2, 3, 4, 5, 6
+"""Node kinds. An Op with ``$x`` parameters is a kind of its own (``_BOUND``), so
+a version 1 program's steps take the very path they took before version 2."""
 _NO_SITE = OpSite("", "", Operation(""), (), "")
 _NO_NEXT: dict[str, int] = {}
 _NO_FRAME = (-3, -3, -3)
@@ -196,7 +198,7 @@ class Machine:
                     _NO_SITE, _NO_NEXT, _NO_FRAME, None, None, _NO_ARGS, None)
                 match node:
                     case Op(operation=o, successors=successors):
-                        kinds.append(_OP)
+                        kinds.append(_BOUND if o.variables() else _OP)
                         outcomes = registry[o.type].outcomes
                         site = OpSite(g.id, nid, o, outcomes, f"{g.id}.{nid}")
                         # a valid program has every output connected (no E007)
@@ -332,46 +334,17 @@ class Machine:
             while n >= 0 and steps < stop:
                 kind = kinds[n]
                 if kind == _OP:
-                    bind = bound[n]
-                    site = sites[n] if bind is None else _substitute(bind, rho)
+                    site = sites[n]
                     try:
                         config, outcome = perform(site, config)
                     except WorldFault as exc:
-                        error = f"the world failed to perform {site.key}: {exc}"
+                        error = _world_failed(site, exc)
                         break
                     nxt = nexts[n].get(outcome, BOTTOM - 1)
                     if nxt < BOTTOM:
-                        error = (
-                            f"the world answered outcome {outcome!r} at {site.key}, "
-                            f"which {site.operation.type} does not have "
-                            f"(it has {', '.join(site.outcomes)})"
-                        )
+                        error = _no_such_outcome(site, outcome)
                         break
                     rule = "op"
-                elif kind == _SET:
-                    value = exprs[n](rho)  # type: ignore[misc]
-                    store = stores[n]
-                    assert store is not None
-                    if type(store.type) is IntType and not fits(value, store.type):
-                        error = _out_of_range(self._names[n], f"store {value_text(value)} in "
-                                              f"'{store.name}'", store.type)
-                        break
-                    rho[store.slot] = value
-                    nxt = nexts[n]["next"]
-                    rule = "set"
-                elif kind == _TEST:
-                    decided = None if decide is None else decide(*self._names[n])
-                    if decided is None:
-                        outcome = "true" if exprs[n](rho) else "false"  # type: ignore[misc]
-                    elif decided in ("true", "false"):
-                        outcome = decided
-                    else:
-                        graph, node = self._names[n]
-                        error = f"the outcome {decided!r} forced at {graph}.{node} is not " \
-                                f"one of a Test's (true, false)"
-                        break
-                    nxt = nexts[n][outcome]
-                    rule = "test"
                 elif kind == _CALL:
                     frame = frames[n]
                     callee = frame[0]
@@ -403,27 +376,64 @@ class Machine:
                     if stack:
                         rho = stack[-1][3]
                     rule = "success"
-                else:
+                elif kind == _FAILURE:
                     nxt = stack.pop()[2]
                     if stack:
                         rho = stack[-1][3]
                     rule = "failure"
+                elif kind == _BOUND:  # the op rule, with o[ρ]
+                    site = _substitute(bound[n], rho)  # type: ignore[arg-type]
+                    try:
+                        config, outcome = perform(site, config)
+                    except WorldFault as exc:
+                        error = _world_failed(site, exc)
+                        break
+                    nxt = nexts[n].get(outcome, BOTTOM - 1)
+                    if nxt < BOTTOM:
+                        error = _no_such_outcome(site, outcome)
+                        break
+                    rule = "op"
+                elif kind == _SET:
+                    value = exprs[n](rho)  # type: ignore[misc]
+                    store = stores[n]
+                    assert store is not None
+                    if type(store.type) is IntType and not fits(value, store.type):
+                        error = _out_of_range(self._names[n], f"store {value_text(value)} in "
+                                              f"'{store.name}'", store.type)
+                        break
+                    rho[store.slot] = value
+                    nxt = nexts[n]["next"]
+                    rule = "set"
+                else:
+                    decided = None if decide is None else decide(*self._names[n])
+                    if decided is None:
+                        outcome = "true" if exprs[n](rho) else "false"  # type: ignore[misc]
+                    elif decided in ("true", "false"):
+                        outcome = decided
+                    else:
+                        graph, node = self._names[n]
+                        error = f"the outcome {decided!r} forced at {graph}.{node} is not " \
+                                f"one of a Test's (true, false)"
+                        break
+                    nxt = nexts[n][outcome]
+                    rule = "test"
                 steps += 1
                 if observers:
                     # the event describes the state before the step: undo the stack change
                     graph, node = self._names[n]
                     if kind == _OP:
                         event = StepEvent(steps, graph, node, rule, outcome, len(stack))
-                        if bound[n] is not None:
-                            event.params = site.operation.params
-                    elif kind == _TEST:
-                        event = StepEvent(steps, graph, node, rule, outcome, len(stack))
-                    elif kind == _SET:
-                        event = StepEvent(steps, graph, node, rule, None, len(stack))
-                        event.var, event.value = stores[n].name, value  # type: ignore[union-attr]
-                    else:
+                    elif kind <= _FAILURE:
                         depth = len(stack) + (-1 if kind == _CALL else 1)
                         event = StepEvent(steps, graph, node, rule, None, depth)
+                    elif kind == _BOUND:
+                        event = StateEvent(steps, graph, node, rule, outcome, len(stack))
+                        event.params = site.operation.params
+                    elif kind == _SET:
+                        event = StateEvent(steps, graph, node, rule, None, len(stack))
+                        event.var, event.value = stores[n].name, value  # type: ignore[union-attr]
+                    else:
+                        event = StepEvent(steps, graph, node, rule, outcome, len(stack))
                     for obs in observers:
                         obs.on_step(event)
                 n = nxt
@@ -471,6 +481,15 @@ def _substitute(bind: _Bound, rho: Sequence[Value]) -> OpSite:
         params[name] = rho[slot]
     return OpSite(site.graph, site.node, Operation(site.operation.type, Params(params)),
                   site.outcomes, site.key)
+
+
+def _world_failed(site: OpSite, exc: WorldFault) -> str:
+    return f"the world failed to perform {site.key}: {exc}"
+
+
+def _no_such_outcome(site: OpSite, outcome: str) -> str:
+    return (f"the world answered outcome {outcome!r} at {site.key}, which "
+            f"{site.operation.type} does not have (it has {', '.join(site.outcomes)})")
 
 
 def _out_of_range(where: tuple[str, str], what: str, t: Type) -> str:

@@ -52,9 +52,12 @@ def validate(program: Program, registry: Registry) -> list[Problem]:
                 graph=g.id,
             ))
     graph_ids = set(counts)
+    # a version 1 program has no state to check: its validation costs what it did
+    stateful = program.version == 2
     for i, g in enumerate(program.graphs):
         problems += _graph_problems(g, graph_ids, registry, is_main=(i == 0))
-        problems += state_problems(g, program, registry, is_main=(i == 0))
+        if stateful:
+            problems += state_problems(g, program, registry, is_main=(i == 0))
     problems += _recursion_problems(program)
     return problems
 
