@@ -2,7 +2,7 @@
 ``tests/test_state.py`` holds language version 2 to (every version 1 program
 keeps its trace exactly, spec section 7).
 
-For each program of ``programs/`` and each of three outcome scripts (every Op
+For each version 1 program of ``programs/`` and each of three outcome scripts (every Op
 succeeds; every Op takes its second outcome, then its last, then succeeds;
 every Op takes its last outcome twice), the JSON Lines trace of a run of at most
 300 steps, as a SHA-256 of its text and its step count. Written by the version 1
@@ -37,6 +37,14 @@ def scripts(program: object) -> dict[str, dict[str, list[str]]]:
     }
 
 
+def is_v1(path: Path) -> bool:
+    """Whether a shipped program is one of language version 1 (the version 1
+    interpreter cannot read one of version 2; a version 2 program has no version 1
+    trace to keep)."""
+    checked = check_file(path, REGISTRY)
+    return checked.valid and getattr(checked.program, "version", 1) == 1
+
+
 def trace(path: Path, script: dict[str, list[str]]) -> tuple[str, int]:
     checked = check_file(path, REGISTRY)
     out = io.StringIO()
@@ -49,6 +57,8 @@ def trace(path: Path, script: dict[str, list[str]]) -> tuple[str, int]:
 def main() -> None:
     table = {}
     for path in sorted((ROOT / "programs").glob("*.json")):
+        if not is_v1(path):
+            continue
         program = check_file(path, REGISTRY).program
         for name, script in scripts(program).items():
             digest, steps = trace(path, script)

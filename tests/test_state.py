@@ -363,7 +363,8 @@ def test_the_shipped_programs_traces_are_those_of_the_version_1_interpreter() ->
     finally:
         sys.path.pop(0)
     expected = json.loads((ROOT / "tests" / "data" / "v1_traces.json").read_text())
-    assert len(expected) == 3 * len(list((ROOT / "programs").glob("*.json")))
+    v1 = [p for p in (ROOT / "programs").glob("*.json") if v1_traces.is_v1(p)]
+    assert len(v1) >= 11 and len(expected) == 3 * len(v1)
     for key, want in expected.items():
         name, script = key.split("/")
         path = ROOT / "programs" / f"{name}.json"

@@ -195,7 +195,7 @@ export function Variables({ state }: { state: SessionState | null }) {
           <tbody>
             {f.variables.map((v) => {
               const key = `${frames.length - i}:${v.name}`;
-              const changed = key in before && before[key] !== v.value;
+              const changed = before !== null && (!(key in before) || before[key] !== v.value);
               return (
                 <tr key={v.name} className={changed ? "changed" : ""} data-testid={`var-${f.graph}-${v.name}`} data-changed={changed ? "true" : "false"}>
                   <th title={v.type}>{v.name}</th>

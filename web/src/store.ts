@@ -59,8 +59,10 @@ type EditorState = {
   teachState: TeachState | null;
   sstate: SessionState | null;
   /** The variables of the state before this one ("depth:name" -> value, depth
-   *  counted from the main frame): what the debugger marks a changed value against. */
-  varsBefore: Record<string, unknown>;
+   *  counted from the main frame): what the debugger marks a changed value against
+   *  (a frame that was not there is new: all its values are marked); null before
+   *  the run's first state. */
+  varsBefore: Record<string, unknown> | null;
   trace: TraceRecord[];
   frame: number;
   /** Breakpoints of the program, kept with the editor: set before a run, given
@@ -124,7 +126,7 @@ export const useEditor = create<Store>()((set, get) => ({
   teaching: false,
   teachState: null,
   sstate: null,
-  varsBefore: {},
+  varsBefore: null,
   trace: [],
   frame: 0,
   breakpoints: [],

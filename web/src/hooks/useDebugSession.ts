@@ -27,7 +27,7 @@ export function frameValues(s: SessionState | null): Record<string, unknown> {
 
 function applyState(s: SessionState) {
   const { hist, gid, showGraph, set, sstate } = store();
-  const varsBefore = sstate && sstate.steps !== s.steps ? frameValues(sstate) : store().varsBefore;
+  const varsBefore = !sstate ? null : sstate.steps !== s.steps ? frameValues(sstate) : store().varsBefore;
   set(Array.isArray(s.breakpoints) ? { sstate: s, breakpoints: s.breakpoints, varsBefore } : { sstate: s, varsBefore });
   if (s.graph && !s.running && s.graph !== gid && hist.present.graphs.some((g) => g.id === s.graph)) showGraph(s.graph);
 }
