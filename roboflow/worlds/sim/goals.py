@@ -39,9 +39,14 @@ class Descriptor(Model):
 
 
 class Inside(Model):
+    """Every matching object is in the container (at least ``min_count`` of them);
+    with ``exactly``, that many of them are, and the others are not (a program
+    that stops after N objects)."""
+
     inside: str = Field(description="container name")
     objects: Descriptor = Descriptor()
     min_count: int = 0
+    exactly: int | None = Field(None, ge=0)
 
 
 class InDrawer(Model):
@@ -103,6 +108,8 @@ def holds(sim: Simulation, pred: Predicate) -> bool:
         case Inside():
             objs = matching(sim, pred.objects)
             inside = inside_all(sim, objs, sim.bodies[pred.inside])
+            if pred.exactly is not None:
+                return len(inside) == pred.exactly
             return len(inside) == len(objs) and len(objs) >= pred.min_count
         case InDrawer():
             drawer = sim.bodies[pred.in_drawer]
