@@ -181,7 +181,8 @@ def test_stepping_a_dry_session(client: TestClient) -> None:
     st = client.post(f"/api/sessions/{sid}/step").json()["state"]
     assert (st["graph"], st["node"]) == ("sub", "look")
     assert [f["graph"] for f in st["stack"]] == ["sub", "main"]
-    assert st["stack"][0] == {"graph": "sub", "on_success": "ok", "on_failure": "ko"}
+    assert st["stack"][0] == {"graph": "sub", "on_success": "ok", "on_failure": "ko",
+                              "variables": []}
     st = client.post(f"/api/sessions/{sid}/step_out").json()["state"]
     assert (st["graph"], st["node"], st["steps"]) == ("main", "ok", 4)
     st = client.post(f"/api/sessions/{sid}/step").json()["state"]
