@@ -139,42 +139,22 @@ function Outputs({ data }: { data: BoxData }) {
   );
 }
 
-/** A Set: stores a value in one of the graph's variables, then goes on. */
-function AssignBox({ data, selected }: NodeProps<Node<BoxData>>) {
+/** A Set (≔: stores a value in one of the graph's variables, then goes on) or a
+ *  Test (◆: a decision on a bool expression, with its true and false outputs). */
+function StateBox({ data, selected }: NodeProps<Node<BoxData>>) {
+  const test = data.kind === "Test";
   return (
-    <div className={boxClasses(data, selected, "assign")} data-testid={`box-${data.nid}`}
+    <div className={boxClasses(data, selected, test ? "decision" : "assign")} data-testid={`box-${data.nid}`}
       data-current={data.current ? "true" : "false"} data-running={data.running ? "true" : "false"}>
       <Handle type="target" position={Position.Left} id="in" data-testid={`in-${data.nid}`} />
       <div className="box-head">
-        <span className="icon">≔</span>
-        <span className="type">Set</span>
+        <span className="icon">{test ? "◆" : "≔"}</span>
+        <span className="type">{data.kind}</span>
         <BreakpointButton nid={data.nid} on={data.breakpoint} />
       </div>
       <div className="box-body">
         <div className="name" title={data.label}>{data.label}</div>
-        {data.detail && <div className="detail expr" data-testid={`detail-${data.nid}`}>{data.detail}</div>}
-      </div>
-      <Outputs data={data} />
-      <Problems problems={data.problems} />
-      <RunStatus data={data} />
-    </div>
-  );
-}
-
-/** A Test: a decision on a bool expression, with its true and false outputs. */
-function DecisionBox({ data, selected }: NodeProps<Node<BoxData>>) {
-  return (
-    <div className={boxClasses(data, selected, "decision")} data-testid={`box-${data.nid}`}
-      data-current={data.current ? "true" : "false"} data-running={data.running ? "true" : "false"}>
-      <Handle type="target" position={Position.Left} id="in" data-testid={`in-${data.nid}`} />
-      <div className="box-head">
-        <span className="icon">◆</span>
-        <span className="type">Test</span>
-        <BreakpointButton nid={data.nid} on={data.breakpoint} />
-      </div>
-      <div className="box-body">
-        <div className="name" title={data.label}>{data.label}</div>
-        <div className="diamond-shape" aria-hidden><span>?</span></div>
+        {test && <div className="diamond-shape" aria-hidden><span>?</span></div>}
         {data.detail && <div className="detail expr" data-testid={`detail-${data.nid}`}>{data.detail}</div>}
       </div>
       <Outputs data={data} />
@@ -209,8 +189,8 @@ function StartBox({ data }: NodeProps<Node<BoxData>>) {
 export const boxTypes = {
   procedure: memo(ProcedureBox),
   terminal: memo(TerminalBox),
-  assign: memo(AssignBox),
-  decision: memo(DecisionBox),
+  assign: memo(StateBox),
+  decision: memo(StateBox),
   start: memo(StartBox),
   frame: memo(FrameBoxView),
 };
