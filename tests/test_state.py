@@ -386,3 +386,22 @@ def test_the_json_lines_trace_of_a_set_and_a_test() -> None:
 def test_a_set_node_is_a_value() -> None:
     node = Set("n", Binary("+", Var("n"), Lit(1)), "t")
     assert node.targets() == ("t",) and Program().version == 1
+
+
+def test_fmt_converts_a_v2_program_both_ways_and_the_schema_describes_it(tmp_path: Path
+                                                                         ) -> None:
+    rf = tmp_path / "tidy.rf"
+    rf.write_text(TIDY)
+    js, back = tmp_path / "tidy.json", tmp_path / "back.rf"
+    for a, b in ((rf, js), (js, back)):
+        run = subprocess.run([sys.executable, "-m", "roboflow", "fmt", str(a), str(b)],
+                             capture_output=True, text=True, check=False)
+        assert run.returncode == 0, run.stderr
+    assert json.loads(js.read_text())["format_version"] == 2
+    assert parse(back.read_text()) == parse(TIDY)
+    schema = json.loads(subprocess.run([sys.executable, "-m", "roboflow", "schema"],
+                                       capture_output=True, text=True, check=True).stdout)
+    defs = schema["$defs"]
+    assert {"SetNodeFile", "TestNodeFile", "ParamFile", "LocalFile", "IntTypeFile"} <= set(defs)
+    assert set(defs["GraphFile"]["properties"]) >= {"params", "locals", "nodes"}
+    assert "bind" in defs["OperationFile"]["properties"]
