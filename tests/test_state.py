@@ -405,3 +405,12 @@ def test_fmt_converts_a_v2_program_both_ways_and_the_schema_describes_it(tmp_pat
     assert {"SetNodeFile", "TestNodeFile", "ParamFile", "LocalFile", "IntTypeFile"} <= set(defs)
     assert set(defs["GraphFile"]["properties"]) >= {"params", "locals", "nodes"}
     assert "bind" in defs["OperationFile"]["properties"]
+
+
+def test_a_json_file_cannot_name_a_variable_by_a_word_of_expressions() -> None:
+    data = dump_document(Document(parse(TIDY)))
+    data["graphs"][1]["locals"][0]["name"] = "not"
+    with pytest.raises(ProgramError) as info:
+        load_document(data)
+    assert any(p.code == "E000" and "'not' cannot name a variable" in p.message
+               and p.graph == "tidy" for p in info.value.problems)

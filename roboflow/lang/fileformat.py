@@ -43,7 +43,7 @@ from .model import (
     is_ident,
 )
 from .problems import Problem, ProgramError
-from .syntax import format_expr, parse_expr
+from .syntax import RESERVED, format_expr, parse_expr
 from .values import JSONValue, VarRef, json_problem, thaw
 
 FORMAT_VERSION = 2
@@ -293,6 +293,25 @@ def _where(data: Any, loc: tuple[Any, ...]) -> tuple[str | None, str | None]:
     return graph, node
 
 
+def _reserved_names(spec: ProgramFile) -> list[Problem]:
+    """E000 for a variable named by a word of expressions (``true``, ``not``, ...):
+    the text syntax could not write it (spec 7.3)."""
+    out = []
+    for g in spec.graphs:
+        named: list[tuple[str | None, str]] = [(None, v.name) for v in g.params]
+        named += [(None, v.name) for v in g.locals]
+        for n in g.nodes:
+            if isinstance(n, SetNodeFile):
+                named.append((n.id, n.var))
+            elif isinstance(n, OpNodeFile):
+                named += [(n.id, x) for x in n.operation.bind.values()]
+        for nid, name in named:
+            if name in RESERVED:
+                out.append(Problem("E000", f"'{name}' cannot name a variable: it is a word of "
+                                           f"expressions; rename it", graph=g.id, node=nid))
+    return out
+
+
 def load_document(data: Any) -> Document:
     """Read a parsed JSON program file; raises :class:`ProgramError` (E000) saying
     what is malformed, or that the file is from a newer RoboFlow."""
@@ -322,7 +341,7 @@ def load_document(data: Any) -> Document:
             ))
         raise ProgramError(problems) from None
     graphs = []
-    problems = []
+    problems = _reserved_names(spec)
     for g in spec.graphs:
         nodes = []
         for n in g.nodes:
