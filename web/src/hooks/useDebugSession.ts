@@ -25,9 +25,17 @@ export function frameValues(s: SessionState | null): Record<string, unknown> {
   return out;
 }
 
+/** The last whole state of the run (its step and each frame's variables): the one
+ *  the next state's values are compared with. Steps coming over the WebSocket move
+ *  the shown state's step on, but not its variables, so they cannot serve. */
+let lastWhole: { session: string | null; steps: number; values: Record<string, unknown> } | null = null;
+
 function applyState(s: SessionState) {
-  const { hist, gid, showGraph, set, sstate } = store();
-  const varsBefore = !sstate ? null : sstate.steps !== s.steps ? frameValues(sstate) : store().varsBefore;
+  const { hist, gid, showGraph, set, session } = store();
+  let varsBefore = store().varsBefore;
+  if (!lastWhole || lastWhole.session !== session) varsBefore = null; // the run's first state
+  else if (lastWhole.steps !== s.steps) varsBefore = lastWhole.values;
+  lastWhole = { session, steps: s.steps, values: frameValues(s) };
   set(Array.isArray(s.breakpoints) ? { sstate: s, breakpoints: s.breakpoints, varsBefore } : { sstate: s, varsBefore });
   if (s.graph && !s.running && s.graph !== gid && hist.present.graphs.some((g) => g.id === s.graph)) showGraph(s.graph);
 }
