@@ -540,9 +540,6 @@ def format_expr(e: Expr) -> str:
     assert_never(e)
 
 
-def format_type(t: Type) -> str:
-    return str(t)
-
 
 def _unconnected(node: Node) -> bool:
     return None in node.targets()
