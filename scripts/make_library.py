@@ -5,11 +5,11 @@ A scripted demonstrator teaches the simulated PR2 through the teaching API
 it looks at the table and saves the head pose, saves the start location, and
 demonstrates putting a block into the box, pose by pose; then, in the scenes of
 the other sample programs, picking up a mug and a paper cup, throwing into the
-trash can, grasping a cup from the side and from the top, grasping a bottle with
-the right arm and pushing it with the left, stacking cups and putting the pile
-into a box, and opening and closing a drawer and putting a block into it and
-taking it out. Nothing in the library is typed by hand, and running this again
-gives the same files.
+trash can, putting a cup down on a table, grasping a cup from the side and from
+the top, grasping a bottle with the right arm and pushing it with the left,
+stacking cups and putting the pile into a box, and opening and closing a drawer
+and putting a block into it and taking it out. Nothing in the library is typed
+by hand, and running this again gives the same files.
 
     .venv/bin/python scripts/make_library.py [--out programs/library]
 """
@@ -36,6 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DOWN = rot_to_quat(pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()  # tool x pointing down
 LAB_SEED = 11  # the seed of the lab scene that puts the mug on bench1
 TRASH_SEED = 0  # a seed of the trash scene with a cup on table1
+TWO_TABLES_SEED = 1  # a seed of the two-table scene with the cup on table1
 # fingers down and opening along the robot's x: a flat side of the hand pushes
 DOWN_ACROSS = rot_to_quat(pin.utils.rpyToMatrix(0.0, 0.0, np.pi / 2)
                           @ pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)).tolist()
@@ -238,6 +239,29 @@ def demonstrate_drop_into(t: Teacher, name: str, description: str, lift: float) 
     t.save_action(name, description)
 
 
+PUT_DOWN_AT = (0.6, -0.1)  # m, base frame: where a cup is put down, in front of the right hand
+LET_GO = 0.01  # m over the table where the hand lets go of what it puts down
+
+
+def demonstrate_put_down(t: Teacher, name: str, description: str) -> None:
+    """Take the cup in front of the robot (not saved: the demonstration starts with
+    it held, as a replay does after the pick), fold the arm, then put the cup down
+    at PUT_DOWN_AT, on the table, and let go of it there."""
+    obj = nearest(t.start_action("r"), t.sim.robot.base_pose())
+    o = np.array(obj["position"])
+    demonstrate(t, "r", DOWN, [(o + [0, 0, 0.15], None), (from_above(obj), "close"),
+                               (o + [0, 0, 0.2], None)], grasps=ANY)
+    assert tuck(t.sim, "r", t.world.known()) is None, "the arm could not be folded"
+    t.start_action("r")
+    x, y, yaw = t.sim.robot.base_pose()
+    ax, ay = PUT_DOWN_AT
+    spot = np.array([x + ax * np.cos(yaw) - ay * np.sin(yaw),
+                     y + ax * np.sin(yaw) + ay * np.cos(yaw), from_above(obj)[2] + LET_GO])
+    demonstrate(t, "r", DOWN, [(spot + [0, 0, 0.15], None), (spot, "open"),
+                               (spot + [0, 0, 0.15], None)])
+    t.save_action(name, description)
+
+
 def handle_bar(t: Teacher) -> np.ndarray:
     """Where the demonstrator puts the fingers: on the bar of the drawer's handle."""
     cabinet = t.sim.bodies["cabinet"]
@@ -373,6 +397,15 @@ def record_trash(out: Path) -> None:
                               "trash can.", lift=0.35)
 
 
+def record_two_tables(out: Path) -> None:
+    """At the table with the cup: put what the hand holds down on the table."""
+    with teaching("two_tables", TWO_TABLES_SEED, out) as t:
+        assert t.go_to(0.6, 1.0, 0.0), "cannot drive to table1"
+        t.world.look_at({"pose": "table"})
+        demonstrate_put_down(t, "put_down", "Put what the hand holds down on the table "
+                                            "in front of the robot.")
+
+
 def record_cup_grasp(out: Path) -> None:
     """A cup on a table: grasp it from the side, and from the top."""
     with teaching("cup_grasp", 0, out) as t:
@@ -417,6 +450,7 @@ def main() -> None:
     record_blocks(args.out)
     record_lab(args.out)
     record_trash(args.out)
+    record_two_tables(args.out)
     record_cup_grasp(args.out)
     record_bottle(args.out)
     record_stack(args.out)

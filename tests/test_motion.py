@@ -13,9 +13,9 @@ import pytest
 
 from conftest import PROGRAMS
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import arm_plan, collision, motion
+from roboflow.worlds.sim import arm_plan, collision, manipulation, motion
 from roboflow.worlds.sim.bullet import p
-from roboflow.worlds.sim.robot import READY
+from roboflow.worlds.sim.robot import READY, TUCKED
 from roboflow.worlds.sim.world import SimWorld
 
 DOWN = pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)  # the tool pointing down
@@ -232,3 +232,26 @@ def test_what_the_hand_lets_go_of_stays_in_the_scene_where_it_was_let_go(
     assert np.allclose(to_b[-1], q_b)
     assert not motion.line_free(with_it, to_b[0], q_b)  # straight, it hits the post
     assert all(motion.line_free(with_it, a, b) for a, b in zip(to_b, to_b[1:], strict=False))
+
+
+def test_a_path_that_cuts_a_corner_between_ompl_checks_is_searched_for_finer(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The right hand raised in front over a table, folding: at OMPL's steps of
+    0.035 and 0.02 rad the path found runs through the table's edge between two
+    of OMPL's checks, and fails ours; at 0.01 OMPL finds one that passes. (Before
+    the third step, a demonstration that put a cup down could not fold the arm.)"""
+    raised = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])
+    with SimWorld("trash_cleanup", 0) as world:
+        sim = world.sim
+        assert world.navigate({"x": 0.6, "y": 2.0, "yaw": 0.0}) == "success"
+        world.look_at({"pan": 0.0, "tilt": 0.7})
+        assert manipulation.move_arm(sim, "r", raised)
+        check = manipulation.planner(sim, "r", world.arm_map).checker(None, touching=False)
+        start, goal = sim.robot.arm_angles("r"), np.array(TUCKED["r"])
+        found = motion.plan_path(check, sim.arms["r"], start, goal)
+        assert not isinstance(found, str), found
+        assert all(motion.line_free(check, a, b)
+                   for a, b in zip(found.waypoints, found.waypoints[1:], strict=False))
+        monkeypatch.setattr(motion, "OMPL_STEPS", motion.OMPL_STEPS[:2])
+        assert motion.plan_path(check, sim.arms["r"], start, goal) \
+            == "no collision-free path found in 2.0 s of planning"

@@ -99,3 +99,51 @@ def test_drawer_programs_close_the_drawer_on_every_way_to_the_end(name: str) -> 
     assert main[graphs["main"]["entry"]] == {**main["open"], "graph": "drawer_open"}
     after = [main["open"]["failure"], *main["move"]["next"]]
     assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close" for n in after)
+
+
+FORGETFUL = """\
+main {
+  first  -> Call(fetch_table1, show, second)
+  second -> Call(fetch_table2, show, none)
+  show   -> Op(Navigate(location="user"), [back, lost])
+  back   -> Op(Navigate(location="table1"), [aim, lost])
+  aim    -> Op(LookAt(pose="table"), [down])
+  down   -> Op(Manipulate(action="put_down"), [done, lost, lost, lost])
+  done   -> Success
+  none   -> Failure
+  lost   -> Failure
+}
+
+fetch_table1 {
+  go   -> Op(Navigate(location="table1"), [look, no])
+  look -> Op(LookAt(pose="table"), [pick])
+  pick -> Op(Manipulate(action="pick_paper_cup"), [got, no, no, no])
+  got  -> Success
+  no   -> Failure
+}
+
+fetch_table2 {
+  go   -> Op(Navigate(location="table2"), [look, no])
+  look -> Op(LookAt(pose="table"), [pick])
+  pick -> Op(Manipulate(action="pick_paper_cup"), [got, no, no, no])
+  got  -> Success
+  no   -> Failure
+}
+"""
+"""show_and_return as version 1 writes it without copying the way back per table:
+both fetches merge at ``show``, and from there nothing tells which table it was."""
+
+
+def test_show_and_return_puts_the_cup_back_where_a_program_without_state_cannot(
+        tmp_path: Path) -> None:
+    forgetful = tmp_path / "forgetful.rf"
+    forgetful.write_text(FORGETFUL, encoding="utf-8")
+    scenarios = load_scenarios(SCENARIOS / "show_and_return.json")[:2]
+    assert [s.name for s in scenarios] == ["the cup on table1: back on table1",
+                                           "the cup on table2: back on table2"]
+    ours = evaluate(PROGRAMS / "show_and_return.json", scenarios, LIBRARY, workers=2)
+    theirs = evaluate(forgetful, scenarios, LIBRARY, workers=2)
+    assert [(r["result"], r["goal"]) for r in ours["runs"]] == [("success", True)] * 2
+    # the cup from table2 is put down on table1: the run succeeds, the goal is missed
+    assert [(r["result"], r["goal"]) for r in theirs["runs"]] == [("success", True),
+                                                                 ("success", False)]

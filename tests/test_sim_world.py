@@ -246,6 +246,28 @@ def test_a_drop_at_the_edge_of_reach_goes_to_a_place_half_a_block_nearer() -> No
         assert goals.inside(sim, sim.bodies["block"], sim.bodies["box"])
 
 
+def test_a_cup_is_returned_only_upright_on_the_table_it_started_on() -> None:
+    """The goal of show_and_return reads where the cup started, whichever table
+    the seed put it on, so one goal holds for every seed."""
+    for seed in (0, 1):
+        with SimWorld("two_tables", seed=seed, library=LIBRARY) as world:
+            sim = world.sim
+            cup = sim.bodies["cup"]
+            returned = goals.Returned(returned=goals.Descriptor(kind="paper_cup"))
+            assert goals.holds(sim, returned)  # where it was put
+            x, y, z = sim.position(cup)
+            p.resetBasePositionAndOrientation(cup.id, (x, -y, z), (0, 0, 0, 1),
+                                              physicsClientId=sim.client)
+            assert not goals.holds(sim, returned)  # on the other table
+            p.resetBasePositionAndOrientation(cup.id, (x + 0.05, y, z), (0, 0, 0, 1),
+                                              physicsClientId=sim.client)
+            assert goals.holds(sim, returned)  # elsewhere on its own table
+            lying = p.getQuaternionFromEuler((math.pi / 2, 0, 0))
+            p.resetBasePositionAndOrientation(cup.id, (x, y, 0.72 + 0.033), lying,
+                                              physicsClientId=sim.client)
+            assert not goals.holds(sim, returned)  # knocked over
+
+
 # -- Manipulate --------------------------------------------------------------------------
 
 

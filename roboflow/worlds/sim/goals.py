@@ -2,9 +2,10 @@
 
 A scene's ``goal`` is a conjunction of predicates over the simulation's truth:
 objects in a container or a drawer, a drawer open or closed, the robot near a
-location, objects stacked, something held. They are the evaluation's ground
-truth, so they read the simulator's bodies, as no part of the robot may
-(perception, manipulation and navigation know only what the sensors tell).
+location, objects stacked, something held, an object put back on the table it
+started on. They are the evaluation's ground truth, so they read the
+simulator's bodies, as no part of the robot may (perception, manipulation and
+navigation know only what the sensors tell).
 The schema (the scene file's ``goal``) and the evaluation live here together,
 one predicate kind per ``case``, so that a new kind cannot be declared without
 being evaluated (``assert_never``).
@@ -24,6 +25,7 @@ from .fields import Model, Shape
 
 if TYPE_CHECKING:
     from .bodies import Body
+    from .scene import Table
     from .simulation import Simulation
 
 OVER_RIM = 0.05  # m an object's centre may stand over a container's rim and be in it
@@ -84,7 +86,16 @@ class Held(Model):
     arm: Literal["r", "l", "any"] = "any"
 
 
-Predicate = Inside | InDrawer | DrawerClosed | DrawerOpen | Near | Held | Stacked
+class Returned(Model):
+    """Every matching object (at least ``min_count`` of them) stands again, upright,
+    on the table it stood on at the start, and no hand holds it: it was put back
+    where it came from (the program remembered which table that was)."""
+
+    returned: Descriptor
+    min_count: int = 1
+
+
+Predicate = Inside | InDrawer | DrawerClosed | DrawerOpen | Near | Held | Stacked | Returned
 
 
 class Goal(Model):
@@ -132,6 +143,9 @@ def holds(sim: Simulation, pred: Predicate) -> bool:
         case Held():
             held = matching(sim, pred.held)
             return any(sim.held(s) in held for s in ("rl" if pred.arm == "any" else pred.arm))
+        case Returned():
+            objs = matching(sim, pred.returned)
+            return len(objs) >= pred.min_count and all(back_on_table(sim, o) for o in objs)
         case _:
             assert_never(pred)
 
@@ -176,6 +190,32 @@ def inside_all(sim: Simulation, objs: Sequence[Body], container: Body) -> set[st
                 found.add(o.name)
                 grew = True
     return found
+
+
+ON_TABLE = 0.02  # m: how far an object's centre may be from standing on its table
+UPRIGHT = math.radians(20)  # how far from upright it may lean
+
+
+def table_under(sim: Simulation, xy: Sequence[float] | np.ndarray) -> Table | None:
+    """The table whose top is over the point ``xy`` (world), if any."""
+    for t in sim.scene.tables:
+        c, s = math.cos(t.yaw), math.sin(t.yaw)
+        dx, dy = xy[0] - t.center[0], xy[1] - t.center[1]
+        if abs(c * dx + s * dy) <= t.size[0] / 2 and abs(-s * dx + c * dy) <= t.size[1] / 2:
+            return t
+    return None
+
+
+def back_on_table(sim: Simulation, obj: Body) -> bool:
+    """Whether ``obj`` stands upright on the table it started on, held by no hand."""
+    start = sim.started.get(obj.name)
+    table = None if start is None else table_under(sim, start[:2])
+    now = sim.position(obj)
+    quat = p.getBasePositionAndOrientation(obj.id, physicsClientId=sim.client)[1]
+    up = p.getMatrixFromQuaternion(quat)[8]  # the body's z axis, upwards
+    return table is not None and table_under(sim, now[:2]) is table \
+        and abs(now[2] - (table.height + obj.size[2] / 2)) <= ON_TABLE \
+        and up >= math.cos(UPRIGHT) and all(sim.held(s) is not obj for s in "rl")
 
 
 def in_drawer(sim: Simulation, obj: Body, drawer: Body) -> bool:

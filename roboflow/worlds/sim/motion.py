@@ -52,7 +52,13 @@ ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL logs to standard output, where trac
 RESOLUTION = 0.02  # rad: the largest joint step between two collision checks
 OMPL_RESOLUTION = 0.035  # rad, OMPL's measure: the length of a step in all seven joints
 # (coarser than RESOLUTION, so the search is quicker; the path found is checked again,
-# and searched for at RESOLUTION if it fails)
+# and searched for at finer steps if it fails)
+OMPL_STEPS = (OMPL_RESOLUTION, RESOLUTION, RESOLUTION / 2)
+"""OMPL's step in each search, in turn, while the path found fails our check. OMPL's
+checks fall at other points of a line than ours do, so at its 0.02 a path can
+still cut the corner of the table that ours meets between them: the right
+hand raised over an empty table, folding, found a path at 0.035 and at 0.02
+that failed ours, and one at 0.01 that passed (0.8 s)."""
 BUDGET = 2.0  # s of planning time per motion
 HAND_STEP = 0.01  # m between checked postures along a straight hand line
 JUMP = 0.3  # rad: IK along a hand line that jumps further has left the line
@@ -139,9 +145,9 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
     lower = np.where(continuous, np.minimum(start, goal) - np.pi, arm.lower)
     upper = np.where(continuous, np.maximum(start, goal) + np.pi, arm.upper)
     waypoints: list[np.ndarray] | None = None
-    for resolution in (OMPL_RESOLUTION, RESOLUTION):
+    for resolution in OMPL_STEPS:
         # OMPL checks at its own step; a path that runs through something thin
-        # between two of its checks is searched for again at ours
+        # between two of its checks is searched for again at a finer step
         left = budget - (time.perf_counter() - t0)
         if left <= 0:
             break

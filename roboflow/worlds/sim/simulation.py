@@ -88,6 +88,9 @@ class Simulation:
         self.on_progress: Callable[[float], None] | None = None
         """Called with the simulated time about twice a simulated second (debuggers)."""
         self.bodies: dict[str, Body] = {}
+        self.started: dict[str, np.ndarray] = {}
+        """Where each object's centre was when it was put into the scene (for goals:
+        an object put back where it was)."""
         for i, w in enumerate(scene.walls):
             self._add(bodies.wall(c, w, i))
         for t in scene.tables:
@@ -169,6 +172,8 @@ class Simulation:
 
     def _add(self, body: Body) -> None:
         self.bodies[body.name] = body
+        if body.role == "object":
+            self.started[body.name] = self.position(body)
 
     def close(self) -> None:
         if self.client >= 0:
