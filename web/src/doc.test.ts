@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import {
-  START, addNode, autoLayout, bindParam, connect, copy, deleteNodes, emptyProgram, extractProgram,
+  START, addGraph, addNode, autoLayout, callersOf, deleteGraph, graphNameProblem, renameGraph, bindParam, connect, copy, deleteNodes, emptyProgram, extractProgram,
   graphOf, history, outputs, paste, problemsByNode, push, redo, renameNode, setNodeFields, setVariables,
   targets, typeText, undo, variablesFor,
 } from "./doc";
@@ -188,5 +188,51 @@ describe("program state (language version 2)", () => {
     doc = setNodeFields(doc, "main", call, { args: [] });
     const none = graphOf(doc, "main").nodes.find((n) => n.id === call);
     expect(none && "args" in none).toBe(false);
+  });
+});
+
+describe("the graphs of a program", () => {
+  const withCallee = (): ProgramFile => {
+    let doc = addGraph(emptyProgram("t"), "tidy");
+    let call: string;
+    [doc] = addNode(doc, "tidy", { type: "Op", opType: "LookAt", params: { pose: "table" }, outcomes: 1, base: "look" }, { x: 5, y: 6 });
+    [doc, call] = addNode(doc, "main", { type: "Call", graph: "tidy" }, { x: 0, y: 0 });
+    doc = { ...doc, frames: { tidy: [{ title: "look", color: "#000", x: 0, y: 0, width: 10, height: 10 }] } };
+    expect(call).toBe("tidy");
+    return doc;
+  };
+
+  it("adds an empty graph after main, under a name that is free and well formed", () => {
+    const doc = addGraph(emptyProgram("t"), "tidy");
+    expect(doc.graphs.map((g) => [g.id, g.entry, g.nodes.length])).toEqual([["main", null, 0], ["tidy", null, 0]]);
+    expect(graphNameProblem(doc, "tidy")).toMatch(/already/);
+    expect(graphNameProblem(doc, "2nd")).toMatch(/letters, digits/);
+    expect(graphNameProblem(doc, "tidy", "tidy")).toBeNull(); // its own name
+    expect(addGraph(doc, "tidy")).toBe(doc);
+  });
+
+  it("renames a graph with its Calls, boxes' places and frames; main keeps its name", () => {
+    const doc = renameGraph(withCallee(), "tidy", "clean");
+    expect(doc.graphs.map((g) => g.id)).toEqual(["main", "clean"]);
+    const call = graphOf(doc, "main").nodes[0];
+    expect(call.type === "Call" && call.graph).toBe("clean");
+    expect(doc.layout.clean).toEqual({ look: { x: 5, y: 6 } });
+    expect(doc.layout.tidy).toBeUndefined();
+    expect(doc.frames?.clean?.[0].title).toBe("look");
+    expect(callersOf(doc, "clean")).toEqual(["main.tidy"]);
+    const same = withCallee();
+    expect(renameGraph(same, "main", "start")).toBe(same);
+    expect(renameGraph(same, "tidy", "main")).toBe(same); // taken
+  });
+
+  it("deletes a graph no Call names, never main", () => {
+    const doc = withCallee();
+    expect(deleteGraph(doc, "tidy")).toBe(doc); // main.tidy calls it
+    const uncalled = { ...doc, graphs: doc.graphs.map((g) => (g.id === "main" ? { ...g, nodes: [], entry: null } : g)) };
+    const out = deleteGraph(uncalled, "tidy");
+    expect(out.graphs.map((g) => g.id)).toEqual(["main"]);
+    expect(out.layout.tidy).toBeUndefined();
+    expect(out.frames?.tidy).toBeUndefined();
+    expect(deleteGraph(out, "main")).toBe(out);
   });
 });

@@ -9,6 +9,54 @@ export function emptyProgram(name: string): ProgramFile {
   return { format_version: 1, name, graphs: [{ id: "main", entry: null, nodes: [] }], layout: {}, metadata: {} };
 }
 
+// -- graphs ---------------------------------------------------------------------------
+
+/** A name of a box or a graph, as the file format takes it (its `Ident`). */
+const NAME = /^[A-Za-z_][A-Za-z0-9_]{0,199}$/;
+const NAME_RULE = "a name is letters, digits and _, and does not start with a digit";
+
+/** Why a graph of the program cannot be named `to` (null: it can). */
+export function graphNameProblem(doc: ProgramFile, to: string, from?: string): string | null {
+  if (!NAME.test(to)) return NAME_RULE;
+  if (to !== from && doc.graphs.some((g) => g.id === to)) return `this program has a graph named ${to} already`;
+  return null;
+}
+
+/** The program with a new, empty graph `id` after the others (the first one stays main). */
+export function addGraph(doc: ProgramFile, id: string): ProgramFile {
+  if (graphNameProblem(doc, id)) return doc;
+  return { ...doc, graphs: [...doc.graphs, { id, entry: null, nodes: [] }] };
+}
+
+/** Where the graph `id` is called from ("graph.node"), in this program. */
+export function callersOf(doc: ProgramFile, id: string): string[] {
+  return doc.graphs.flatMap((g) => g.nodes.filter((n) => n.type === "Call" && n.graph === id).map((n) => `${g.id}.${n.id}`));
+}
+
+/** The program with graph `from` named `to`: its Calls, boxes' places and frames go
+ *  with it. The main graph keeps its name (a program starts there). */
+export function renameGraph(doc: ProgramFile, from: string, to: string): ProgramFile {
+  if (from === to || from === doc.graphs[0]?.id || graphNameProblem(doc, to, from)) return doc;
+  const rekey = <T,>(m: Record<string, T> | undefined): Record<string, T> | undefined =>
+    m && Object.fromEntries(Object.entries(m).map(([k, v]) => [k === from ? to : k, v]));
+  const graphs = doc.graphs.map((g) => ({
+    ...(g.id === from ? { ...g, id: to } : g),
+    nodes: g.nodes.map((n) => (n.type === "Call" && n.graph === from ? { ...n, graph: to } : n)),
+  }));
+  const out: ProgramFile = { ...doc, graphs, layout: rekey(doc.layout) ?? {} };
+  if (doc.frames) out.frames = rekey(doc.frames);
+  return out;
+}
+
+/** The program without graph `id` (not main, and not while a Call names it). */
+export function deleteGraph(doc: ProgramFile, id: string): ProgramFile {
+  if (id === doc.graphs[0]?.id || callersOf(doc, id).length) return doc;
+  const without = <T,>(m: Record<string, T>) => Object.fromEntries(Object.entries(m).filter(([k]) => k !== id));
+  const out: ProgramFile = { ...doc, graphs: doc.graphs.filter((g) => g.id !== id), layout: without(doc.layout) };
+  if (doc.frames) out.frames = without(doc.frames);
+  return out;
+}
+
 export function graphOf(doc: ProgramFile, gid: string): GraphFile {
   const g = doc.graphs.find((x) => x.id === gid);
   if (!g) throw new Error(`no graph ${gid}`);
@@ -151,7 +199,7 @@ export function setParams(doc: ProgramFile, gid: string, nid: string, params: Re
 
 /** Why a box of graph `gid` cannot be renamed `to`, or null if it can. */
 export function renameProblem(doc: ProgramFile, gid: string, from: string, to: string): string | null {
-  if (!/^[A-Za-z_][A-Za-z0-9_]*$/.test(to)) return "a name is letters, digits and _, and does not start with a digit";
+  if (!NAME.test(to)) return NAME_RULE;
   if (to !== from && graphOf(doc, gid).nodes.some((n) => n.id === to)) return `this graph already has a box named ${to}`;
   return null;
 }

@@ -101,6 +101,14 @@ export type Store = EditorState & EditorActions;
 
 const empty: ProgramFile = { format_version: 1, name: "untitled", graphs: [{ id: "main", entry: null, nodes: [] }], layout: {}, metadata: {} };
 
+/** The history `hist`, and the graph shown: the one shown before while the document
+ *  still has it, else its main graph (an undone new graph, a deleted one). */
+function shown(s: EditorState, hist: History): Pick<EditorState, "hist" | "gid" | "selection" | "menu"> | Pick<EditorState, "hist"> {
+  const doc = hist.present;
+  if (doc.graphs.some((g) => g.id === s.gid)) return { hist };
+  return { hist, gid: doc.graphs[0]?.id ?? "main", selection: new Set(), menu: null };
+}
+
 export const useEditor = create<Store>()((set, get) => ({
   name: "",
   etag: null,
@@ -148,10 +156,10 @@ export const useEditor = create<Store>()((set, get) => ({
     const now = Date.now();
     const merge = key !== undefined && s.lastEdit?.key === key && now - s.lastEdit.at < MERGE_MS && s.hist.past.length > 0;
     const hist = merge ? { ...s.hist, present: next, future: [] } : push(s.hist, next);
-    return { hist, lastEdit: key === undefined ? null : { key, at: now } };
+    return { ...shown(s, hist), lastEdit: key === undefined ? null : { key, at: now } };
   }),
-  undo: () => set((s) => ({ hist: undo(s.hist), lastEdit: null })),
-  redo: () => set((s) => ({ hist: redo(s.hist), lastEdit: null })),
+  undo: () => set((s) => ({ ...shown(s, undo(s.hist)), lastEdit: null })),
+  redo: () => set((s) => ({ ...shown(s, redo(s.hist)), lastEdit: null })),
   select: (ids) => set({ selection: new Set(ids) }),
   toggleSelected: (id, on) => set((s) => {
     if (s.selection.has(id) === on) return {};

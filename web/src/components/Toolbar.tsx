@@ -1,7 +1,9 @@
 // The toolbar: which program, its file commands, undo and redo, layout, the way
-// into the graph shown (breadcrumbs) and the last message.
+// into the graph shown (breadcrumbs), its graphs (new, rename, delete) and the
+// last message.
 
 import type { ProgramFileCommands } from "../hooks/useProgramFile";
+import { deleteShownGraph, newGraph, renameShownGraph } from "../hooks/graphCommands";
 import { isDirty, useEditor } from "../store";
 
 export function Toolbar({ files, onBack, onLayout, onExtract, onExport, onImport }: {
@@ -53,6 +55,13 @@ export function Toolbar({ files, onBack, onLayout, onExtract, onExport, onImport
           <select value={gid} data-testid="graph-select" aria-label="graph" onChange={(e) => showGraph(e.target.value)}>
             {graphs.map((g) => <option key={g.id} value={g.id}>{g.id}</option>)}
           </select>
+        )}
+        <button data-testid="new-graph" title="a new graph of this program, to call from a Call box" onClick={newGraph}>+ graph</button>
+        {gid !== graphs[0]?.id && (
+          <>
+            <button data-testid="rename-graph" title={`rename graph ${gid}; its Calls follow`} onClick={renameShownGraph}>Rename graph</button>
+            <button data-testid="delete-graph" title={`delete graph ${gid}`} onClick={deleteShownGraph}>Delete graph</button>
+          </>
         )}
       </nav>
       {message && <span className="message" data-testid="message" role="status">{message}</span>}

@@ -2,6 +2,7 @@
 // of it gives values, and its locals with their initial values, each with its type
 // (bool, an integer range, or a list of names). The main graph has no parameters.
 
+import { useState } from "react";
 import { defaultValue, setVariables, typeText } from "../doc";
 import { useEditor } from "../store";
 import type { LocalFile, ParamFile, VarType } from "../types";
@@ -27,11 +28,23 @@ function TypeField({ type, testid, onChange }: { type: VarType; testid: string; 
             onChange={(e) => onChange({ ...type, hi: Number(e.target.value) })} />
         </>
       )}
-      {type.kind === "enum" && (
-        <input value={type.symbols.join(", ")} data-testid={`${testid}-symbols`} aria-label="the names, separated by commas"
-          onChange={(e) => onChange({ ...type, symbols: e.target.value.split(",").map((x) => x.trim()).filter(Boolean) })} />
-      )}
+      {type.kind === "enum" && <SymbolsField symbols={type.symbols} testid={`${testid}-symbols`} onChange={(symbols) => onChange({ ...type, symbols })} />}
     </span>
+  );
+}
+
+/** An enum's names, typed with commas between them. The text is kept as typed while
+ *  the field has the focus: shown back from the names, "table1, " would lose its
+ *  comma at once, and a second name could not be typed. */
+function SymbolsField({ symbols, testid, onChange }: { symbols: string[]; testid: string; onChange: (s: string[]) => void }) {
+  const [text, setText] = useState<string | null>(null);
+  return (
+    <input value={text ?? symbols.join(", ")} data-testid={testid} aria-label="the names, separated by commas"
+      onChange={(e) => {
+        setText(e.target.value);
+        onChange(e.target.value.split(",").map((x) => x.trim()).filter(Boolean));
+      }}
+      onBlur={() => setText(null)} />
   );
 }
 
@@ -78,7 +91,7 @@ export function VariablesPanel() {
             <div className="var-row" key={i} data-testid={`param-row-${p.name}`}>
               <input value={p.name} data-testid={`param-name-${i}`} aria-label="parameter name" className="var-name"
                 onChange={(e) => save(params.map((x, j) => (j === i ? { ...x, name: e.target.value } : x)), locals, `var:${gid}:p${i}`)} />
-              <TypeField type={p.type} testid={`param-type-${i}`} onChange={(t) => save(params.map((x, j) => (j === i ? { ...x, type: t } : x)), locals)} />
+              <TypeField type={p.type} testid={`param-type-${i}`} onChange={(t) => save(params.map((x, j) => (j === i ? { ...x, type: t } : x)), locals, `var:${gid}:p${i}:type`)} />
               <button aria-label={`delete ${p.name}`} data-testid={`param-delete-${i}`} onClick={() => save(params.filter((_, j) => j !== i), locals)}>✕</button>
             </div>
           ))}
@@ -91,7 +104,7 @@ export function VariablesPanel() {
           <div className="var-row" key={i} data-testid={`local-row-${v.name}`}>
             <input value={v.name} data-testid={`local-name-${i}`} aria-label="variable name" className="var-name"
               onChange={(e) => save(params, locals.map((x, j) => (j === i ? { ...x, name: e.target.value } : x)), `var:${gid}:l${i}`)} />
-            <TypeField type={v.type} testid={`local-type-${i}`} onChange={(t) => save(params, locals.map((x, j) => (j === i ? fitInit(x, t) : x)))} />
+            <TypeField type={v.type} testid={`local-type-${i}`} onChange={(t) => save(params, locals.map((x, j) => (j === i ? fitInit(x, t) : x)), `var:${gid}:l${i}:type`)} />
             = <InitField v={v} testid={`local-init-${i}`} onChange={(init) => save(params, locals.map((x, j) => (j === i ? { ...x, init } : x)))} />
             <button aria-label={`delete ${v.name}`} data-testid={`local-delete-${i}`} onClick={() => save(params, locals.filter((_, j) => j !== i))}>✕</button>
           </div>
