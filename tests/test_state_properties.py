@@ -123,24 +123,30 @@ def v2_program(draw: st.DrawFn) -> Program:
                           for _ in range(n - 2)] + ["Success"]
         if n_graphs == 1:
             kinds = ["Set" if k == "Call" else k for k in kinds]
+        ops = {i: draw(st.sampled_from(OPS)) for i, k in enumerate(kinds) if k == "Op"}
         targets = st.sampled_from(nids)
-        slots = [[draw(targets) for _ in range({"Op": 4, "Call": 2, "Set": 1, "Test": 2}
-                                                 .get(k, 0))] for k in kinds]
-        owners = [i for i, k in enumerate(kinds) if slots[i]]
+        slots = [[draw(targets) for _ in range(
+            len(REGISTRY[ops[i].type].outcomes) if k == "Op"
+            else {"Call": 2, "Set": 1, "Test": 2}.get(k, 0))] for i, k in enumerate(kinds)]
+        # every node but the entry is pointed at by a slot of another node, a slot
+        # kept for it (one drawn at random afterwards could take another's only one)
+        free = [(i, o) for i, s in enumerate(slots) for o in range(len(s))]
         for j in range(1, n):
-            if not any(nids[j] in s for s in slots):
-                i = draw(st.sampled_from(owners))
-                slots[i][draw(st.integers(0, len(slots[i]) - 1))] = nids[j]
+            mine = [(i, o) for i, o in free if i != j]
+            if not mine:
+                break
+            i, o = draw(st.sampled_from(mine))
+            slots[i][o] = nids[j]
+            free.remove((i, o))
         nodes: list[tuple[str, Node]] = []
-        for nid, k, s in zip(nids, kinds, slots, strict=True):
+        for index, (nid, k, s) in enumerate(zip(nids, kinds, slots, strict=True)):
             node: Node
             match k:
                 case "Op":
-                    op = draw(st.sampled_from(OPS))
+                    op = ops[index]
                     if op.type == "Navigate" and "where" in scope and draw(st.booleans()):
                         op = Operation("Navigate", {"location": VarRef("where")})
-                    outs = len(REGISTRY[op.type].outcomes)
-                    node = Op(op, tuple(s[:outs]))
+                    node = Op(op, tuple(s))
                 case "Call":
                     callee = draw(st.integers(1, n_graphs - 1))
                     args = tuple(_value_expr(draw, p.type, scope) for p in signatures[callee])
