@@ -2,7 +2,7 @@ import { describe, expect, it } from "vitest";
 import {
   START, addGraph, addNode, autoLayout, callersOf, deleteGraph, graphNameProblem, renameGraph, bindParam, connect, copy, deleteNodes, emptyProgram, extractProgram,
   graphOf, history, outputs, paste, problemsByNode, push, redo, renameNode, setNodeFields, setVariables,
-  targets, typeText, undo, variablesFor,
+  fits, targets, typeText, undo, variablesFor,
 } from "./doc";
 import type { Problem, ProgramFile } from "./types";
 
@@ -170,12 +170,26 @@ describe("program state (language version 2)", () => {
     doc = bindParam(doc, "main", go, "location", "where");
     const op = graphOf(doc, "main").nodes[0];
     expect(op.type === "Op" && op.operation).toEqual({ type: "Navigate", params: {}, bind: { location: "where" } });
-    expect(variablesFor(graphOf(doc, "main"), "string")).toEqual(["where"]);
-    expect(variablesFor(graphOf(doc, "main"), "number")).toEqual([]);
+    expect(variablesFor(graphOf(doc, "main"), { type: "string" })).toEqual(["where"]);
+    expect(variablesFor(graphOf(doc, "main"), { type: "number" })).toEqual([]);
     doc = bindParam(doc, "main", go, "location", null);
     const back = graphOf(doc, "main").nodes[0];
     expect(back.type === "Op" && back.operation).toEqual({ type: "Navigate", params: {} });
     expect(typeText({ kind: "enum", symbols: ["a", "b"] })).toBe('enum("a", "b")');
+  });
+
+  it("offers $x only where every value of x's type fits the parameter", () => {
+    const tilt = { type: "number", minimum: -0.471, maximum: 1.397 };
+    expect(fits({ kind: "int", lo: 0, hi: 1 }, tilt)).toBe(true);
+    expect(fits({ kind: "int", lo: 0, hi: 2 }, tilt)).toBe(false); // 2 rad is past the tilt's stop
+    expect(fits({ kind: "int", lo: -1, hi: 1 }, tilt)).toBe(false);
+    expect(fits({ kind: "bool" }, tilt)).toBe(false);
+    const location = { type: "string", pattern: "^[A-Za-z0-9_][A-Za-z0-9_.-]*$", minLength: 1, maxLength: 200 };
+    expect(fits({ kind: "enum", symbols: ["table1", "table2"] }, location)).toBe(true);
+    expect(fits({ kind: "enum", symbols: ["table1", "the sink"] }, location)).toBe(false); // no spaces
+    expect(fits({ kind: "int", lo: 0, hi: 3 }, location)).toBe(false);
+    expect(fits({ kind: "bool" }, { type: "boolean" })).toBe(true);
+    expect(fits({ kind: "bool" }, undefined)).toBe(false);
   });
 
   it("gives a Call one argument per parameter of the graph it calls", () => {

@@ -1,7 +1,7 @@
 // Editing a program document: pure functions from one document to the next, so
 // undo/redo is a list of documents and every operation is easy to test.
 
-import type { FrameBox, GraphFile, LocalFile, NodeFile, OpNode, ParamFile, Pos, Problem, ProgramFile, Registry, VarType } from "./types";
+import type { FrameBox, GraphFile, JsonSchema, LocalFile, NodeFile, OpNode, ParamFile, Pos, Problem, ProgramFile, Registry, VarType } from "./types";
 
 export const START = "__start";
 
@@ -302,11 +302,36 @@ export function bindParam(doc: ProgramFile, gid: string, nid: string, param: str
 
 /** The variables of graph `g` that may stand for a parameter of this JSON Schema
  *  type: enums for a name, ints for a number, bools for a flag. */
-export function variablesFor(g: GraphFile, schemaType: string | undefined): string[] {
-  return variablesOf(g).filter((v) =>
-    (schemaType === "string" && v.type.kind === "enum")
-    || ((schemaType === "number" || schemaType === "integer") && v.type.kind === "int")
-    || (schemaType === "boolean" && v.type.kind === "bool")).map((v) => v.name);
+export function variablesFor(g: GraphFile, schema: JsonSchema | undefined): string[] {
+  return variablesOf(g).filter((v) => fits(v.type, schema)).map((v) => v.name);
+}
+
+/** A JSON Schema `pattern` as a RegExp (null: none, or one JavaScript cannot read). */
+function pattern(source: string | undefined): RegExp | null {
+  if (source === undefined) return null;
+  try { return new RegExp(source, "u"); } catch { return null; }
+}
+
+/** Whether every value of type `t` is a valid value of a parameter of `schema` (so
+ *  that `$x` cannot be E014): an int range within its bounds, an enum whose names
+ *  all have its form, a bool for a flag. */
+export function fits(t: VarType, schema: JsonSchema | undefined): boolean {
+  switch (schema?.type) {
+    case "number":
+    case "integer":
+      return t.kind === "int" && (schema.minimum === undefined || t.lo >= schema.minimum)
+        && (schema.maximum === undefined || t.hi <= schema.maximum);
+    case "string": {
+      if (t.kind !== "enum") return false;
+      const form = pattern(schema.pattern);
+      return t.symbols.every((s) => (form === null || form.test(s))
+        && s.length >= (schema.minLength ?? 0) && s.length <= (schema.maxLength ?? Infinity));
+    }
+    case "boolean":
+      return t.kind === "bool";
+    default:
+      return false;
+  }
 }
 
 export function setPositions(doc: ProgramFile, gid: string, positions: Record<string, Pos>): ProgramFile {

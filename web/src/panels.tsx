@@ -263,7 +263,7 @@ export function Inspector({ node, registry, graphs, onParams, onRename, checkNam
                     else next[k] = v;
                     onParams(next, k);
                   }} />}
-            <BindField node={node} param={k} schemaType={variants(schema)[0]?.type} />
+            <BindField node={node} param={k} schema={variants(schema)[0]} />
           </div>
         ))}
         <BoxProblems nid={node.id} />

@@ -59,6 +59,9 @@ export type JsonSchema = {
   anyOf?: JsonSchema[];
   minimum?: number;
   maximum?: number;
+  pattern?: string;
+  minLength?: number;
+  maxLength?: number;
   default?: unknown;
   description?: string;
   required?: string[];

@@ -9,7 +9,7 @@ import { useState } from "react";
 import { bindParam, setNodeFields, typeText, variablesFor, variablesOf } from "../doc";
 import { setBreakpointCondition, toggleBreakpoint } from "../hooks/useDebugSession";
 import { useEditor } from "../store";
-import type { CallNode, GraphFile, OpNode, SetNode, TestNode } from "../types";
+import type { CallNode, GraphFile, JsonSchema, OpNode, SetNode, TestNode } from "../types";
 
 function useGraph(): [string, GraphFile | undefined] {
   const gid = useEditor((s) => s.gid);
@@ -104,10 +104,10 @@ export function CallArgs({ node }: { node: CallNode }) {
 }
 
 /** For an operation's parameter: its own value, or a variable of the graph ($x). */
-export function BindField({ node, param, schemaType }: { node: OpNode; param: string; schemaType: string | undefined }) {
+export function BindField({ node, param, schema }: { node: OpNode; param: string; schema: JsonSchema | undefined }) {
   const [gid, graph] = useGraph();
   const { edit } = useEditor.getState();
-  const options = graph ? variablesFor(graph, schemaType) : [];
+  const options = graph ? variablesFor(graph, schema) : [];
   const bound = node.operation.bind?.[param] ?? null;
   if (!options.length && !bound) return null;
   return (
