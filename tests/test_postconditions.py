@@ -223,3 +223,33 @@ def test_what_was_put_into_an_open_drawer_may_lie_anywhere_in_it(where: str,
     if expected == "failed":
         assert outcome.cause == "effect"
         assert outcome.detail.startswith("block did not end where the demonstration left it")
+
+
+def _holding_a_cup_at_its_table(world: SimWorld) -> None:
+    world.navigate({"location": "table1"})
+    world.look_at({"pose": "table"})
+    assert manipulate(world, "pick_paper_cup") == "success"
+    assert world.sim.held("r") is world.sim.bodies["cup"]
+
+
+@pytest.mark.parametrize("knocked", [False, True], ids=["stands", "knocked_off"])
+def test_a_cup_put_down_must_be_seen_where_the_robot_put_it(knocked: bool) -> None:
+    """put_down lets go where no landmark is near: its effect is where the cup stands
+    relative to the robot. Swept off the table as the arm folds, it is not there."""
+    def sweep(world: SimWorld) -> None:
+        if knocked:
+            move(world, "cup", 1.3, 1.45, 0.77)  # to the table's far side, out of view
+
+    with SimWorld("two_tables", seed=1, library=LIBRARY) as world:
+        _holding_a_cup_at_its_table(world)
+        world.look_at({"pose": "table"})
+        with after_acting(sweep, world):
+            outcome = manipulate(world, "put_down")
+        assert world.sim.held("r") is None
+    if not knocked:
+        assert outcome == "success", outcome.detail
+        return
+    assert outcome == "failed"
+    assert outcome.cause == "effect"
+    assert outcome.detail.startswith("held did not end where the demonstration left it "
+                                     "(relative to the robot)"), outcome.detail

@@ -13,8 +13,9 @@ robot, so that a replay turns the frame the same way on the object it matches.
 The action also records its effect, for the robot to check by looking again
 after a replay (post-conditions): for each landmark the hand took and let go,
 where the top of what stood under the hand ended, in the frame of the landmark
-it was let go at, and whether that was inside a container; and whether the
-hand ended holding something.
+it was let go at, and whether that was inside a container; for what was let
+go where no landmark was near (put down on a table), where it stands relative
+to the robot's base; and whether the hand ended holding something.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from .simulation import Simulation
 
 LANDMARK_RADIUS = 0.3  # m
 DROP_RADIUS = 0.12  # m: what the hand let go lies this close below where it opened
+HELD = "held"  # the landmark name of what the hand held when the action began
 
 
 @dataclass
@@ -105,6 +107,12 @@ class Recorder:
         for (body, pose), tool in zip(self.poses, self.tools, strict=True):
             if pose.gripper == "closed" and previous == "open":
                 taken = body
+            elif pose.gripper == "open" and previous == "closed" and taken is not None \
+                    and body == "base":
+                put = self._put_down(after, tool, names.get(taken, HELD))
+                if put is not None:
+                    out.append(put)
+                taken = None
             elif pose.gripper == "open" and previous == "closed" and taken not in (None, "base") \
                     and body != "base":
                 near = [d for d in after if math.dist(d.position[:2], tool[:2]) <= DROP_RADIUS
@@ -120,6 +128,25 @@ class Recorder:
                 taken = None
             previous = pose.gripper
         return tuple(out)
+
+    def _put_down(self, after: list[Detection], tool: np.ndarray, landmark: str
+                  ) -> Effect | None:
+        """The effect of letting go where no landmark is near (``tool``: the hand, world
+        frame): what stands under the hand after, relative to the robot's base, so
+        that a replay checks it stands where the robot put it. Nothing when what
+        was let go is not seen, or is seen inside a container (a cup dropped into a
+        trash can, whose walls hide most of it: its place in there is no effect
+        to see again)."""
+        near = [d for d in after if d.role == "object" and not unchanged(d, self.detections)
+                and math.dist(d.position[:2], tool[:2]) <= DROP_RADIUS]
+        if not near:
+            return None
+        ended = min(near, key=lambda d: math.dist(d.position[:2], tool[:2]))
+        if is_inside(ended, after):
+            return None
+        rel = self.sim.base_transform().actInv(np.asarray(ended.top))
+        return Effect(landmark=landmark, frame="base",
+                      top=tuple(round(float(v), 4) for v in rel), inside=False)
 
     def action(self, name: str, description: str = "", after: list[Detection] | None = None,
                holding: bool | None = None) -> Action:

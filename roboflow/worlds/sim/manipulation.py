@@ -634,16 +634,19 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
     over a drawer's bottom lands where its bounce takes it: 4 to 5 cm further in
     than the demonstration's did, at 2 seeds of 20). And what was moved away
     must have left its place: nothing may stand there still (the lowest cup of a
-    pile left behind when the rest came up)."""
+    pile left behind when the rest came up). What was put down where no landmark
+    was near (frame ``base``) must be seen standing where the robot put it,
+    relative to where the robot stands."""
     if action.holding is True and not holding:
         return ("grasp", "the hand holds nothing at the end (it did when demonstrated)")
     moves = p.drop_moves(p.base)
     for k, e in enumerate(action.effects):
-        frame = p.frames.get(e.frame)
+        frame = p.base if e.frame == "base" else p.frames.get(e.frame)
         if frame is None:
             continue
         expected = frame.act(np.array(e.top)) + (moves[k] if k < len(moves) else 0.0)
-        near = max(EFFECT_NEAR, min(p.sizes[e.frame][:2]) / 2)
+        size = p.sizes.get(e.frame)
+        near = EFFECT_NEAR if size is None else max(EFFECT_NEAR, min(size[:2]) / 2)
         best = math.inf
         for d in after:
             if unchanged(d, before) or (e.inside and not is_inside(d, after)):
@@ -661,8 +664,9 @@ def check_effects(action: Action, p: Plan, before: Sequence[Detection],
         if best > near:
             where = "inside a container " if e.inside else ""
             seen = "nothing new there" if best == math.inf else f"the nearest {best:.2f} m off"
+            to = "the robot" if e.frame == "base" else e.frame
             return ("effect", f"{e.landmark} did not end {where}where the demonstration left "
-                              f"it (relative to {e.frame}): {seen}")
+                              f"it (relative to {to}): {seen}")
         left = _left_behind(e, p, expected, after)
         if left is not None:
             return ("effect", f"{e.landmark} did not leave its place: {left} is still there")
