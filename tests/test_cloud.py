@@ -193,7 +193,7 @@ def test_a_block_dropped_into_a_box_is_seen_in_it_the_box_open() -> None:
     4 cm above its top: the block was seen 12 cm long, the box, its middle taken,
     closed, and the block dropped into it not in it (3 seeds of 50)."""
     from roboflow.procedures.library import Library
-    from roboflow.worlds.sim.manipulation import is_inside
+    from roboflow.worlds.sim.selection import is_inside
 
     library = Library.load(ROOT / "programs" / "library")
     for seed in (17, 33, 38):

@@ -28,7 +28,7 @@ from roboflow.lang import (
 )
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library
-from roboflow.worlds.sim import goals, manipulation
+from roboflow.worlds.sim import goals, manipulation, selection
 from roboflow.worlds.sim.bodies import DRAWER_LINK, HANDLE_LINK, HANDLE_OUT
 from roboflow.worlds.sim.bullet import p
 from roboflow.worlds.sim.kinematics import ArmKinematics
@@ -349,8 +349,8 @@ def test_a_shape_in_doubt_matches_either_shape() -> None:
         return Detection("cylinder1", "cylinder", (0.052, 0.049, 0.053), (0.07, 0.54, 0.17),
                          (0.58, -0.24, 0.5), 160, "object", fill=fill)
 
-    assert seen(0.857).doubtful and manipulation.similarity(block, seen(0.857)) > 0.9
-    assert not seen(0.80).doubtful and manipulation.similarity(block, seen(0.80)) < 0.5
+    assert seen(0.857).doubtful and selection.similarity(block, seen(0.857)) > 0.9
+    assert not seen(0.80).doubtful and selection.similarity(block, seen(0.80)) < 0.5
     assert match([block], [seen(0.857)], 0.8).matched is not None
 
 

@@ -320,7 +320,8 @@ class Program:
 
     @property
     def version(self) -> int:
-        """1 when the program uses nothing of language version 2, else 2."""
+        """1 when the program uses nothing of language version 2 (state, or the
+        Detect operation), else 2."""
         return 2 if any(_uses_state(g) for g in self.graphs) else 1
 
 
@@ -333,6 +334,6 @@ def _uses_state(g: Graph) -> bool:
                 return True
             case Call(args=args) if args:
                 return True
-            case Op(operation=o) if o.variables():
-                return True
+            case Op(operation=o) if o.variables() or o.type == "Detect":
+                return True  # Detect is of version 2 (spec section 2)
     return False

@@ -17,6 +17,7 @@ library does not have (``roboflow check --library DIR``).
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
@@ -175,4 +176,26 @@ def check_library(program: Program, library: Library, where: str) -> list[Proble
                             f"does not have (it has: {known}): demonstrate it or pick another",
                             graph=g.id, node=nid,
                         ))
+            action = library.actions.get(str(node.operation.params.get("action"))) \
+                if node.operation.type == "Manipulate" else None
+            if action is not None:
+                out += _criteria_problems(g.id, nid, node.operation.params.get("criteria"), action)
     return out
+
+
+def _criteria_problems(gid: str, nid: str, criteria: object, action: Action) -> list[Problem]:
+    """E010 for selection criteria of landmarks the action does not have, or that
+    relate to one it does not have."""
+    if not isinstance(criteria, Mapping):
+        return []
+    names = [lm.name for lm in action.landmarks]
+    named = list(criteria)
+    for c in criteria.values():
+        if isinstance(c, Mapping):
+            named += [r["to"] for conj in c.get("where") or () for r in conj
+                      if isinstance(r, Mapping) and isinstance(r.get("to"), str)]
+    has = ", ".join(names) or "none"
+    return [Problem("E010", f"node '{nid}' gives criteria for landmark '{n}', which action "
+                            f"'{action.name}' does not have (it has: {has})",
+                    graph=gid, node=nid)
+            for n in dict.fromkeys(named) if n not in names]

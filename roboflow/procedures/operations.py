@@ -1,4 +1,5 @@
-"""The three operation types of RoboFlow (paper Sec. III-B, spec section 2).
+"""The operation types of RoboFlow (paper Sec. III-B, spec section 2): the paper's
+three, and Detect (language version 2, issue 18).
 
 Each declares its outcomes in order (the first is success) and a pydantic
 model of its parameters: the validator checks programs against it (E010), the
@@ -13,6 +14,8 @@ from typing import Annotated, Self
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from roboflow.lang import OperationType
+
+from .criteria import Criteria, Description, Rank, Relation
 
 Name = Annotated[str, Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")]
 
@@ -80,6 +83,32 @@ class ManipulateParams(_Params):
         description="How alike a seen object must be to the demonstrated landmark "
                     "(1 = identical; lower lets more kinds of objects match).",
     )
+    criteria: dict[Name, Criteria] = Field(
+        default_factory=dict,
+        description="Per landmark of the action (by its name): which properties matter, "
+                    "where it must be, and which of the fitting objects to take.",
+    )
+
+
+class DetectParams(_Params):
+    """Look for an object that fits a description and its criteria, without acting:
+    ``found`` if one is in view now, else ``not_found``."""
+
+    object: Description = Field(description="What to look for, as perception describes it "
+                                            "(click it in the camera view to fill it in).")
+    where: tuple[tuple[Relation, ...], ...] = Field(
+        (), description="Any one of these lists of relations holds in full (none: anywhere).")
+    rank: Rank | None = Field(None, description="Which of the fitting objects is the one "
+                                                "found (the others are outlined too).")
+
+    @model_validator(mode="after")
+    def _described(self) -> Self:
+        if any(not conj for conj in self.where):
+            raise ValueError("where: each alternative lists at least one relation")
+        if any(isinstance(r.to, str) for conj in self.where for r in conj):
+            raise ValueError("where: a Detect has no other landmarks; describe the other "
+                             "object (shape, size, colour)")
+        return self
 
 
 MANIPULATE = OperationType(
@@ -95,6 +124,11 @@ NAVIGATE = OperationType(
 LOOK_AT = OperationType(
     "LookAt", ("success",), LookAtParams, "Point the head camera; always succeeds.",
 )
+DETECT = OperationType(
+    "Detect", ("found", "not_found"), DetectParams,
+    "Look for an object that fits a description and criteria, without acting.",
+)
 
-REGISTRY: dict[str, OperationType] = {t.name: t for t in (MANIPULATE, NAVIGATE, LOOK_AT)}
+REGISTRY: dict[str, OperationType] = {t.name: t for t in (MANIPULATE, NAVIGATE, LOOK_AT,
+                                                            DETECT)}
 """Every operation type, by name: the one declaration the whole system reads."""

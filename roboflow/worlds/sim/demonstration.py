@@ -29,8 +29,9 @@ import pinocchio as pin
 from roboflow.procedures.library import Action, ActionPose, Effect, Landmark
 
 from .kinematics import rot_to_quat
-from .manipulation import frame_yaw, is_inside, landmark_frame, move_arm, unchanged
+from .manipulation import frame_yaw, landmark_frame, move_arm, unchanged
 from .perception import Camera, Detection
+from .selection import is_inside
 from .simulation import Simulation
 
 LANDMARK_RADIUS = 0.3  # m

@@ -31,13 +31,14 @@ demonstrated one.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
 from scipy.optimize import linear_sum_assignment
 
+from roboflow.procedures.criteria import Criteria, Description
 from roboflow.procedures.library import Action, Effect, Landmark
 
 from . import placing
@@ -49,6 +50,7 @@ from .motion import ARRIVED, ARRIVED_GRASP, ARRIVED_HELD, follow
 from .perception import SQUARE, Detection, is_square
 from .robot import GRIP_STILL, GRIP_TICK, GRIPPER_OPEN, READY, TUCKED
 from .scene import Drawer
+from .selection import described, is_inside, property_fit, rank_key, satisfied, similarity
 from .simulation import TIME_STEP, Simulation
 
 GRIP_TIME = 0.5  # s to open the gripper, and for what it let go to settle
@@ -73,39 +75,9 @@ def grip(sim: Simulation, side: str) -> bool:
     return True
 
 
-def similarity(landmark: Landmark, seen: Detection) -> float:
-    """How alike a detection is to a landmark, from 0 to 1.
-
-    Size counts as much as colour; another shape halves the score, so a loose
-    threshold lets other kinds of objects stand in (paper Fig. 4 d-e). A shape
-    perception is in doubt of (:attr:`Detection.doubtful`) is either.
-    """
-    size = np.mean([abs(a - b) / max(a, b, 1e-6) for a, b in zip(landmark.size, seen.size,
-                                                                   strict=True)])
-    color = np.linalg.norm(np.subtract(landmark.color, seen.color)) / math.sqrt(3)
-    score = 0.5 * max(0.0, 1 - float(size)) + 0.5 * max(0.0, 1 - float(color))
-    return score * (1.0 if landmark.shape == seen.shape or seen.doubtful else 0.5)
-
-
-def is_inside(seen: Detection, detections: Sequence[Detection]) -> bool:
-    """Whether a detection stands inside a detected container: within its walls,
-    its foot below the rim, and smaller than it. (Its foot, not its middle: a
-    pile of three cups standing upright in a 10 cm box rises 10 cm over the rim.)"""
-    for c in detections:
-        if c.role != "container" or c is seen or c.size[0] <= seen.size[0] \
-                or c.size[1] <= seen.size[1]:
-            continue
-        dx, dy = seen.position[0] - c.position[0], seen.position[1] - c.position[1]
-        along = dx * math.cos(c.yaw) + dy * math.sin(c.yaw)
-        across = -dx * math.sin(c.yaw) + dy * math.cos(c.yaw)
-        if abs(along) < c.size[0] / 2 and abs(across) < c.size[1] / 2 \
-                and seen.position[2] - seen.size[2] / 2 < c.position[2] + c.size[2] / 2:
-            return True
-    return False
-
-
 PRIORITY = 10.0  # how much more each landmark's similarity weighs than the next one's
 NEAR_WEIGHT = 1e-4  # of similarity per metre from the robot: ties go to the nearer object
+RANK_WEIGHT = 10.0  # of similarity per place in a criterion's rank: the rank decides
 
 
 @dataclass(frozen=True)
@@ -116,8 +88,11 @@ class Match:
     matched: list[Detection] | None
     best: list[float]
     alike: int = 0  # objects at least as alike as the threshold to some landmark
+    why: tuple[str, ...] = ()  # landmarks whose criteria left no object, and why
 
     def reason(self, landmarks: Sequence[Landmark], threshold: float) -> str:
+        if self.why:
+            return "; ".join(self.why)
         short = [f"{lm.name}: best match {b:.2f} < {threshold:.2f}"
                  for lm, b in zip(landmarks, self.best, strict=True) if b < threshold]
         if short:
@@ -128,7 +103,8 @@ class Match:
 
 
 def match(landmarks: Sequence[Landmark], detections: Sequence[Detection], threshold: float,
-          robot: Sequence[float] = (0.0, 0.0)) -> Match:
+          robot: Sequence[float] = (0.0, 0.0), criteria: Mapping[str, Criteria] | None = None,
+          base: pin.SE3 | None = None) -> Match:
     """A one-to-one assignment of detections to landmarks, every pair at least
     ``threshold`` alike (pr2_pbd's descriptor comparison), found for all the
     action's landmarks at once by an optimal assignment (Hungarian method), so a
@@ -137,27 +113,74 @@ def match(landmarks: Sequence[Landmark], detections: Sequence[Detection], thresh
     Among the assignments that match every landmark, the landmarks the action uses
     first get the more alike objects (each landmark's similarity weighs PRIORITY
     times the next one's): the cup to pick up is a single cup, and the pile is
-    what it goes on. Ties go to the objects nearest the robot (at ``robot``, x y)."""
+    what it goes on. Ties go to the objects nearest the robot (at ``robot``, x y).
+
+    A landmark's ``criteria`` (:mod:`.selection`) change what fits it: the chosen
+    properties instead of the similarity, the relations its object must stand in
+    (which also stand in for where it was demonstrated, inside a container or
+    not), and a rank that decides among those that fit. ``base``: the robot's
+    pose, for left and right (default: at ``robot``, facing +x)."""
+    criteria = criteria or {}
+    base = base if base is not None else pin.SE3(np.eye(3), np.array([*robot[:2], 0.0]))
     n, m = len(landmarks), len(detections)
     if n == 0:
         return Match([], [])
     alike = np.zeros((n, m))
+    allowed = np.zeros((n, m), dtype=bool)
     for i, lm in enumerate(landmarks):
+        c = criteria.get(lm.name)
+        props = c.properties if c is not None and c.properties is not None \
+            and c.properties.chosen() else None
         for j, d in enumerate(detections):
-            if is_inside(d, detections) == lm.inside:
+            if (c is None or not c.where) and is_inside(d, detections) != lm.inside:
+                continue
+            if props is None:
                 alike[i, j] = similarity(lm, d)
+                allowed[i, j] = alike[i, j] >= threshold
+            else:
+                fit = property_fit(lm, d, props)
+                alike[i, j], allowed[i, j] = (fit, True) if fit is not None else (0.0, False)
     best = [float(row.max()) if m else 0.0 for row in alike]
-    allowed = alike >= threshold
+    names = {lm.name: i for i, lm in enumerate(landmarks)}
+    fitting_before = allowed.copy()
+
+    def others(to: str | Description) -> list[Detection]:
+        if isinstance(to, str):
+            k = names.get(to)
+            return [] if k is None else [detections[j] for j in range(m) if fitting_before[k, j]]
+        return described(to, detections)
+
+    why: list[str] = []
+    bonus = np.zeros((n, m))
+    for i, lm in enumerate(landmarks):
+        c = criteria.get(lm.name)
+        if c is None:
+            continue
+        fit = int(allowed[i].sum())
+        for j in range(m):
+            if allowed[i, j] and not satisfied(c.where, detections[j], others, base):
+                allowed[i, j] = False
+        if c.where and fit and not allowed[i].any():
+            why.append(f"{lm.name}: {fit} object{'' if fit == 1 else 's'} fit, none where "
+                       f"the criteria ask")
+        elif not fit and c.properties is not None and c.properties.chosen():
+            why.append(f"{lm.name}: no object within the chosen properties' tolerances")
+        if c.rank is not None:
+            key = rank_key(c.rank, base)
+            order = sorted((j for j in range(m) if allowed[i, j]), key=lambda j: key(detections[j]))
+            for place, j in enumerate(order):
+                bonus[i, j] = RANK_WEIGHT * (len(order) - place)
     fitting = int(allowed.any(axis=0).sum()) if m else 0
     if m < n or not bool(allowed.any(axis=1).all()):
-        return Match(None, best, fitting)
+        return Match(None, best, fitting, tuple(why))
     near = np.array([math.hypot(d.position[0] - robot[0], d.position[1] - robot[1])
                      for d in detections])
     weight = PRIORITY ** np.arange(n - 1, -1, -1, dtype=float)[:, None]
-    gain = np.where(allowed, (alike - NEAR_WEIGHT * near[None, :]) * weight, -1e6 * weight[0])
+    gain = np.where(allowed, (alike + bonus - NEAR_WEIGHT * near[None, :]) * weight,
+                    -1e6 * weight[0] * (1 + RANK_WEIGHT * m))
     rows, cols = linear_sum_assignment(gain, maximize=True)
     if not all(allowed[r, c] for r, c in zip(rows, cols, strict=True)):
-        return Match(None, best, fitting)
+        return Match(None, best, fitting, tuple(why))
     chosen = dict(zip(rows.tolist(), cols.tolist(), strict=True))
     return Match([detections[chosen[i]] for i in range(n)], best, fitting)
 
@@ -736,7 +759,9 @@ def _new_inside(frame: pin.SE3, size: tuple[float, float, float],
 
 def _left_behind(e: Effect, p: Plan, expected: np.ndarray, after: Sequence[Detection]
                  ) -> str | None:
-    """What still stands where a landmark the action moved away stood before it."""
+    """What still stands where a landmark the action moved away stood before it,
+    other than a container (the tray the block was taken from: a block standing
+    where the taken one stood, as it stood, is left behind)."""
     start, size = p.frames.get(e.landmark), p.sizes.get(e.landmark)
     if start is None or size is None:
         return None
@@ -745,6 +770,8 @@ def _left_behind(e: Effect, p: Plan, expected: np.ndarray, after: Sequence[Detec
         return None  # it was not moved away (it was turned, or lifted where it stood)
     bottom = was[2] - size[2]
     for d in after:
+        if d.role == "container":
+            continue
         if math.dist(d.position[:2], was[:2]) <= EFFECT_NEAR \
                 and abs(d.position[2] - d.size[2] / 2 - bottom) <= EFFECT_HEIGHT:
             return d.name

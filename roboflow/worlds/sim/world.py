@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from roboflow.lang import OpSite, Outcome, WorldFault
+from roboflow.lang import OpSite, Outcome, WorldFault, thaw
 from roboflow.procedures.library import Action, Library, Location
+from roboflow.procedures.operations import DetectParams, ManipulateParams
 
-from . import collision, goals, manipulation, navigation
+from . import collision, goals, manipulation, navigation, selection
 from .perception import Camera, Detection, render
 from .png import encode_png
 from .robot import READY
@@ -46,6 +47,7 @@ class SimWorld:
         self._detections: list[Detection] = []
         self._seen_from = self._view()
         self.last_match: dict[str, str] = {}  # landmark -> the object it was matched to
+        self.last_found: list[str] = []  # what fitted the last Detect, the one found first
         self.arm_map = collision.known_map(self.scene)
         self._wall_start = time.perf_counter()
         self.operations = 0
@@ -94,6 +96,8 @@ class SimWorld:
             return config, self.navigate(params)
         if kind == "Manipulate":
             return config, self.manipulate(params)
+        if kind == "Detect":
+            return config, self.detect(params)
         raise WorldFault(f"the simulated robot cannot perform {kind}")
 
     def look_at(self, params: Any) -> None:
@@ -130,10 +134,17 @@ class SimWorld:
         action = self.library.actions.get(params["action"])
         if action is None:
             raise WorldFault(f"the library has no action '{params['action']}'")
-        threshold = float(params.get("similarity", 0.8))
+        given = ManipulateParams.model_validate(thaw(params))
+        unknown = sorted(set(given.criteria) - {lm.name for lm in action.landmarks})
+        if unknown:
+            raise WorldFault(f"action '{action.name}' has no landmark {', '.join(unknown)} "
+                             f"for its criteria (it has: "
+                             f"{', '.join(lm.name for lm in action.landmarks) or 'none'})")
+        threshold = given.similarity
         self.last_detections = self.camera.look()
         x, y, _ = self.sim.robot.base_pose()
-        found = manipulation.match(action.landmarks, self.last_detections, threshold, (x, y))
+        found = manipulation.match(action.landmarks, self.last_detections, threshold, (x, y),
+                                   given.criteria, self.sim.base_transform())
         matched = found.matched
         self.last_match = {} if matched is None else {
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
@@ -159,6 +170,33 @@ class SimWorld:
         if failure is not None:
             return Outcome("failed", failure[1], failure[0])
         return Outcome("success")
+
+    def detect(self, params: Any) -> Outcome:
+        """Look with the head camera as it points now, for an object that fits the
+        description and the criteria; nothing moves. What fits is kept for the
+        robot view's outlines (``last_found``), the one found first."""
+        given = DetectParams.model_validate(thaw(params))
+        self.last_detections = seen = self.camera.look()
+        self.last_match = {}
+        base = self.sim.base_transform()
+        target = given.object
+        scores = {d.name: selection.fit_score(target, d) for d in seen}
+        others = selection.described_only(seen)
+        fitting = [d for d in seen if scores[d.name] is not None
+                   and selection.satisfied(given.where, d, others, base)]
+        if given.rank is not None:
+            fitting.sort(key=selection.rank_key(given.rank, base))
+        else:
+            fitting.sort(key=lambda d: -(scores[d.name] or 0.0))
+        self.last_found = [d.name for d in fitting]
+        if not fitting:
+            alike = sum(1 for v in scores.values() if v is not None)
+            what = "nothing seen" if not seen else \
+                f"{len(seen)} seen, none fits the description" if not alike else \
+                f"{alike} fit the description, none where the criteria ask"
+            return Outcome("not_found", what, "perception")
+        self.last_match = {"object": fitting[0].name}
+        return Outcome("found")
 
     def _other_arm_aside(self, action: Action, matched: Sequence[Detection]
                          ) -> manipulation.Plan | None:
