@@ -158,8 +158,12 @@ def _open_world(args: argparse.Namespace, library: Library) -> Any:
         scene = load_scene(args.scene)
     except SceneError as exc:
         raise UsageError(f"--scene {exc}") from None
-    return SimWorld(scene, args.seed or 0, library, gui=args.gui, grasp_slip=args.grasp_slip,
-                    perception_noise=args.perception_noise or "default")
+    try:
+        return SimWorld(scene, args.seed or 0, library, gui=args.gui,
+                        grasp_slip=args.grasp_slip,
+                        perception_noise=args.perception_noise or "default")
+    except SceneError as exc:  # this seed's draw cannot be placed
+        raise UsageError(f"--scene {args.scene} --seed {args.seed or 0}: {exc}") from None
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import PROGRAMS
+from conftest import PROGRAMS, ROOT
 
 FIG = PROGRAMS / "blocks_into_box.json"
 
@@ -224,3 +224,16 @@ def test_check_library_reports_unknown_entries(roboflow_cmd: list[str], tmp_path
 def test_scenes_lists_the_shipped_scenes(roboflow_cmd: list[str]) -> None:
     out = rf(roboflow_cmd, "scenes")
     assert out.returncode == 0 and out.stdout.startswith("blocks ")
+
+
+def test_a_scene_whose_draw_cannot_be_placed_is_a_clear_error(
+        roboflow_cmd: list[str], tmp_path: Path) -> None:
+    scene = json.loads((ROOT / "roboflow/worlds/sim/scenes/blocks.json").read_text())
+    scene["objects"][0]["region"] = {"min": [0.5, 0.0], "max": [0.52, 0.02]}  # 2 cm square
+    path = tmp_path / "crowded.json"
+    path.write_text(json.dumps(scene), encoding="utf-8")
+    out = rf(roboflow_cmd, "run", str(FIG), "--world", "sim", "--scene", str(path),
+             "--seed", "3", "--library", str(PROGRAMS / "library"))
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    assert f"--scene {path} --seed 3: cannot place 3 'block' in its region" in out.stderr
