@@ -77,13 +77,14 @@ class Description(_Model):
                        pattern=r"^(box|cylinder|open_box|open_cylinder)$")
     size: tuple[Length, Length, Length] = Field(description="m: along, across, up")
     color: tuple[Unit, Unit, Unit] = (0.5, 0.5, 0.5)
-    similarity: Unit = Field(0.7, description="How alike a seen object must be to this.")
+    similarity: Unit = Field(0.8, description="How alike a seen object must be to this "
+                                              "(as a Manipulate's landmark, 0.8).")
     properties: Properties | None = None
 
 
 class Relation(_Model):
     """One spatial relation of the selected object x to another object y: ``on``
-    (x stands on y's top), ``in`` (within y's walls, its foot below y's rim),
+    (x stands on y, or on the floor of y if y is a tray or a box), ``in`` (within y's walls, its foot below y's rim),
     ``near`` (their centres within ``within`` m of each other, seen from above),
     ``left_of`` and ``right_of`` (as the robot sees them), ``aligned`` (turned
     alike, within 10 degrees, as their shapes allow); ``negated``: it must not

@@ -17,8 +17,10 @@ cloud (:mod:`.perception`), never the simulator's bodies.
 - A **relation** of x to y holds when some seen object y (not x) that fits
   y's description, or the landmark y names, stands in it to x:
 
-  - ``on``: x's centre over y's footprint and x's foot within ``ON_GAP`` of
-    y's top (on a tray's floor, 2 cm under its rim, is on it);
+  - ``on``: x's centre over y's footprint, its foot no more than ``ON_GAP``
+    above y's top nor below y's bottom: standing on it, or on a tray's floor
+    under its rim (a cup touching the tray's wall makes the camera see the
+    tray as tall as the cup: its foot is still within the tray's box);
   - ``in``: y a container, x within its walls, x's foot below its rim;
   - ``near``: their centres within ``within`` m, seen from above;
   - ``left_of``, ``right_of``: x's centre ``SIDE_MARGIN`` further to the
@@ -148,7 +150,8 @@ def holds(relation: Relation, x: Detection, y: Detection, base: pin.SE3) -> bool
     match relation.relation:
         case "on":
             foot = x.position[2] - x.size[2] / 2
-            return _over(x, y) and abs(foot - (y.position[2] + y.size[2] / 2)) <= ON_GAP
+            bottom, top = y.position[2] - y.size[2] / 2, y.position[2] + y.size[2] / 2
+            return _over(x, y) and bottom - ON_GAP <= foot <= top + ON_GAP
         case "in":
             return y.role == "container" and is_inside(x, [y])
         case "near":
