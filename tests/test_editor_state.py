@@ -100,26 +100,6 @@ def test_a_conditional_breakpoint_and_the_variables_as_they_change(page: Page,
     page.get_by_test_id("stop").click()
 
 
-def test_the_parameterized_trash_cleanup_on_the_simulated_pr2(page: Page, server: str) -> None:
-    """The shipped trash_cleanup (one graph, tidy, called per table) runs on the
-    simulated PR2 to a breakpoint whose condition names the table: the run stops
-    at the second table's Navigate, with table = "table2" in the variables."""
-    open_program(page, server, "trash_cleanup")
-    show_graph(page, "tidy")
-    expect(page.get_by_test_id("box-go")).to_contain_text("location=$table")
-    select(page, "box-go")
-    page.get_by_test_id("bp-condition").fill('table == "table2"')
-    page.get_by_test_id("bp-condition-set").click()
-    page.get_by_test_id("run").click()
-    page.get_by_test_id("continue").click()
-    expect(page.get_by_test_id("status")).to_contain_text("tidy.go", timeout=120_000)
-    expect(page.get_by_test_id("value-tidy-table")).to_have_text('"table2"')
-    expect(page.get_by_test_id("var-tidy-table")).to_have_attribute("data-changed", "true")
-    page.get_by_test_id("step").click()  # the Navigate to table2, on the robot
-    expect(page.get_by_test_id("status")).to_contain_text("tidy.look", timeout=60_000)
-    page.get_by_test_id("stop").click()
-
-
 def add_box(page: Page, palette: str, name: str) -> None:
     """Add a box by clicking its palette item, and name it."""
     before = page.locator(".react-flow__node").count()
@@ -151,7 +131,9 @@ def test_build_the_parameterized_trash_cleanup_by_clicking_and_debug_it_on_the_r
     """Paper Fig. 7(a) with program state, built from nothing in the editor: a graph
     tidy(table) with its parameter typed name by name, its Navigate taking $table,
     three Calls in main; saved, it is the shipped trash_cleanup. On the simulated
-    PR2 a breakpoint with a condition stops it at the second table."""
+    PR2 a breakpoint whose condition names the table stops it at the second
+    table's Navigate, with table = "table2" in the variables, and a step drives
+    there."""
     page.goto(server)
     page.once("dialog", lambda d: d.accept("tidy_built"))
     page.get_by_test_id("new").click()

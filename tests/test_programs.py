@@ -101,6 +101,15 @@ def test_drawer_programs_close_the_drawer_on_every_way_to_the_end(name: str) -> 
     assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close" for n in after)
 
 
+FETCH = """
+fetch_{t} {{
+  go   -> Op(Navigate(location="{t}"), [look, no])
+  look -> Op(LookAt(pose="table"), [pick])
+  pick -> Op(Manipulate(action="pick_paper_cup"), [got, no, no, no])
+  got  -> Success
+  no   -> Failure
+}}
+"""
 FORGETFUL = """\
 main {
   first  -> Call(fetch_table1, show, second)
@@ -113,23 +122,7 @@ main {
   none   -> Failure
   lost   -> Failure
 }
-
-fetch_table1 {
-  go   -> Op(Navigate(location="table1"), [look, no])
-  look -> Op(LookAt(pose="table"), [pick])
-  pick -> Op(Manipulate(action="pick_paper_cup"), [got, no, no, no])
-  got  -> Success
-  no   -> Failure
-}
-
-fetch_table2 {
-  go   -> Op(Navigate(location="table2"), [look, no])
-  look -> Op(LookAt(pose="table"), [pick])
-  pick -> Op(Manipulate(action="pick_paper_cup"), [got, no, no, no])
-  got  -> Success
-  no   -> Failure
-}
-"""
+""" + FETCH.format(t="table1") + FETCH.format(t="table2")
 """show_and_return as version 1 writes it without copying the way back per table:
 both fetches merge at ``show``, and from there nothing tells which table it was."""
 

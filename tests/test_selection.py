@@ -215,7 +215,7 @@ def test_criteria_parameters_are_checked_against_their_schema() -> None:
         "parameter 'criteria.c.rank': Input should be 'nearest', 'farthest', 'leftmost', "
         "'rightmost', 'tallest', 'shortest', 'largest' or 'smallest'"]
     assert manipulate.check_params({"action": "a", "criteria": {"c": {"where": [[]]}}}) == [
-        "parameter 'criteria.c': where: each alternative lists at least one relation"]
+        "parameter 'criteria.c.where': each alternative lists at least one relation"]
     assert manipulate.check_params(
         {"action": "a", "criteria": {"c": {"properties": {"height": 0}}}}) == [
         "parameter 'criteria.c.properties.height': Input should be greater than 0"]

@@ -24,9 +24,9 @@ its perception, never from the simulator's truth.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Self
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 Tolerance = Annotated[float, Field(gt=0.0, le=1.0)]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
@@ -84,12 +84,12 @@ class Description(_Model):
 
 class Relation(_Model):
     """One spatial relation of the selected object x to another object y: ``on``
-    (x stands on y, or on the floor of y if y is a tray or a box), ``in`` (within y's walls, its foot below y's rim),
-    ``near`` (their centres within ``within`` m of each other, seen from above),
-    ``left_of`` and ``right_of`` (as the robot sees them), ``aligned`` (turned
-    alike, within 10 degrees, as their shapes allow); ``negated``: it must not
-    hold. y is a landmark of the same action, by its name, or any seen object
-    that fits a description."""
+    (x stands on y, or on the floor of y if y is a tray or a box), ``in``
+    (within y's walls, its foot below y's rim), ``near`` (their centres within
+    ``within`` m of each other, seen from above), ``left_of`` and ``right_of``
+    (as the robot sees them), ``aligned`` (turned alike, within 10 degrees, as
+    their shapes allow); ``negated``: it must not hold. y is a landmark of the
+    same action, by its name, or any seen object that fits a description."""
 
     relation: RelationName
     to: Annotated[str, Field(min_length=1, max_length=200)] | Description = Field(
@@ -98,23 +98,26 @@ class Relation(_Model):
     negated: bool = False
 
 
+def _alternatives(where: tuple[tuple[Relation, ...], ...]) -> tuple[tuple[Relation, ...], ...]:
+    if any(not conj for conj in where):
+        raise ValueError("each alternative lists at least one relation")
+    return where
+
+
+Where = Annotated[tuple[tuple[Relation, ...], ...], AfterValidator(_alternatives), Field(
+    description="any one of these lists of relations holds in full (none: anywhere)")]
+"""Where an object must be: a disjunction of conjunctions of relations."""
+
+
 class Criteria(_Model):
     """How one landmark picks its object: which properties matter, where it must be
     (a disjunction of conjunctions of relations), and which to take of those
     that fit."""
 
     properties: Properties | None = None
-    where: tuple[tuple[Relation, ...], ...] = Field(
-        (), description="any one of these lists of relations holds in full "
-                        "(none: anywhere)")
+    where: Where = ()
     rank: Rank | None = Field(None, description="which of the fitting objects to take "
                                                 "(none: the most alike, then the nearest)")
-
-    @model_validator(mode="after")
-    def _no_empty_conjunction(self) -> Self:
-        if any(not conj for conj in self.where):
-            raise ValueError("where: each alternative lists at least one relation")
-        return self
 
     def landmarks_named(self) -> list[str]:
         """The landmarks its relations name (for the library check)."""

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from roboflow.lang import OperationType
 
-from .criteria import Criteria, Description, Rank, Relation
+from .criteria import Criteria, Description, Rank, Where
 
 Name = Annotated[str, Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")]
 
@@ -96,15 +96,12 @@ class DetectParams(_Params):
 
     object: Description = Field(description="What to look for, as perception describes it "
                                             "(click it in the camera view to fill it in).")
-    where: tuple[tuple[Relation, ...], ...] = Field(
-        (), description="Any one of these lists of relations holds in full (none: anywhere).")
+    where: Where = ()
     rank: Rank | None = Field(None, description="Which of the fitting objects is the one "
                                                 "found (the others are outlined too).")
 
     @model_validator(mode="after")
     def _described(self) -> Self:
-        if any(not conj for conj in self.where):
-            raise ValueError("where: each alternative lists at least one relation")
         if any(isinstance(r.to, str) for conj in self.where for r in conj):
             raise ValueError("where: a Detect has no other landmarks; describe the other "
                              "object (shape, size, colour)")
