@@ -363,8 +363,12 @@ def test_the_shipped_programs_traces_are_those_of_the_version_1_interpreter() ->
     finally:
         sys.path.pop(0)
     expected = json.loads((ROOT / "tests" / "data" / "v1_traces.json").read_text())
-    v1 = [p for p in (ROOT / "programs").glob("*.json") if v1_traces.is_v1(p)]
-    assert len(v1) >= 11 and len(expected) == 3 * len(v1)
+    v1 = {p.stem for p in (ROOT / "programs").glob("*.json") if v1_traces.is_v1(p)}
+    # every program the version 1 interpreter ran is still of version 1; one added
+    # since (clear_tray, whose Manipulate has criteria that interpreter's registry
+    # does not know) has no trace of it to keep
+    fingerprinted = {key.split("/")[0] for key in expected}
+    assert len(fingerprinted) == 11 and len(expected) == 33 and fingerprinted <= v1
     for key, want in expected.items():
         name, script = key.split("/")
         path = ROOT / "programs" / f"{name}.json"

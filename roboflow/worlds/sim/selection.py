@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Protocol
+from typing import Protocol, assert_never
 
 import numpy as np
 import pinocchio as pin
@@ -162,7 +162,8 @@ def holds(relation: Relation, x: Detection, y: Detection, base: pin.SE3) -> bool
             return bool(_in_robot(base, x)[1] < _in_robot(base, y)[1] - SIDE_MARGIN)
         case "aligned":
             return _turned_alike(x, y)
-    raise AssertionError(relation.relation)
+        case _:
+            assert_never(relation.relation)
 
 
 Others = Callable[[str | Description], list[Detection]]
