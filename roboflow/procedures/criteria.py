@@ -32,11 +32,8 @@ Tolerance = Annotated[float, Field(gt=0.0, le=1.0)]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
 Length = Annotated[float, Field(gt=0.0, le=5.0)]
 
-RANKS = ("nearest", "farthest", "leftmost", "rightmost", "tallest", "shortest", "largest",
-         "smallest")
 Rank = Literal["nearest", "farthest", "leftmost", "rightmost", "tallest", "shortest",
                "largest", "smallest"]
-RELATIONS = ("on", "in", "near", "left_of", "right_of", "aligned")
 RelationName = Literal["on", "in", "near", "left_of", "right_of", "aligned"]
 PROPERTIES = ("height", "width", "depth", "footprint", "color", "open_top")
 
@@ -118,7 +115,3 @@ class Criteria(_Model):
     where: Where = ()
     rank: Rank | None = Field(None, description="which of the fitting objects to take "
                                                 "(none: the most alike, then the nearest)")
-
-    def landmarks_named(self) -> list[str]:
-        """The landmarks its relations name (for the library check)."""
-        return [r.to for conj in self.where for r in conj if isinstance(r.to, str)]
