@@ -24,13 +24,16 @@ sys.path.insert(0, str(ROOT / "bench"))
 import perception as scoring  # noqa: E402  (bench/perception.py scores against the truth)
 
 
-def test_clusters_are_the_objects_where_they_are_in_every_scene() -> None:
-    """Every shipped scene, seeds 0 to 19, default noise: of the objects and
-    containers at least half in view (MIN_VISIBLE pixels), precision and recall
-    at least 0.98, median position error at most 1 cm and size error 1.5 cm."""
+def test_clusters_are_the_objects_where_they_are_in_every_scene(
+        request: pytest.FixtureRequest) -> None:
+    """Every shipped scene, seeds 0 to 9 (make test-all: 0 to 19), default noise: of
+    the objects and containers at least half in view (MIN_VISIBLE pixels),
+    precision and recall at least 0.98, median position error at most 1 cm and
+    size error 1.5 cm."""
     total = scoring.Score()
+    seeds = range(20 if request.config.getoption("--all-scenarios") else 10)
     for scene in list_scenes():
-        for seed in range(20):
+        for seed in seeds:
             total.add(scoring.score(scene, seed, SensorModel()))
     assert total.objects >= 200
     assert total.found / total.objects >= 0.98, total.missed

@@ -1,9 +1,10 @@
 """The paper's sample programs (Sec. IV-A) over their scenarios (Sec. IV-B).
 
 Every program in programs/ checks against the library; every one with a
-scenarios file (programs/scenarios/NAME.json) reaches what each scenario
-expects on the simulated PR2. With --all-scenarios (make test-all), each is also
-run over a sweep of seeds of its scenes, where no run may end in an error."""
+scenarios file (programs/scenarios/NAME.json) reaches what each of its first
+:data:`QUICK` scenarios expects on the simulated PR2. With --all-scenarios (make
+test-all), every scenario of each, and each over a sweep of seeds of its scenes,
+where no run may end in an error."""
 
 from __future__ import annotations
 
@@ -53,9 +54,16 @@ why: the test fails when one of them starts to pass (take it off the list) or
 another one misses."""
 
 
+QUICK = 6
+"""Scenarios per program in `make test` (the first ones of its file, where each file
+puts its plain cases before its stress cases); `make test-all` runs them all."""
+
+
 @pytest.mark.parametrize("name", EVALUATED)
-def test_program_meets_every_scenario(name: str) -> None:
+def test_program_meets_every_scenario(name: str, request: pytest.FixtureRequest) -> None:
     scenarios = load_scenarios(SCENARIOS / f"{name}.json")
+    if not request.config.getoption("--all-scenarios"):
+        scenarios = scenarios[:QUICK]
     report = evaluate(PROGRAMS / f"{name}.json", scenarios, LIBRARY, workers=2)
     missed = {r["name"] for r in report["runs"] if not r["met"]}
     assert missed == {s for (program, s) in KNOWN_MISSES if program == name}

@@ -8,6 +8,8 @@ import json
 import math
 from typing import Any
 
+import numpy as np
+import pinocchio as pin
 import pytest
 
 from conftest import PROGRAMS
@@ -223,3 +225,102 @@ def test_criteria_parameters_are_checked_against_their_schema() -> None:
     named = detect.check_params({"object": CUP, "where": [[{"relation": "on", "to": "tray"}]]})
     assert named == ["where: a Detect has no other landmarks; describe the other object "
                      "(shape, size, colour)"]
+
+
+def _centre(world: SimWorld, body: str) -> tuple[float, float]:
+    """The pixel of the head image the detection nearest ``body`` is centred on (what
+    a user clicks)."""
+    pos = world.sim.position(world.sim.bodies[body])
+    d = min(world.last_detections, key=lambda d: math.dist(d.position[:2], pos[:2]))
+    return (d.bbox[0] + d.bbox[2]) / 2, (d.bbox[1] + d.bbox[3]) / 2
+
+
+def test_a_clicked_block_is_described_with_its_relations_and_a_detect_of_it_outlines_it(
+        ) -> None:
+    """The teacher's side of instantiating a Detect from the camera view: the object
+    clicked, as perception measures it, with the relation that holds (on the tray);
+    a Detect of it by height alone finds every block; adding 'on the tray' finds the
+    clicked one only, and the robot view is told which to outline."""
+    from roboflow.worlds.sim.teach import Teacher
+    from roboflow.worlds.sim.teach_commands import Detect
+
+    with SimWorld("tray", 0, LIBRARY) as world:
+        teacher = Teacher(world)
+        world.look_at({"pose": "table"})
+        world.last_detections = world.camera.look()
+        u, v = _centre(world, "on_tray")
+        got = teacher.describe_at_pixel(u, v)
+        on_tray = got["object"]
+        desc = got["description"]
+        assert desc["shape"] == "box" and all(abs(s - 0.05) < 0.012 for s in desc["size"])
+        relations = [(r["relation"]["relation"], r["relation"]["to"]["shape"])
+                     for r in got["relations"]]
+        assert ("on", "open_box") in relations  # the tray, described
+        assert world.summary()["found"] == [on_tray]  # the clicked one is outlined
+        by_height = {**desc, "properties": {"height": 0.2}}
+        every = teacher.detect(Detect(object=by_height))
+        assert every["outcome"] == "found" and len(every["found"]) == 3  # the blocks
+        on = next(r["relation"] for r in got["relations"] if r["relation"]["relation"] == "on")
+        only = teacher.detect(Detect(object=by_height, where=((on,),)))
+        assert only["found"] == [on_tray] and world.summary()["found"] == [on_tray]
+        off = {**on, "negated": True}
+        beside = teacher.detect(Detect(object=by_height, where=((off,),)))
+        assert len(beside["found"]) == 2 and on_tray not in beside["found"]
+        with pytest.raises(ValueError, match="no object there"):
+            teacher.describe_at_pixel(2, 2)
+
+
+def test_teaching_proposes_the_relations_that_held_and_the_kept_ones_pick_the_object(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Demonstrating on the block on the tray: the teacher is told it was on the tray;
+    kept at save, the action's replay takes the block on the tray, where one saved
+    without it takes the nearest block beside it (and which() shows what the
+    relation lets in, and the tray it holds to)."""
+    from roboflow.worlds.sim.teach import Teacher
+
+    with SimWorld("tray", 1, LIBRARY) as world:
+        teacher = Teacher(world)
+        world.look_at({"pose": "table"})
+        teacher.start_action("r")
+        target = world.sim.position(world.sim.bodies["on_tray"])
+        down = pin.SE3(pin.utils.rpyToMatrix(0.0, math.pi / 2, 0.0),
+                       np.array([target[0], target[1], target[2] + 0.12]))
+        assert teacher.recorder is not None and teacher.recorder.move_to(down)
+        teacher.save_pose()
+        proposed = teacher.propose_relations()
+        assert list(proposed) == ["block"]
+        kinds = {(r["relation"]["relation"], r["relation"]["to"]["shape"])
+                 for r in proposed["block"]}
+        assert ("on", "open_box") in kinds
+        on = next(r["relation"] for r in proposed["block"] if r["relation"]["relation"] == "on")
+        with pytest.raises(ValueError, match="no landmark of"):
+            teacher.save_action("touch", criteria={"tray": Criteria()})
+        action = teacher.save_action("touch", criteria={
+            "block": Criteria.model_validate({"where": [[on]]})})
+        assert action.criteria["block"].where[0][0].relation == "on"
+        world.look_at({"pose": "table"})
+        world.last_detections = world.camera.look()
+        shown = teacher.which("touch", "block", action.criteria["block"])
+        assert len(shown) == 1 and shown[0]["relations"][0]["relation"]["relation"] == "on"
+        tray = shown[0]["relations"][0]["object"]
+        seen = {d.name: d for d in world.last_detections}
+        assert seen[tray].role == "container"
+        # with no relation, the block stood in a container as demonstrated: the same one
+        assert [o["object"] for o in teacher.which("touch", "block", Criteria())] == \
+            [shown[0]["object"]]
+        # not on the tray: the relation stands in for where it was demonstrated
+        off = Criteria.model_validate({"where": [[{**on, "negated": True}]]})
+        beside = teacher.which("touch", "block", off)
+        assert len(beside) == 2 and shown[0]["object"] not in {o["object"] for o in beside}
+        # replayed, the kept relation picks the block on the tray; a box's own criteria
+        # for the landmark stand instead of it
+        planned = []  # the object each replay planned its motion on
+        real_plan = manipulation.plan
+        monkeypatch.setattr(manipulation, "plan", lambda sim, action, matched, *a, **k: (
+            planned.append(matched[0].position[:2]), real_plan(sim, action, matched, *a, **k))[1])
+        assert world.manipulate({"action": "touch"}) == "success"
+        assert math.dist(planned[-1], target[:2]) < 0.03
+        world.look_at({"pose": "table"})
+        assert world.manipulate({"action": "touch", "criteria": {
+            "block": off.model_dump(mode="json")}}) == "success"
+        assert min(math.dist(planned[-1], seen[o["object"]].position[:2]) for o in beside) < 0.03

@@ -22,12 +22,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from roboflow.atomic import atomic_write_text
 from roboflow.jsonfile import JsonFileError, first_error, read_json
 from roboflow.lang import EnumType, Op, Problem, Program, VarRef
 from roboflow.names import Name, check_name
+
+from .criteria import Criteria
 
 Vec3 = tuple[float, float, float]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
@@ -80,6 +82,24 @@ class Action(_Entry):
         "where the landmarks it moved ended when demonstrated (none: nothing checked)"))
     holding: bool | None = Field(None, description=(
         "whether the hand ended holding something (null: not checked)"))
+    criteria: dict[str, Criteria] = Field(default_factory=dict, description=(
+        "by landmark: how it picks its object unless a Manipulate says otherwise (the "
+        "relations that held when demonstrated, kept by the teacher)"))
+
+    @model_validator(mode="after")
+    def _criteria_of_landmarks(self) -> Action:
+        unknown = sorted(set(self.criteria) - {lm.name for lm in self.landmarks})
+        if unknown:
+            raise ValueError(f"criteria for {', '.join(unknown)}, which are not landmarks of "
+                             f"the action (it has: "
+                             f"{', '.join(lm.name for lm in self.landmarks) or 'none'})")
+        for lm, crit in self.criteria.items():
+            for conj in crit.where:
+                for r in conj:
+                    if isinstance(r.to, str) and r.to not in {m.name for m in self.landmarks}:
+                        raise ValueError(f"criteria of {lm}: '{r.to}' is not a landmark of "
+                                         f"the action")
+        return self
 
 
 class Location(_Entry):
@@ -143,7 +163,10 @@ class Library:
         folder.mkdir(parents=True, exist_ok=True)
         if path.exists():
             atomic_write_text(path.with_suffix(".json.bak"), path.read_text(encoding="utf-8"))
-        atomic_write_text(path, json.dumps(entry.model_dump(mode="json"), indent=2) + "\n")
+        # an action with no criteria is written as before there were any
+        plain = {"criteria"} if isinstance(entry, Action) and not entry.criteria else None
+        atomic_write_text(path, json.dumps(entry.model_dump(mode="json", exclude=plain),
+                                           indent=2) + "\n")
         getattr(self, kind)[entry.name] = entry
         return path
 

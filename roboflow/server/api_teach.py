@@ -9,7 +9,7 @@ and FastAPI must see each body's model itself, not its name.)
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Path
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from roboflow.debug import RemoteSession
 
@@ -42,8 +42,20 @@ async def _teach(manager: SessionManager, sid: str, command: str,
     return TeachOut(**out)
 
 
-def _route(command: str, model: type[BaseModel]) -> None:
+def _bare(model: type[BaseModel]) -> bool:
+    """Whether the command can be sent with no body: every field has a default, and
+    the defaults together make a command (``which`` needs an action or an object)."""
     if any(field.is_required() for field in model.model_fields.values()):
+        return False
+    try:
+        model()
+    except ValidationError:
+        return False
+    return True
+
+
+def _route(command: str, model: type[BaseModel]) -> None:
+    if not _bare(model):
         async def teach(sid: SessionId, manager: SessionsDep,
                         body: Annotated[model, Body()]) -> TeachOut:  # type: ignore[valid-type]
             return await _teach(manager, sid, command, body)

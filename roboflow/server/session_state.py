@@ -96,6 +96,9 @@ class WorldOut(_Out):
     holding: dict[str, str | None] | None = None
     detections: list[DetectionOut] | None = None
     matched: dict[str, str] | None = None
+    found: list[str] | None = Field(None, description=(
+        "the objects of the last look that fit the last Detect (or the object clicked), "
+        "the one found first"))
     sim_time: float | None = None
     config: Any = None
 

@@ -75,10 +75,16 @@ class Entry:
         return self.busy is not None and not self.busy.done()
 
     def state(self) -> dict[str, Any]:
-        """The session's state now, never waiting for its thread or process."""
+        """The session's state now, never waiting for its thread or process. Running
+        while a command is still on its thread: a Continue answered 202 whose
+        thread has not begun yet is running too (a client polling at once would
+        otherwise see it stopped, with no result)."""
         if self.error:
             return {"error": self.error}
-        return self.session.state()
+        state = self.session.state()
+        if self.running and not state.get("running"):
+            state = {**state, "running": True}
+        return state
 
 
 class SessionManager:

@@ -25,7 +25,7 @@ import { command, setOutcomes, startRun, stopSession, useDebugSession } from "./
 import { FIT, refreshLists, useProgramFile } from "./hooks/useProgramFile";
 import { useShortcuts } from "./hooks/useShortcuts";
 import { useValidation } from "./hooks/useValidation";
-import { makeProgram, startTeaching, teach } from "./hooks/teaching";
+import { makeProgram, pickAt, startTeaching, teach } from "./hooks/teaching";
 import { Help, Inspector, Palette, ProblemList, paletteItems } from "./panels";
 import { isDirty, useEditor } from "./store";
 import { TeachPanel } from "./teach";
@@ -204,10 +204,12 @@ export default function App() {
             <Variables state={sstate} />
             {session && choice.kind === "sim" && (
               <RobotView session={session} version={frame} state={sstate ?? ({ world: teachState ?? {} } as unknown as SessionState)}
-                onLook={(u, v) => void teach("look_at_pixel", { u, v }).catch(fail)} />
+                onLook={(u, v) => void teach("look_at_pixel", { u, v }).catch(fail)}
+                onPick={(u, v) => void pickAt(u, v)} />
             )}
             {session && choice.kind === "sim" && (
-              <TeachPanel state={teachState} actions={registry.library.actions} call={teach}
+              <TeachPanel state={teachState} actions={registry.library.actions} headPoses={registry.library.head_poses} call={teach}
+                onAddBox={(spec) => addAt(spec)}
                 onMakeProgram={(n) => void makeProgram(n, (p) => files.open(p))}
                 onSaved={(what) => { flash(`Saved ${what}.`); void refreshLists(); }} />
             )}

@@ -567,6 +567,23 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/sessions/{sid}/teach/look_at_pose": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /** Point the head as a saved head pose says (a LookAt). */
+        post: operations["teach_look_at_pose"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/sessions/{sid}/teach/save_head_pose": {
         parameters: {
             query?: never;
@@ -720,6 +737,23 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/sessions/{sid}/teach/propose_relations": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /** The relations that hold now of the landmarks of the action being demonstrated */
+        post: operations["teach_propose_relations"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/sessions/{sid}/teach/save_action": {
         parameters: {
             query?: never;
@@ -765,6 +799,57 @@ export interface paths {
         put?: never;
         /** Turn the recording of a demonstrated run on or off (``clear`` empties it). */
         post: operations["teach_set_recording"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/sessions/{sid}/teach/describe_at_pixel": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /** Look, and describe the object seen at pixel (u, v) of the head camera image: */
+        post: operations["teach_describe_at_pixel"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/sessions/{sid}/teach/detect": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /** Look, as a Detect would, for an object that fits a description and its */
+        post: operations["teach_detect"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/sessions/{sid}/teach/which": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /** Which objects of the last look fit a landmark of an action under criteria, and */
+        post: operations["teach_which"];
         delete?: never;
         options?: never;
         head?: never;
@@ -841,12 +926,112 @@ export interface components {
              */
             complete: boolean;
         };
+        /**
+         * Criteria
+         * @description How one landmark picks its object: which properties matter, where it must be
+         *     (a disjunction of conjunctions of relations), and which to take of those
+         *     that fit.
+         */
+        Criteria: {
+            properties?: components["schemas"]["Properties"] | null;
+            /**
+             * Where
+             * @description any one of these lists of relations holds in full (none: anywhere)
+             * @default []
+             */
+            where: components["schemas"]["Relation"][][];
+            /**
+             * Rank
+             * @description which of the fitting objects to take (none: the most alike, then the nearest)
+             */
+            rank?: ("nearest" | "farthest" | "leftmost" | "rightmost" | "tallest" | "shortest" | "largest" | "smallest") | null;
+        };
         /** Demonstrating */
         Demonstrating: {
             /** Side */
             side: string;
             /** Poses */
             poses: number;
+        };
+        /**
+         * DescribeAtPixel
+         * @description Look, and describe the object seen at pixel (u, v) of the head camera image:
+         *     its shape, size and colour as perception measures them, and its relations to
+         *     the other objects seen (what a Detect of it would look for).
+         */
+        DescribeAtPixel: {
+            /** U */
+            u: number;
+            /** V */
+            v: number;
+            /**
+             * Width
+             * @default 320
+             */
+            width: number;
+            /**
+             * Height
+             * @default 240
+             */
+            height: number;
+        };
+        /**
+         * Description
+         * @description Another seen object, described as perception measures one: the object a
+         *     relation is about, or what a Detect looks for. Matched by the overall
+         *     similarity, or by ``properties`` when given.
+         */
+        Description: {
+            /**
+             * Shape
+             * @description box, cylinder, open_box or open_cylinder
+             */
+            shape: string;
+            /**
+             * Size
+             * @description m: along, across, up
+             */
+            size: [
+                number,
+                number,
+                number
+            ];
+            /**
+             * Color
+             * @default [
+             *       0.5,
+             *       0.5,
+             *       0.5
+             *     ]
+             */
+            color: [
+                number,
+                number,
+                number
+            ];
+            /**
+             * Similarity
+             * @description How alike a seen object must be to this (as a Manipulate's landmark, 0.8).
+             * @default 0.8
+             */
+            similarity: number;
+            properties?: components["schemas"]["Properties"] | null;
+        };
+        /**
+         * Detect
+         * @description Look, as a Detect would, for an object that fits a description and its
+         *     criteria: the outcome, and what fits (outlined in the robot view).
+         */
+        Detect: {
+            object: components["schemas"]["Description"];
+            /**
+             * Where
+             * @description any one of these lists of relations holds in full (none: anywhere)
+             * @default []
+             */
+            where: components["schemas"]["Relation"][][];
+            /** Rank */
+            rank?: ("nearest" | "farthest" | "leftmost" | "rightmost" | "tallest" | "shortest" | "largest" | "smallest") | null;
         };
         /**
          * DetectionOut
@@ -1034,6 +1219,17 @@ export interface components {
             height: number;
         };
         /**
+         * LookAtPose
+         * @description Point the head as a saved head pose says (a LookAt).
+         */
+        LookAtPose: {
+            /**
+             * Name
+             * @description A name: 1 to 64 letters, digits and _, not starting with a digit
+             */
+            name: string;
+        };
+        /**
          * MoveGripperTo
          * @description Move the gripper to a pose in the world.
          */
@@ -1170,6 +1366,52 @@ export interface components {
              */
             description: string;
         };
+        /**
+         * Properties
+         * @description The properties that matter, each with its tolerance: a size as a fraction of
+         *     the landmark's (0.15: within 15 %), the colour as a fraction of the largest
+         *     colour distance there is. ``open_top``: the object must be open-topped (a
+         *     container) just as the landmark is, or not.
+         */
+        Properties: {
+            /**
+             * Height
+             * @description Height, within this fraction.
+             */
+            height?: number | null;
+            /**
+             * Width
+             * @description The shorter side seen from above, within this fraction.
+             */
+            width?: number | null;
+            /**
+             * Depth
+             * @description The longer side seen from above, within this fraction.
+             */
+            depth?: number | null;
+            /**
+             * Footprint
+             * @description The area seen from above, within this fraction.
+             */
+            footprint?: number | null;
+            /**
+             * Color
+             * @description Colour distance, at most this fraction of the largest.
+             */
+            color?: number | null;
+            /**
+             * Open Top
+             * @description Open-topped (a box, a bin) as the landmark is, or not.
+             * @default false
+             */
+            open_top: boolean;
+        };
+        /**
+         * ProposeRelations
+         * @description The relations that hold now of the landmarks of the action being demonstrated
+         *     to what else is seen ("the block is on the tray"), to keep or drop at save.
+         */
+        ProposeRelations: Record<string, never>;
         /** RegistryOut */
         RegistryOut: {
             /** Operations */
@@ -1182,6 +1424,39 @@ export interface components {
             };
             /** Programs */
             programs: string[];
+        };
+        /**
+         * Relation
+         * @description One spatial relation of the selected object x to another object y: ``on``
+         *     (x stands on y, or on the floor of y if y is a tray or a box), ``in``
+         *     (within y's walls, its foot below y's rim), ``near`` (their centres within
+         *     ``within`` m of each other, seen from above), ``left_of`` and ``right_of``
+         *     (as the robot sees them), ``aligned`` (turned alike, within 10 degrees, as
+         *     their shapes allow); ``negated``: it must not hold. y is a landmark of the
+         *     same action, by its name, or any seen object that fits a description.
+         */
+        Relation: {
+            /**
+             * Relation
+             * @enum {string}
+             */
+            relation: "on" | "in" | "near" | "left_of" | "right_of" | "aligned";
+            /**
+             * To
+             * @description a landmark of the same action, or a description of a seen object
+             */
+            to: string | components["schemas"]["Description"];
+            /**
+             * Within
+             * @description m, for near
+             * @default 0.15
+             */
+            within: number;
+            /**
+             * Negated
+             * @default false
+             */
+            negated: boolean;
         };
         /**
          * Replay
@@ -1250,6 +1525,13 @@ export interface components {
              * @default false
              */
             keep_holding: boolean;
+            /**
+             * Criteria
+             * @description by landmark: the relations (of those proposed) and properties the teacher kept, saved with the action
+             */
+            criteria?: {
+                [key: string]: components["schemas"]["Criteria"];
+            };
         };
         /**
          * SaveHeadPose
@@ -1484,6 +1766,11 @@ export interface components {
             matched: {
                 [key: string]: string;
             } | null;
+            /**
+             * Found
+             * @description the objects of the last look that fit the last Detect (or the object clicked), the one found first
+             */
+            found: string[] | null;
             /** Sim Time */
             sim_time: number | null;
             /** Config */
@@ -1588,6 +1875,34 @@ export interface components {
             current: boolean;
         };
         /**
+         * Which
+         * @description Which objects of the last look fit a landmark of an action under criteria, and
+         *     the objects its relations hold to (nothing moves, nothing is looked at again):
+         *     what hovering a criterion outlines.
+         */
+        Which: {
+            /**
+             * Action
+             * @description the action, with landmark: a Manipulate's
+             */
+            action?: string | null;
+            /** Landmark */
+            landmark?: string | null;
+            /** @description or what a Detect looks for */
+            object?: components["schemas"]["Description"] | null;
+            /**
+             * @default {
+             *       "where": []
+             *     }
+             */
+            criteria: components["schemas"]["Criteria"];
+            /**
+             * Similarity
+             * @default 0.8
+             */
+            similarity: number;
+        };
+        /**
          * WorldOut
          * @description What the world reports of itself: the simulated PR2 its base, head, hands and
          *     last detections; the dry world its configuration.
@@ -1608,6 +1923,11 @@ export interface components {
             matched: {
                 [key: string]: string;
             } | null;
+            /**
+             * Found
+             * @description the objects of the last look that fit the last Detect (or the object clicked), the one found first
+             */
+            found: string[] | null;
             /** Sim Time */
             sim_time: number | null;
             /** Config */
@@ -5235,6 +5555,123 @@ export interface operations {
             };
         };
     };
+    teach_look_at_pose: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                /** @description A session's id */
+                sid: string;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["LookAtPose"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["TeachOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Service unavailable */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
     teach_save_head_pose: {
         parameters: {
             query?: never;
@@ -6288,6 +6725,123 @@ export interface operations {
             };
         };
     };
+    teach_propose_relations: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                /** @description A session's id */
+                sid: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: {
+            content: {
+                "application/json": components["schemas"]["ProposeRelations"] | null;
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["TeachOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Service unavailable */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
     teach_save_action: {
         parameters: {
             query?: never;
@@ -6535,6 +7089,357 @@ export interface operations {
         requestBody?: {
             content: {
                 "application/json": components["schemas"]["SetRecording"] | null;
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["TeachOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Service unavailable */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    teach_describe_at_pixel: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                /** @description A session's id */
+                sid: string;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["DescribeAtPixel"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["TeachOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Service unavailable */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    teach_detect: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                /** @description A session's id */
+                sid: string;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["Detect"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["TeachOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Service unavailable */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    teach_which: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                /** @description A session's id */
+                sid: string;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["Which"];
             };
         };
         responses: {

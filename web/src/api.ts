@@ -69,6 +69,9 @@ export const api = {
     (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,
   startTeaching: async (scene: string, seed: number) =>
     (await call<SessionOut>("POST", "/api/sessions", { world: { kind: "sim", scene, seed } })).data,
+  /** One library entry (an action's landmarks, for its criteria). */
+  libraryEntry: async <T>(kind: "actions" | "locations" | "head_poses", name: string) =>
+    (await call<T>("GET", `/api/library/${kind}/${encodeURIComponent(name)}`)).data,
   teach: async (id: string, command: string, body: Record<string, unknown> = {}) =>
     (await call<{ result?: unknown; state?: TeachState }>("POST", `/api/sessions/${id}/teach/${command}`, body)).data,
   teachProgram: async (id: string, name: string) =>

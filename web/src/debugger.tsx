@@ -2,7 +2,7 @@
 // the call stack, the trace and a timeline, and the live robot view.
 
 import { useMemo, useState } from "react";
-import { useEditor } from "./store";
+import { useEditor, type Highlight } from "./store";
 import { api } from "./api";
 import type { Detection, SessionState, TraceRecord } from "./types";
 
@@ -136,39 +136,83 @@ export function Trace({ records }: { records: TraceRecord[] }) {
   );
 }
 
-function Boxes({ detections, matched }: { detections: Detection[]; matched: Record<string, string> }) {
+/** The detections of the last look, outlined on the head image: yellow what an
+ *  action's landmark was matched to, green what fits the last Detect (or the
+ *  object clicked), white what a hovered criterion lets in, with its relations
+ *  drawn to the objects they hold to: an arrow for on and in, a line for near,
+ *  dashed for the others (Friedrich et al.'s 3D-icons, on the robot's view). */
+function Boxes({ detections, matched, found, highlight }: {
+  detections: Detection[]; matched: Record<string, string>; found: string[]; highlight: Highlight | null;
+}) {
   const byObject = Object.fromEntries(Object.entries(matched).map(([lm, obj]) => [obj, lm]));
+  const boxOf = Object.fromEntries(detections.filter((d) => d.bbox).map((d) => [d.name, d.bbox!]));
+  const centre = (name: string) => {
+    const b = boxOf[name];
+    return b ? [(b[0] + b[2]) / 2, (b[1] + b[3]) / 2] : null;
+  };
+  const lit = new Set(highlight?.objects ?? []);
   return (
     <>
       {detections.filter((d) => d.bbox).map((d) => {
         const [u0, v0, u1, v1] = d.bbox!;
         const lm = byObject[d.name];
+        const cls = ["detection", lm ? "matched" : "", found.includes(d.name) ? "found" : "", lit.has(d.name) ? "lit" : ""].filter(Boolean).join(" ");
         return (
-          <div key={d.name} className={`detection ${lm ? "matched" : ""}`} data-testid={`detection-${d.name}`}
+          <div key={d.name} className={cls} data-testid={`detection-${d.name}`}
             style={{ left: `${(u0 / 320) * 100}%`, top: `${(v0 / 240) * 100}%`, width: `${((u1 - u0) / 320) * 100}%`, height: `${((v1 - v0) / 240) * 100}%` }}>
-            <span>{d.name}{lm ? ` = ${lm}` : ""}</span>
+            <span>{d.name}{lm ? ` = ${lm}` : ""}{found[0] === d.name && !lm ? " found" : ""}</span>
           </div>
         );
       })}
+      {!!highlight?.links.length && (
+        <svg className="relations" viewBox="0 0 320 240" preserveAspectRatio="none" data-testid="relation-icons">
+          <defs>
+            <marker id="arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" orient="auto-start-reverse">
+              <path d="M 0 0 L 10 5 L 0 10 z" fill="white" />
+            </marker>
+          </defs>
+          {highlight.links.map((l, i) => {
+            const a = centre(l.from);
+            const b = centre(l.to);
+            if (!a || !b) return null;
+            const arrow = l.relation === "on" || l.relation === "in";
+            return (
+              <line key={i} x1={a[0]} y1={a[1]} x2={b[0]} y2={b[1]} data-testid={`relation-${l.relation}-${l.from}-${l.to}`}
+                className={`relation-icon ${l.relation}`} strokeDasharray={arrow || l.relation === "near" ? undefined : "4 3"}
+                markerEnd={arrow ? "url(#arrow)" : undefined}>
+                <title>{`${l.from} ${l.relation.replace("_", " ")} ${l.to}`}</title>
+              </line>
+            );
+          })}
+        </svg>
+      )}
     </>
   );
 }
 
-export function RobotView({ session, version, state, onLook }: {
+export function RobotView({ session, version, state, onLook, onPick }: {
   session: string; version: number; state: SessionState | null; onLook?: (u: number, v: number) => void;
+  /** while picking, a click picks the object there instead of looking */
+  onPick?: (u: number, v: number) => void;
 }) {
+  const highlight = useEditor((s) => s.highlight);
+  const picking = useEditor((s) => s.picking);
   return (
     <div className="robot-view" data-testid="robot-view">
       <figure>
-        <div className="camera">
+        <div className={`camera${picking ? " picking" : ""}`} data-testid="camera-head-view">
           <img src={api.cameraUrl(session, "head", version)} alt="head camera" data-testid="camera-head"
+            title={picking ? "click an object to describe it" : "click to look there"}
             onClick={(e) => {
               const r = e.currentTarget.getBoundingClientRect();
-              onLook?.(((e.clientX - r.left) / r.width) * 320, ((e.clientY - r.top) / r.height) * 240);
+              const u = ((e.clientX - r.left) / r.width) * 320;
+              const v = ((e.clientY - r.top) / r.height) * 240;
+              if (picking && onPick) onPick(u, v); else onLook?.(u, v);
             }} />
-          <Boxes detections={state?.world.detections ?? []} matched={state?.world.matched ?? {}} />
+          <Boxes detections={state?.world.detections ?? []} matched={state?.world.matched ?? {}}
+            found={state?.world.found ?? []} highlight={highlight} />
         </div>
-        <figcaption>head camera</figcaption>
+        <figcaption>head camera{picking ? ": click an object" : ""}</figcaption>
       </figure>
       <figure>
         <img src={api.cameraUrl(session, "overview", version)} alt="third-person view" data-testid="camera-overview" />

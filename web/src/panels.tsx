@@ -1,10 +1,11 @@
 // Side panels of the editor: the palette, the parameter inspector, the problem
 // list, the .rf text view and the keyboard help.
 
-import { useState } from "react";
+import { useState, type ReactNode } from "react";
+import { CriteriaField, DescriptionField, RankField, WhereField } from "./components/CriteriaFields";
 import { BindField, BoxProblems, BreakWhen, CallArgs, SetFields, TestFields } from "./components/StateFields";
 import { targets as nodeTargets, type NewNode } from "./doc";
-import type { JsonSchema, NodeFile, Problem, Registry } from "./types";
+import type { Criteria, Description, JsonSchema, NodeFile, Problem, Rank, Registry, Relation } from "./types";
 
 export type PaletteItem = { label: string; hint: string; spec: NewNode; testid: string };
 
@@ -20,6 +21,10 @@ export function paletteItems(reg: Registry, programName: string, graphIds: strin
         op("Manipulate", { action: reg.library.actions[0] ?? "action" }, "manipulate", "Manipulate", "a demonstrated action", "palette-Manipulate"),
         op("Navigate", { location: reg.library.locations[0] ?? "place" }, "navigate", "Navigate", "drive the base", "palette-Navigate"),
         op("LookAt", { pan: 0.0, tilt: 0.6 }, "look", "LookAt", "point the head", "palette-LookAt"),
+        ...(reg.operations.some((o) => o.name === "Detect")
+          ? [op("Detect", { object: { shape: "cylinder", size: [0.07, 0.07, 0.1], color: [0.5, 0.5, 0.5] } }, "detect", "Detect",
+              "is such an object in view? (Teach → Pick an object makes one from the camera image)", "palette-Detect")]
+          : []),
       ],
     },
     {
@@ -163,6 +168,29 @@ function ParamField({ name, schema, value, options, onChange }: {
   );
 }
 
+/** The fields of the selection criteria's parameters (a Manipulate's criteria, a
+ *  Detect's object, where and rank), else the plain field of the parameter. */
+function StructuredField({ opType, name, params, onChange, otherwise }: {
+  opType: string; name: string; params: Record<string, unknown>; onChange: (v: unknown) => void;
+  otherwise: (onChange: (v: unknown) => void) => ReactNode;
+}) {
+  if (opType === "Manipulate" && name === "criteria") {
+    return <CriteriaField action={typeof params.action === "string" ? params.action : undefined}
+      value={params.criteria as Record<string, Criteria> | undefined} onChange={onChange} />;
+  }
+  if (opType === "Detect") {
+    const object = params.object as Description | undefined;
+    if (name === "object") return <DescriptionField value={object} onChange={onChange} />;
+    if (name === "where") {
+      return <WhereField value={(params.where as Relation[][] | undefined) ?? []} landmarks={[]} testid="detect-where"
+        ask={(where) => (object ? { object, criteria: { where, properties: object.properties ?? null } } : null)}
+        onChange={(w) => onChange(w.length ? w : undefined)} />;
+    }
+    if (name === "rank") return <RankField value={params.rank as Rank | undefined} testid="param-rank" onChange={onChange} />;
+  }
+  return <>{otherwise(onChange)}</>;
+}
+
 /** The outcomes a box takes in turn in the dry world, typed as a list ("success,
  *  success, not_found"); then its first outcome. */
 function DryOutcomes({ outcomes, names, onChange }: { outcomes: string[]; names: string[]; onChange: (names: string[]) => void }) {
@@ -256,13 +284,14 @@ export function Inspector({ node, registry, graphs, onParams, onRename, checkNam
           <div key={k}>
             {node.operation.bind?.[k]
               ? <p className="field bound-param" data-testid={`bound-${k}`}>{k} = <code>${node.operation.bind[k]}</code></p>
-              : <ParamField name={k} schema={schema} value={params[k]} options={options[k] ?? []}
+              : <StructuredField opType={node.operation.type} name={k} params={params}
                   onChange={(v) => {
                     const next = { ...params };
-                    if (v === undefined) delete next[k];
+                    if (v === undefined || v === null) delete next[k];
                     else next[k] = v;
                     onParams(next, k);
-                  }} />}
+                  }}
+                  otherwise={(onChange) => <ParamField name={k} schema={schema} value={params[k]} options={options[k] ?? []} onChange={onChange} />} />}
             <BindField node={node} param={k} schema={variants(schema)[0]} />
           </div>
         ))}

@@ -9,7 +9,7 @@ import { create } from "zustand";
 import { ApiError } from "./api";
 import { history, push, redo, undo, type History } from "./doc";
 import type { WorldChoice } from "./debugger";
-import type { Problem, ProgramFile, Registry, SessionState, TeachState, TraceRecord } from "./types";
+import type { Description, Problem, ProgramFile, Registry, Relation, SessionState, TeachState, TraceRecord } from "./types";
 
 export type Crumb = { name: string; gid: string };
 export type Scene = { name: string; description: string; default: boolean };
@@ -20,6 +20,14 @@ export type Breakpoint = { graph: string; node: string; condition?: string | nul
 /** A context menu: where it opened (screen and canvas), and on what. */
 /** Quick-add: where it opened (screen and canvas), and the wire that asked for it. */
 export type QuickAdd = { screen: { x: number; y: number }; at: { x: number; y: number }; from?: { source: string; handle: string | null } };
+/** What the robot view outlines besides what it saw: the objects a criterion lets
+ *  in (hovered in the inspector, or fitting the Detect being made), and the
+ *  relations drawn from each to the object it holds to (Friedrich et al.'s 3D-icons). */
+export type Highlight = { objects: string[]; links: { from: string; to: string; relation: string }[] };
+/** An object clicked in the head camera image: its description and relations. */
+export type Picked = { object: string; description: Description; relations: Witness[] };
+/** A relation and the seen object it holds to. */
+export type Witness = { relation: Relation; object: string };
 export type Menu = { x: number; y: number; at: { x: number; y: number }; on: "box" | "edge" | "pane"; id: string };
 
 /** Edits of one field in a row (typing a name, dragging a slider) within this
@@ -65,6 +73,10 @@ type EditorState = {
   varsBefore: Record<string, unknown> | null;
   trace: TraceRecord[];
   frame: number;
+  highlight: Highlight | null;
+  /** the next click of the head camera image picks an object (a Detect's) */
+  picking: boolean;
+  picked: Picked | null;
   /** Breakpoints of the program, kept with the editor: set before a run, given
    *  to the session when it starts, and kept when it stops. */
   breakpoints: Breakpoint[];
@@ -137,6 +149,9 @@ export const useEditor = create<Store>()((set, get) => ({
   varsBefore: null,
   trace: [],
   frame: 0,
+  highlight: null,
+  picking: false,
+  picked: null,
   breakpoints: [],
   outcomes: {},
 

@@ -5,7 +5,11 @@
 
 import { useState } from "react";
 import { ApiError } from "./api";
-import type { TeachState } from "./types";
+import { DescriptionText, PropertiesField } from "./components/CriteriaFields";
+import type { NewNode } from "./doc";
+import { highlightOf } from "./hooks/outline";
+import { useEditor, type Picked, type Witness } from "./store";
+import type { Criteria, Properties, Relation, TeachState } from "./types";
 
 
 type Call = (command: string, body?: Record<string, unknown>) => Promise<{ result?: unknown; state?: TeachState } | null>;
@@ -19,13 +23,105 @@ function landmarksOf(action: unknown): number {
 const STEP = 0.02; // m per gripper jog
 const TURN = 0.1; // rad per gripper jog
 
-export function TeachPanel({ state, actions, call, onMakeProgram, onSaved }: {
+const text = (r: Relation) => `${r.negated ? "not " : ""}${r.relation.replace("_", " ")}${r.relation === "near" ? ` (within ${Math.round((r.within ?? 0.15) * 100)} cm)` : ""}`;
+
+/** A Detect being made from an object clicked in the camera image: the properties
+ *  that matter and the relations that held, ticked by the user; what fits now is
+ *  outlined in the camera view at each change; then it becomes a Detect box. */
+function DetectDraft({ picked, call, onAddBox, onClose }: {
+  picked: Picked; call: Call; onAddBox: (spec: NewNode) => void; onClose: () => void;
+}) {
+  const [props, setProps] = useState<Properties | null>(null);
+  const [kept, setKept] = useState<boolean[]>(() => picked.relations.map(() => false));
+  const [found, setFound] = useState<string[] | null>(null);
+  const params = (p: Properties | null, k: boolean[]) => {
+    const object = { ...picked.description, ...(p ? { properties: p } : {}) };
+    const where = picked.relations.filter((_, i) => k[i]).map((w) => w.relation);
+    return { object, ...(where.length ? { where: [where] } : {}) };
+  };
+  const check = async (p: Properties | null, k: boolean[]) => {
+    const out = await call("detect", params(p, k));
+    const got = (out?.result as { found?: string[] } | undefined)?.found ?? [];
+    setFound(got);
+    const lit: Witness[] = picked.relations.filter((_, i) => k[i]);
+    useEditor.getState().set({ highlight: highlightOf(got.filter((o) => o === picked.object).map((o) => ({ object: o, relations: lit }))) });
+  };
+  return (
+    <div className="detect-draft" data-testid="detect-draft">
+      <div><b>{picked.object}</b> <DescriptionText d={picked.description} /></div>
+      <PropertiesField value={props} testid="pick-properties" onChange={(p) => { setProps(p); void check(p, kept); }} />
+      {picked.relations.length > 0 && (
+        <fieldset className="where" data-testid="pick-relations">
+          <legend>where it is now (tick what must hold)</legend>
+          {picked.relations.map((w, i) => (
+            <label key={i} className="property">
+              <input type="checkbox" checked={kept[i]} data-testid={`pick-relation-${w.relation.relation}-${w.object}`}
+                onChange={(e) => { const k = kept.map((x, j) => (j === i ? e.target.checked : x)); setKept(k); void check(props, k); }} />
+              {text(w.relation)} {w.object} {typeof w.relation.to !== "string" && <DescriptionText d={w.relation.to} />}
+            </label>
+          ))}
+        </fieldset>
+      )}
+      {found !== null && <div className="muted" data-testid="pick-found">{found.length ? `fits now: ${found.join(", ")}` : "nothing fits now"}</div>}
+      <div className="row">
+        <button data-testid="add-detect" onClick={() => { onAddBox({ type: "Op", opType: "Detect", params: params(props, kept), outcomes: 2 }); onClose(); }}>Add Detect box</button>
+        <button onClick={onClose}>Cancel</button>
+      </div>
+    </div>
+  );
+}
+
+/** The relations that held of each landmark when the demonstration began, proposed
+ *  at save: on and in ticked, near not; the kept ones are saved with the action. */
+function SaveActionDialog({ proposed, onSave, onCancel }: {
+  proposed: Record<string, Witness[]>; onSave: (name: string, criteria: Record<string, Criteria>) => void; onCancel: () => void;
+}) {
+  const [name, setName] = useState("");
+  const [kept, setKept] = useState<Record<string, boolean[]>>(() =>
+    Object.fromEntries(Object.entries(proposed).map(([lm, ws]) => [lm, ws.map((w) => w.relation.relation !== "near")])));
+  const criteria = (): Record<string, Criteria> => Object.fromEntries(Object.entries(proposed).flatMap(([lm, ws]) => {
+    const where = ws.filter((_, i) => kept[lm][i]).map((w) => w.relation);
+    return where.length ? [[lm, { where: [where] } as Criteria]] : [];
+  }));
+  const any = Object.values(proposed).some((ws) => ws.length);
+  return (
+    <div className="detect-draft" data-testid="save-action-dialog">
+      <label className="field"><span>action name (letters, digits, _)</span>
+        <input value={name} data-testid="action-name" onChange={(e) => setName(e.target.value)} autoFocus /></label>
+      {any ? Object.entries(proposed).map(([lm, ws]) => ws.length > 0 && (
+        <fieldset key={lm} className="where" data-testid={`proposed-${lm}`}>
+          <legend>{lm} was… (keep what must hold when it is replayed)</legend>
+          {ws.map((w, i) => (
+            <label key={i} className="property">
+              <input type="checkbox" checked={kept[lm][i]} data-testid={`keep-${lm}-${w.relation.relation}-${w.object}`}
+                onChange={(e) => setKept({ ...kept, [lm]: kept[lm].map((x, j) => (j === i ? e.target.checked : x)) })} />
+              {text(w.relation)} {typeof w.relation.to === "string" ? `landmark ${w.relation.to}` : <DescriptionText d={w.relation.to} />} ({w.object})
+            </label>
+          ))}
+        </fieldset>
+      )) : <p className="muted">No relation held between the landmarks and other objects seen.</p>}
+      <div className="row">
+        <button className="primary" data-testid="save-action-confirm" disabled={!name} onClick={() => onSave(name, criteria())}>Save action</button>
+        <button onClick={onCancel}>Cancel</button>
+      </div>
+    </div>
+  );
+}
+
+export function TeachPanel({ state, actions, headPoses, call, onMakeProgram, onSaved, onAddBox }: {
   state: TeachState | null;
   actions: string[];
+  headPoses: string[];
   call: Call;
   onMakeProgram: (name: string) => void;
   onSaved: (what: string) => void;
+  onAddBox: (spec: NewNode) => void;
 }) {
+  const picked = useEditor((s) => s.picked);
+  const picking = useEditor((s) => s.picking);
+  const set = useEditor((s) => s.set);
+  const [pose, setPose] = useState("");
+  const [proposed, setProposed] = useState<Record<string, Witness[]> | null>(null);
   const [side, setSide] = useState("r");
   const [replay, setReplay] = useState("");
   const [note, setNote] = useState<string | null>(null);
@@ -58,8 +154,21 @@ export function TeachPanel({ state, actions, call, onMakeProgram, onSaved }: {
       <p className="muted">Click the camera image to look there.</p>
       <div className="row">
         <b>Look</b>
+        <select value={pose} data-testid="head-pose" aria-label="head pose" onChange={(e) => setPose(e.target.value)}>
+          <option value="">head pose…</option>
+          {headPoses.map((h) => <option key={h} value={h}>{h}</option>)}
+        </select>
+        <button data-testid="look-at-pose" disabled={!pose} onClick={() => void run("look_at_pose", { name: pose })}>Look</button>
         <button data-testid="save-head-pose" onClick={() => named("save_head_pose", "head pose")}>Save head pose…</button>
       </div>
+      <div className="row">
+        <b>Detect</b>
+        <button data-testid="pick-object" aria-pressed={picking} onClick={() => set({ picking: !picking, picked: null, highlight: null })}>
+          {picking ? "Click an object in the camera image…" : "Pick an object"}
+        </button>
+      </div>
+      {picked && <DetectDraft key={`${picked.object}:${picked.description.size.join()}`} picked={picked} call={call} onAddBox={onAddBox}
+        onClose={() => set({ picked: null, highlight: null })} />}
       <div className="row">
         <b>Drive</b>
         <button data-testid="drive-forward" title="forward" onClick={() => void run("drive", { forward: 1 })}>▲</button>
@@ -101,8 +210,15 @@ export function TeachPanel({ state, actions, call, onMakeProgram, onSaved }: {
             <button data-testid="gripper-open" onClick={() => void run("gripper", { open: true })}>Open</button>
             <button data-testid="gripper-close" onClick={() => void run("gripper", { open: false })}>Close</button>
             <button data-testid="save-pose" onClick={() => void run("save_pose")}>Save pose</button>
-            <button data-testid="save-action" onClick={() => named("save_action", "action")}>Save action…</button>
+            <button data-testid="save-action" onClick={() => void (async () => {
+              try {
+                const out = await call("propose_relations");
+                setProposed((out?.result ?? {}) as Record<string, Witness[]>);
+              } catch (e) { setNote(e instanceof ApiError ? e.detail : String(e)); }
+            })()}>Save action…</button>
           </div>
+          {proposed && <SaveActionDialog proposed={proposed} onCancel={() => setProposed(null)}
+            onSave={(name, criteria) => { setProposed(null); void run("save_action", { name, criteria }, `action ${name}`); }} />}
         </>
       )}
       <div className="row">

@@ -111,3 +111,10 @@ export type Variable = S["VariableOut"];
 export type Detection = S["DetectionOut"];
 export type TeachState = S["TeachReport"];
 export type Saved = S["ProgramOut"];
+/** Object selection criteria (issue 18): what a Detect looks for, a relation of an
+ *  object to another, the properties that matter, a Manipulate landmark's criteria. */
+export type Description = S["Description"];
+export type Relation = S["Relation"];
+export type Properties = S["Properties"];
+export type Criteria = S["Criteria"];
+export type Rank = NonNullable<Criteria["rank"]>;

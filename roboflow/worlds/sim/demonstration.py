@@ -21,11 +21,13 @@ to the robot's base; and whether the hand ended holding something.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
+from roboflow.procedures.criteria import Criteria
 from roboflow.procedures.library import Action, ActionPose, Effect, Landmark
 
 from .kinematics import rot_to_quat
@@ -149,14 +151,12 @@ class Recorder:
         return Effect(landmark=landmark, frame="base",
                       top=tuple(round(float(v), 4) for v in rel), inside=False)
 
-    def action(self, name: str, description: str = "", after: list[Detection] | None = None,
-               holding: bool | None = None) -> Action:
-        """The recorded action, with the landmarks its poses refer to. Two landmarks
+    def landmarks(self) -> tuple[list[Detection], dict[str, str]]:
+        """The detections the saved poses refer to, in the order first used, and the
+        landmark name of each (detection name to landmark name). Two landmarks
         of one kind (a cup to pick up, a cup to put it on) are told apart by a
-        number: ``cylinder`` and ``cylinder2``. With ``after`` (a look once the
-        demonstration is over) it records its effects, and ``holding`` whether the
-        hand ended holding something."""
-        used = []
+        number: ``cylinder`` and ``cylinder2``."""
+        used: list[Detection] = []
         for body_name, _ in self.poses:
             d = next((d for d in self.detections if d.name == body_name), None)
             if d is not None and d not in used:
@@ -167,6 +167,16 @@ class Recorder:
             while (candidate := base_name if n == 1 else f"{base_name}{n}") in names.values():
                 n += 1
             names[d.name] = candidate
+        return used, names
+
+    def action(self, name: str, description: str = "", after: list[Detection] | None = None,
+               holding: bool | None = None,
+               criteria: Mapping[str, Criteria] | None = None) -> Action:
+        """The recorded action, with the landmarks its poses refer to
+        (:meth:`landmarks`). With ``after`` (a look once the
+        demonstration is over) it records its effects, and ``holding`` whether the
+        hand ended holding something."""
+        used, names = self.landmarks()
         poses = tuple(p if body == "base" else p.model_copy(update={"frame": names[body]})
                       for body, p in self.poses)
         landmarks = tuple(
@@ -178,4 +188,5 @@ class Recorder:
             for d in used)
         effects = self.effects(after, names) if after is not None else ()
         return Action(name=name, arm=self.side, description=description,
-                      landmarks=landmarks, poses=poses, effects=effects, holding=holding)
+                      landmarks=landmarks, poses=poses, effects=effects, holding=holding,
+                      criteria=dict(criteria or {}))

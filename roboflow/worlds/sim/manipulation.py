@@ -102,6 +102,39 @@ class Match:
                 f"object{'' if self.alike == 1 else 's'} seen alike enough to them")
 
 
+def landmark_fit(lm: Landmark, c: Criteria | None, d: Detection,
+                 detections: Sequence[Detection], threshold: float) -> tuple[float, bool]:
+    """How alike ``d`` is to a landmark, and whether it may stand for it, before
+    relations and rank: the chosen properties of its criteria, else the overall
+    similarity at ``threshold``; inside a container as it was demonstrated, unless
+    the criteria say where it must be."""
+    if (c is None or not c.where) and is_inside(d, detections) != lm.inside:
+        return 0.0, False
+    if c is None or c.properties is None or not c.properties.chosen():
+        alike = similarity(lm, d)
+        return alike, alike >= threshold
+    fit = property_fit(lm, d, c.properties)
+    return (fit, True) if fit is not None else (0.0, False)
+
+
+def landmark_others(landmarks: Sequence[Landmark], detections: Sequence[Detection],
+                    threshold: float, criteria: Mapping[str, Criteria]
+                    ) -> Callable[[str | Description], list[Detection]]:
+    """What a relation's ``to`` stands for among ``detections``: the objects that fit
+    the landmark it names (:func:`landmark_fit`), or its description."""
+    by_name = {lm.name: lm for lm in landmarks}
+
+    def others(to: str | Description) -> list[Detection]:
+        if isinstance(to, str):
+            lm = by_name.get(to)
+            return [] if lm is None else [
+                d for d in detections
+                if landmark_fit(lm, criteria.get(lm.name), d, detections, threshold)[1]]
+        return described(to, detections)
+
+    return others
+
+
 def match(landmarks: Sequence[Landmark], detections: Sequence[Detection], threshold: float,
           robot: Sequence[float] = (0.0, 0.0), criteria: Mapping[str, Criteria] | None = None,
           base: pin.SE3 | None = None) -> Match:
@@ -128,27 +161,11 @@ def match(landmarks: Sequence[Landmark], detections: Sequence[Detection], thresh
     alike = np.zeros((n, m))
     allowed = np.zeros((n, m), dtype=bool)
     for i, lm in enumerate(landmarks):
-        c = criteria.get(lm.name)
-        props = c.properties if c is not None and c.properties is not None \
-            and c.properties.chosen() else None
         for j, d in enumerate(detections):
-            if (c is None or not c.where) and is_inside(d, detections) != lm.inside:
-                continue
-            if props is None:
-                alike[i, j] = similarity(lm, d)
-                allowed[i, j] = alike[i, j] >= threshold
-            else:
-                fit = property_fit(lm, d, props)
-                alike[i, j], allowed[i, j] = (fit, True) if fit is not None else (0.0, False)
+            alike[i, j], allowed[i, j] = landmark_fit(lm, criteria.get(lm.name), d, detections,
+                                                      threshold)
     best = [float(row.max()) if m else 0.0 for row in alike]
-    names = {lm.name: i for i, lm in enumerate(landmarks)}
-    fitting_before = allowed.copy()
-
-    def others(to: str | Description) -> list[Detection]:
-        if isinstance(to, str):
-            k = names.get(to)
-            return [] if k is None else [detections[j] for j in range(m) if fitting_before[k, j]]
-        return described(to, detections)
+    others = landmark_others(landmarks, detections, threshold, criteria)
 
     why: list[str] = []
     bonus = np.zeros((n, m))

@@ -37,7 +37,7 @@ cloud (:mod:`.perception`), never the simulator's bodies.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Protocol, assert_never
 
 import numpy as np
@@ -218,3 +218,65 @@ def rank_key(rank: Rank, base: pin.SE3) -> Callable[[Detection], float]:
         "smallest": lambda d: float(np.prod(d.size)),
     }
     return keys[rank]
+
+
+# -- for the teacher: describing what was clicked, proposing what held ------------------
+
+PROPOSED_NEAR = 0.25  # m: the farthest a neighbour is proposed as near
+NEAR_STEP = 0.05  # m: a proposed near's distance, rounded up to this
+
+
+def describe(d: Detection) -> Description:
+    """A seen object as a description of it (a Detect's object, a relation's other
+    object): its shape, measured size and colour, rounded to what perception tells."""
+    return Description(shape=d.shape, size=tuple(max(round(v, 3), 0.001) for v in d.size),
+                       color=tuple(min(max(round(c, 3), 0.0), 1.0) for c in d.color))
+
+
+def proposals(x: Detection, seen: Sequence[Detection], base: pin.SE3,
+              names: Mapping[str, str] | None = None) -> list[tuple[Relation, Detection]]:
+    """The relations that hold now of x to the other seen objects, to propose to a
+    teacher: ``on`` and ``in`` whenever they hold, ``near`` the nearest other within
+    :data:`PROPOSED_NEAR` that x is neither on nor in (its distance rounded up).
+    The other object is named by its landmark (``names``: detection to landmark)
+    when it is one, else described. Side and turn relations hold of too many
+    pairs to propose; they are chosen by hand."""
+    names = names or {}
+    out: list[tuple[Relation, Detection]] = []
+    near: tuple[float, Detection] | None = None
+    for y in seen:
+        if y is x:
+            continue
+        to: str | Description = names.get(y.name) or describe(y)
+        held = [r for r in (Relation(relation="on", to=to), Relation(relation="in", to=to))
+                if holds(r, x, y, base)]
+        if held:  # on a tray's floor is in it too: both, to keep either
+            out.extend((r, y) for r in held)
+            continue
+        dist = math.dist(x.position[:2], y.position[:2])
+        if dist <= PROPOSED_NEAR and (near is None or dist < near[0]):
+            near = (dist, y)
+    if near is not None:
+        dist, y = near
+        within = min(math.ceil((dist + 0.01) / NEAR_STEP) * NEAR_STEP, 5.0)
+        out.append((Relation(relation="near", to=names.get(y.name) or describe(y),
+                             within=round(within, 2)), y))
+    return out
+
+
+def witnesses(where: Sequence[Sequence[Relation]], x: Detection, others: Others,
+              base: pin.SE3) -> list[tuple[Relation, Detection]] | None:
+    """The relations of the first conjunction of ``where`` that x satisfies, each with
+    the object it holds to (none for a negated one): what the editor draws. None
+    when x satisfies none."""
+    for conj in where:
+        shown: list[tuple[Relation, Detection]] = []
+        for r in conj:
+            y = next((y for y in others(r.to) if y is not x and holds(r, x, y, base)), None)
+            if (y is not None) == r.negated:
+                break
+            if y is not None:
+                shown.append((r, y))
+        else:
+            return shown
+    return [] if not where else None

@@ -19,6 +19,7 @@ builds (bottom-up programming).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,22 +31,27 @@ from pydantic import BaseModel
 from roboflow.lang import Operation, Program
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.bottom_up import default_program
+from roboflow.procedures.criteria import Criteria, Description, Relation
 from roboflow.procedures.library import Action, HeadPose, Library, Location
 
-from . import manipulation, navigation
+from . import manipulation, navigation, selection
 from .collision import together
 from .demonstration import Recorder
-from .perception import FOV, render
+from .perception import FOV, HEIGHT, WIDTH, Detection, render
 from .robot import GRIPPER_OPEN, READY
 from .scene import Scene
 from .teach_commands import (
     COMMANDS,
+    DescribeAtPixel,
+    Detect,
     Drive,
     GoTo,
     Gripper,
     JogArm,
     LookAtPixel,
+    LookAtPose,
     MoveGripperTo,
+    ProposeRelations,
     Replay,
     SaveAction,
     SaveHeadPose,
@@ -55,6 +61,7 @@ from .teach_commands import (
     StartAction,
     TeachCommand,
     TeachState,
+    Which,
 )
 from .world import SimWorld
 
@@ -106,6 +113,19 @@ class Teacher:
                           depth])
         point = self.sim.camera_pose().act(local)
         self.world.look_at({"target": point.tolist()})
+        self.world.last_detections = self.world.camera.look()  # outlined in the robot view
+        pan, tilt = self.sim.robot.head_angles()
+        return float(pan), float(tilt)
+
+    def look_at_pose(self, name: str) -> tuple[float, float]:
+        """Point the head as the head pose ``name`` says, and look: what is seen is
+        outlined (and recorded in a run, as a LookAt)."""
+        if name not in self.world.library.head_poses:
+            raise TeachError(f"the library has no head pose '{name}' (it has: "
+                             f"{', '.join(sorted(self.world.library.head_poses)) or 'none'})")
+        self.world.look_at({"pose": name})
+        self.world.last_detections = self.world.camera.look()
+        self._record(Operation("LookAt", {"pose": name}))
         pan, tilt = self.sim.robot.head_angles()
         return float(pan), float(tilt)
 
@@ -237,13 +257,32 @@ class Teacher:
         gripper = "closed" if self.sim.held(rec.side) is not None else "open"
         return dict(rec.save_pose(gripper).model_dump(mode="json"))
 
-    def save_action(self, name: str, description: str = "", keep_holding: bool = False
-                    ) -> Action:
+    def propose_relations(self) -> dict[str, list[dict[str, Any]]]:
+        """By landmark of the action being demonstrated: the relations that held, when
+        the demonstration began, of its object to the others seen
+        (:func:`selection.proposals`), each with the seen object it holds to; the
+        teacher keeps or drops them at save."""
+        rec = self._need_recorder()
+        used, names = rec.landmarks()
+        base = self.sim.base_transform()
+        return {names[d.name]: [_relation_json(r, y) for r, y in
+                                selection.proposals(d, rec.detections, base, names)]
+                for d in used}
+
+    def save_action(self, name: str, description: str = "", keep_holding: bool = False,
+                    criteria: Mapping[str, Criteria] | None = None) -> Action:
         """Save the demonstrated action and fold the arm; what the hand holds is let
-        go unless ``keep_holding`` (an action that ends holding what it picked up)."""
+        go unless ``keep_holding`` (an action that ends holding what it picked up).
+        ``criteria``: by landmark, what the teacher kept of the proposed relations
+        (:meth:`propose_relations`), saved with the action."""
         rec = self._need_recorder()
         if not rec.poses:
             raise TeachError("save at least one pose before saving the action")
+        _, names = rec.landmarks()
+        unknown = sorted(set(criteria or {}) - set(names.values()))
+        if unknown:
+            raise TeachError(f"criteria for {', '.join(unknown)}, which the action has no "
+                             f"landmark of (it has: {', '.join(names.values()) or 'none'})")
         if self.sim.held(rec.side) is not None and not keep_holding:
             self.sim.release(rec.side)
             self.sim.robot.command_gripper(rec.side, GRIPPER_OPEN)
@@ -253,7 +292,8 @@ class Teacher:
             raise TeachError(f"the arm cannot be folded: {stuck}")
         # what the action did, seen as a replay will see it: arm folded, hand at rest
         holding = self.sim.robot.feels_held(rec.side)
-        action = rec.action(name, description, after=rec.camera.look(), holding=holding)
+        action = rec.action(name, description, after=rec.camera.look(), holding=holding,
+                            criteria=criteria)
         self._save(action)
         self._record(Operation("Manipulate", {"action": name}))
         self.recorder = None
@@ -264,6 +304,75 @@ class Teacher:
         if name not in self.world.library.actions:
             raise TeachError(f"the library has no action '{name}'")
         return self.world.manipulate({"action": name, "similarity": similarity})
+
+    # -- which object: describing, detecting, outlining ----------------------------------
+
+    def describe_at_pixel(self, u: float, v: float, width: int = 320, height: int = 240
+                          ) -> dict[str, Any]:
+        """Look, and describe the object seen at pixel (u, v): the detection whose box in
+        the image holds the pixel (the smallest, if boxes overlap), as a description,
+        and the relations it stands in to the others seen."""
+        if not (0 <= u < width and 0 <= v < height):
+            raise TeachError(f"pixel ({u}, {v}) is outside the {width}x{height} image")
+        self.world.last_detections = seen = self.world.camera.look()
+        px, py = u / width * WIDTH, v / height * HEIGHT
+        under = [d for d in seen if d.bbox[0] <= px <= d.bbox[2] and d.bbox[1] <= py <= d.bbox[3]]
+        if not under:
+            raise TeachError("the camera sees no object there: click inside one of the "
+                             f"outlined objects ({len(seen)} seen)" if seen else
+                             "the camera sees no object: point the head at some first")
+        d = min(under, key=lambda d: (d.bbox[2] - d.bbox[0]) * (d.bbox[3] - d.bbox[1]))
+        self.world.last_found = [d.name]
+        base = self.sim.base_transform()
+        return {"object": d.name,
+                "description": selection.describe(d).model_dump(mode="json"),
+                "relations": [_relation_json(r, y) for r, y in selection.proposals(d, seen, base)]}
+
+    def detect(self, params: Detect) -> dict[str, Any]:
+        """Look as a Detect would: its outcome, what fits (the one found first), why not."""
+        out = self.world.detect(params.model_dump(mode="json", exclude={"command"}))
+        return {"outcome": str(out), "found": list(self.world.last_found),
+                "reason": out.detail}
+
+    def which(self, action: str | None, landmark: str | None, criteria: Criteria,
+              similarity: float = 0.8, looks: Description | None = None
+              ) -> list[dict[str, Any]]:
+        """Which objects of the last look fit ``landmark`` of ``action`` (or a Detect's
+        description, ``looks``) under ``criteria``, each with the relations that make
+        it fit and the objects they hold to; nothing moves or looks again."""
+        seen = self.world.last_detections
+        fits: Callable[[Detection], bool]
+        if looks is not None:
+            others = selection.described_only(seen)
+            desc = looks.model_copy(update={"properties": criteria.properties}) \
+                if criteria.properties is not None else looks
+            fits = lambda d: selection.fit_score(desc, d) is not None  # noqa: E731
+        else:
+            entry = self.world.library.actions.get(action or "")
+            if entry is None:
+                raise TeachError(f"the library has no action '{action}'")
+            lm = next((m for m in entry.landmarks if m.name == landmark), None)
+            if lm is None:
+                raise TeachError(f"action '{action}' has no landmark '{landmark}' (it has: "
+                                 f"{', '.join(m.name for m in entry.landmarks) or 'none'})")
+            crits = {**entry.criteria, lm.name: criteria}
+            others = manipulation.landmark_others(entry.landmarks, seen, similarity, crits)
+            fits = lambda d: manipulation.landmark_fit(  # noqa: E731
+                lm, criteria, d, seen, similarity)[1]
+        base = self.sim.base_transform()
+        out: list[dict[str, Any]] = []
+        for d in seen:
+            if not fits(d):
+                continue
+            shown = selection.witnesses(criteria.where, d, others, base)
+            if shown is not None:
+                out.append({"object": d.name, "relations": [
+                    _relation_json(r, y) for r, y in shown]})
+        if criteria.rank is not None:
+            key = selection.rank_key(criteria.rank, base)
+            order = {d.name: key(d) for d in seen}
+            out.sort(key=lambda o: order[o["object"]])
+        return out
 
     # -- bottom-up ----------------------------------------------------------------------
 
@@ -278,6 +387,11 @@ class Teacher:
                 "run": [{"type": op.type, "params": dict(op.params)} for op in self.run],
                 "demonstrating": None if self.recorder is None else {
                     "side": self.recorder.side, "poses": len(self.recorder.poses)}}
+
+
+def _relation_json(relation: Relation, to: Detection) -> dict[str, Any]:
+    """A relation as the editor shows it: the relation, and the seen object it holds to."""
+    return {"relation": relation.model_dump(mode="json"), "object": to.name}
 
 
 def library_teacher(scene: Scene | str, seed: int, library_dir: Path) -> Teacher:
@@ -299,6 +413,8 @@ def perform(teacher: Teacher, cmd: TeachCommand) -> Any:
     match cmd:
         case LookAtPixel():
             value = teacher.look_at_pixel(cmd.u, cmd.v, cmd.width, cmd.height)
+        case LookAtPose():
+            value = teacher.look_at_pose(cmd.name)
         case SaveHeadPose():
             value = teacher.save_head_pose(cmd.name)
         case Drive():
@@ -317,8 +433,18 @@ def perform(teacher: Teacher, cmd: TeachCommand) -> Any:
             value = teacher.gripper(cmd.open)
         case SavePose():
             value = teacher.save_pose()
+        case ProposeRelations():
+            value = teacher.propose_relations()
         case SaveAction():
-            value = teacher.save_action(cmd.name, cmd.description, cmd.keep_holding)
+            value = teacher.save_action(cmd.name, cmd.description, cmd.keep_holding,
+                                        cmd.criteria)
+        case DescribeAtPixel():
+            value = teacher.describe_at_pixel(cmd.u, cmd.v, cmd.width, cmd.height)
+        case Detect():
+            value = teacher.detect(cmd)
+        case Which():
+            value = teacher.which(cmd.action, cmd.landmark, cmd.criteria, cmd.similarity,
+                                  cmd.object)
         case Replay():
             value = teacher.replay(cmd.name, cmd.similarity)
         case SetRecording():

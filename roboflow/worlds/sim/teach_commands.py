@@ -15,6 +15,7 @@ from typing import Annotated, ClassVar, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from roboflow.names import Name
+from roboflow.procedures.criteria import Criteria, Description, Rank, Where
 
 Speed = Annotated[float, Field(ge=-1.0, le=1.0, description="a fraction of the jog speed")]
 Step = Annotated[float, Field(ge=-0.2, le=0.2, description="metres (at most 20 cm a jog)")]
@@ -45,6 +46,13 @@ class LookAtPixel(TeachCommand):
             raise ValueError(f"pixel ({self.u}, {self.v}) is outside the "
                              f"{self.width}x{self.height} image")
         return self
+
+
+class LookAtPose(TeachCommand):
+    """Point the head as a saved head pose says (a LookAt)."""
+
+    command = "look_at_pose"
+    name: Name
 
 
 class SaveHeadPose(TeachCommand):
@@ -135,6 +143,65 @@ class SaveAction(TeachCommand):
     name: Name
     description: str = Field("", max_length=1000)
     keep_holding: bool = False
+    criteria: dict[str, Criteria] = Field(default_factory=dict, description=(
+        "by landmark: the relations (of those proposed) and properties the teacher "
+        "kept, saved with the action"))
+
+
+class ProposeRelations(TeachCommand):
+    """The relations that hold now of the landmarks of the action being demonstrated
+    to what else is seen ("the block is on the tray"), to keep or drop at save."""
+
+    command = "propose_relations"
+
+
+class DescribeAtPixel(TeachCommand):
+    """Look, and describe the object seen at pixel (u, v) of the head camera image:
+    its shape, size and colour as perception measures them, and its relations to
+    the other objects seen (what a Detect of it would look for)."""
+
+    command = "describe_at_pixel"
+    u: float = Field(ge=0, lt=1280)
+    v: float = Field(ge=0, lt=960)
+    width: int = Field(320, ge=16, le=1280)
+    height: int = Field(240, ge=16, le=960)
+
+    @model_validator(mode="after")
+    def _inside(self) -> DescribeAtPixel:
+        if self.u >= self.width or self.v >= self.height:
+            raise ValueError(f"pixel ({self.u}, {self.v}) is outside the "
+                             f"{self.width}x{self.height} image")
+        return self
+
+
+class Detect(TeachCommand):
+    """Look, as a Detect would, for an object that fits a description and its
+    criteria: the outcome, and what fits (outlined in the robot view)."""
+
+    command = "detect"
+    object: Description
+    where: Where = ()
+    rank: Rank | None = None
+
+
+class Which(TeachCommand):
+    """Which objects of the last look fit a landmark of an action under criteria, and
+    the objects its relations hold to (nothing moves, nothing is looked at again):
+    what hovering a criterion outlines."""
+
+    command = "which"
+    action: Name | None = Field(None, description="the action, with landmark: a Manipulate's")
+    landmark: str | None = Field(None, min_length=1, max_length=200)
+    object: Description | None = Field(None, description="or what a Detect looks for")
+    criteria: Criteria = Criteria()
+    similarity: float = Field(0.8, ge=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _one(self) -> Which:
+        if (self.object is None) == (self.action is None or self.landmark is None):
+            raise ValueError("give an action and its landmark (a Manipulate's), or an "
+                             "object (a Detect's)")
+        return self
 
 
 class Replay(TeachCommand):
@@ -160,6 +227,7 @@ class TeachState(TeachCommand):
 
 
 COMMANDS: dict[str, type[TeachCommand]] = {c.command: c for c in (
-    LookAtPixel, SaveHeadPose, Drive, GoTo, SaveLocation, StartAction, JogArm,
-    MoveGripperTo, Gripper, SavePose, SaveAction, Replay, SetRecording, TeachState)}
+    LookAtPixel, LookAtPose, SaveHeadPose, Drive, GoTo, SaveLocation, StartAction, JogArm,
+    MoveGripperTo, Gripper, SavePose, ProposeRelations, SaveAction, Replay, SetRecording,
+    DescribeAtPixel, Detect, Which, TeachState)}
 """Every teaching command by the name a client calls it by."""

@@ -65,6 +65,7 @@ class SimWorld:
     def last_detections(self, seen: list[Detection]) -> None:
         self._detections = seen
         self._seen_from = self._view()
+        self.last_found = []  # names of the view before
 
     def _view(self) -> tuple[float, ...]:
         """Where the head camera looks from and to: the base pose and the head's angles."""
@@ -135,6 +136,8 @@ class SimWorld:
         if action is None:
             raise WorldFault(f"the library has no action '{params['action']}'")
         given = ManipulateParams.model_validate(thaw(params))
+        # the box's criteria for a landmark instead of those the action was saved with
+        criteria = {**action.criteria, **given.criteria}
         unknown = sorted(set(given.criteria) - {lm.name for lm in action.landmarks})
         if unknown:
             raise WorldFault(f"action '{action.name}' has no landmark {', '.join(unknown)} "
@@ -144,7 +147,7 @@ class SimWorld:
         self.last_detections = self.camera.look()
         x, y, _ = self.sim.robot.base_pose()
         found = manipulation.match(action.landmarks, self.last_detections, threshold, (x, y),
-                                   given.criteria, self.sim.base_transform())
+                                   criteria, self.sim.base_transform())
         matched = found.matched
         self.last_match = {} if matched is None else {
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
@@ -268,6 +271,7 @@ class SimWorld:
             "holding": {s: (b.name if (b := sim.held(s)) else None) for s in "rl"},
             "detections": [d.to_json() for d in self.last_detections] if current else [],
             "matched": dict(self.last_match) if current else {},
+            "found": list(self.last_found) if current else [],
             "sim_time": round(sim.time, 4),
         }
 

@@ -3,7 +3,7 @@
 // functions over the store, as the debugger's are.
 
 import { api } from "../api";
-import { useEditor } from "../store";
+import { useEditor, type Picked } from "../store";
 import type { TeachState } from "../types";
 import { refreshLists } from "./useProgramFile";
 
@@ -37,5 +37,15 @@ export async function makeProgram(name: string, open: (name: string) => Promise<
     await refreshLists();
     await open(name);
     flash(`Made ${name} from the demonstrated run: add loops and branches to it.`);
+  } catch (e) { fail(e); }
+}
+
+/** Describe the object at pixel (u, v) of the head camera image (a Detect's object,
+ *  picked by clicking it): it becomes the Detect being made, outlined. */
+export async function pickAt(u: number, v: number) {
+  const { set, fail } = store();
+  try {
+    const out = await teach("describe_at_pixel", { u, v });
+    if (out?.result) set({ picked: out.result as Picked, picking: false });
   } catch (e) { fail(e); }
 }

@@ -149,7 +149,7 @@ export async function stopSession() {
   if (session) await api.closeSession(session).catch(() => undefined);
   socket?.close();
   socket = null;
-  set({ session: null, sstate: null, trace: [], teaching: false, teachState: null });
+  set({ session: null, sstate: null, trace: [], teaching: false, teachState: null, picking: false, picked: null, highlight: null });
 }
 
 /** Set or clear a breakpoint: kept by the editor, and given to the run if one goes on. */
