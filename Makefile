@@ -94,6 +94,7 @@ bench: setup browser
 	$(PY) bench/server.py
 	$(PY) bench/hardening.py
 	$(PY) bench/eval.py
+	$(PY) bench/verify.py
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) bench/editor.py
 
 clean:

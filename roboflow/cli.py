@@ -1,4 +1,5 @@
-"""The ``roboflow`` command: check, run, fmt and schema (spec section 6).
+"""The ``roboflow`` command: check, run, verify, eval, fmt, serve and schema (spec
+section 6).
 
 Every bad input ends in one line on standard error that says what to fix and
 exit status 2; no traceback reaches the user.
@@ -376,6 +377,53 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return EXIT_SUCCESS
 
 
+def program_properties(metadata: dict[str, Any], where: str) -> list[str]:
+    """The properties a program file keeps in its metadata (``"properties"``: a list
+    of texts), checked to be that."""
+    kept = metadata.get("properties", [])
+    if not isinstance(kept, list) or not all(isinstance(t, str) for t in kept):
+        raise UsageError(f"{where}: metadata.properties must be a list of property texts")
+    return kept
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from roboflow.lang.properties import PropertyError, parse_property
+    from roboflow.lang.verify import verify
+
+    path = Path(args.program)
+    checked = check_file(path, REGISTRY)
+    if not checked.valid or checked.program is None:
+        _print_problems([p for p in checked.problems if p.is_error], sys.stderr)
+        print(f"roboflow: {path} is not valid: fix it first ('roboflow check')",
+              file=sys.stderr)
+        return EXIT_INVALID
+    texts = [*program_properties(read_document(path).metadata, str(path)), *args.property]
+    try:
+        props = [parse_property(t, list(REGISTRY)) for t in texts]
+    except PropertyError as exc:
+        raise UsageError(f"--property {exc}") from None
+    report = verify(checked.program, REGISTRY, props, checks=not args.properties_only,
+                    max_depth=args.max_depth, max_states=args.max_states)
+    if args.json:
+        json.dump(report.to_json(), sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        for verdict in report.verdicts:
+            what = verdict.get("property") or verdict["check"]
+            print(f"{'holds' if verdict['holds'] else 'BROKEN':6} {what}")
+        for v in report.violations:
+            print(f"\n{v.check}: {v.message}")
+            if v.path:
+                print("  run: " + ", ".join(str(step) for step in v.path))
+                print(f"  outcomes: {json.dumps(v.outcomes)}")
+        summary = "everything holds" if report.holds else \
+            _count(len(report.violations), "violation")
+        print(f"\n{path}: {_count(report.states, 'state')}, "
+              f"{_count(report.transitions, 'step')} explored in {report.seconds:.3f} s: "
+              f"{summary}")
+    return EXIT_SUCCESS if report.holds else EXIT_FAILURE
+
+
 def cmd_scenes(args: argparse.Namespace) -> int:
     from roboflow.worlds.sim.scene import describe, list_scenes, load_scene
 
@@ -533,6 +581,35 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="NOISE", help=NOISE_HELP.replace("sim world: ", "sim sessions: ")
                    + " for the sessions that name none (default: default)")
     p.set_defaults(func=cmd_serve)
+
+    p = sub.add_parser(
+        "verify", help="check a program over every outcome of its procedures",
+        description="Explore every run of a program in the dry world, where each Op may "
+                    "take any of its outcomes: check that every node is reachable, that "
+                    "a run can succeed, that no loop of Set, Test and Call steps runs for "
+                    "ever and that no range error can happen, and check each property "
+                    "(--property, and the program's metadata.properties). Each "
+                    "violation comes with the shortest run that shows it, as an outcomes "
+                    "file for 'roboflow run --world dry --outcomes'. Exit 0 when "
+                    "everything holds, 1 when something is broken, 2 on invalid input.",
+        epilog="Properties (docs/verification.md): 'never A', 'eventually A', 'always A', "
+               "'A precedes B', 'after A eventually B' (or 'A leads to B'), each "
+               "optionally 'before A', 'after A' or 'between A and B'. Atoms: success, "
+               "failure, end; TYPE(VALUE)[=OUTCOME] such as Manipulate(open_drawer)=success; "
+               "node GRAPH.NODE[=OUTCOME]; {EXPR} over variables.",
+    )
+    p.add_argument("program", metavar="PROGRAM", help="a .rf or .json program file")
+    p.add_argument("--property", metavar="P", action="append", default=[],
+                   help="a property to check (repeat for more)")
+    p.add_argument("--properties-only", action="store_true",
+                   help="check the properties only, not the built-in checks")
+    p.add_argument("--json", action="store_true",
+                   help='print one JSON object: {"holds", "verdicts", "violations", ...}')
+    p.add_argument("--max-depth", type=_limit(1, "--max-depth", 10_000),
+                   default=DEFAULT_MAX_DEPTH, help="call stack limit (default: %(default)s)")
+    p.add_argument("--max-states", type=_limit(1, "--max-states", 100_000_000),
+                   default=1_000_000, help="states to explore at most (default: %(default)s)")
+    p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("scenes", help="list the scenes shipped with the simulator",
                        description="List the simulator's scenes with their descriptions.")

@@ -62,3 +62,10 @@ def test_perception_benchmark_runs() -> None:
     stdout = bench("perception.py", "--seeds", "1", "--scenes", "blocks")
     for row in ("precision", "recall", "median position error", "perception pass"):
         assert row in stdout
+
+
+def test_verify_benchmark_runs() -> None:
+    stdout = bench("verify.py", "--nodes", "12", timeout=120)
+    for row in ("states explored per second", "whole space, 4 checks and 4 properties",
+                "every sample program, 3 properties each", "put_block_in_drawer"):
+        assert row in stdout

@@ -275,3 +275,25 @@ def test_the_arm_planner_carries_only_what_the_gripper_feels(world: SimWorld) ->
     sim.settle(1.0)
     assert "r" in sim.carried  # the memory of what it took...
     assert manipulation.carried(sim, "r") is None  # ...but the gripper feels nothing
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_block_by_the_box_it_goes_into_is_grasped_from_the_side_clear_of_the_wall(
+        seed: int) -> None:
+    """A 5.2 cm block 5 cm from the wall of the box it goes into, turned so that the
+    grasp shown would close across the wall: the fingers there would stand in the
+    wall (the box is a landmark of the action, but at a grasp the hand touches
+    only what it closes on), so the grasp is turned a quarter, and the block goes
+    into the box. Before, the plan let a finger into the wall, the finger came
+    down on it, and the gripper closed on nothing three times (sort_blocks, seed 15)."""
+    scene = vary_scene(load_scene("sort_blocks"), {
+        "objects.0.count": 0, "objects.1.count": 1,
+        "objects.1.region": {"min": [0.6, -0.105], "max": [0.61, -0.095]},
+        "objects.1.jitter.yaw": 0.0})
+    with SimWorld(scene, seed, Library.load(PROGRAMS / "library")) as world:
+        world.look_at({"pose": "table"})
+        out = world.manipulate({"action": "block_into_box", "criteria": {
+            "block": {"properties": {"height": 0.6, "width": 0.6}},
+            "box": {"rank": "rightmost"}}})
+        assert out == "success", out.detail
+        assert world.goal_reached()  # the large block in the right box

@@ -100,15 +100,6 @@ def test_programs_reuse_the_shipped_programs_they_call(name: str) -> None:
         assert {**graphs[called], "id": "main"} == shipped[0]
 
 
-@pytest.mark.parametrize("name", ["put_block_in_drawer", "take_block_out_of_drawer"])
-def test_drawer_programs_close_the_drawer_on_every_way_to_the_end(name: str) -> None:
-    graphs = {g["id"]: g for g in json.loads((PROGRAMS / f"{name}.json").read_text())["graphs"]}
-    main = {n["id"]: n for n in graphs["main"]["nodes"]}
-    assert main[graphs["main"]["entry"]] == {**main["open"], "graph": "drawer_open"}
-    after = [main["open"]["failure"], *main["move"]["next"]]
-    assert all(main[n]["type"] == "Call" and main[n]["graph"] == "drawer_close" for n in after)
-
-
 FETCH = """
 fetch_{t} {{
   go   -> Op(Navigate(location="{t}"), [look, no])

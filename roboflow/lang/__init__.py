@@ -42,6 +42,7 @@ from .model import (
 )
 from .operations import CALL_OUTCOMES, OperationType, Registry
 from .problems import CODES, Problem, ProgramError, has_errors
+from .properties import Property, PropertyError, parse_property
 from .semantics import (
     BOTTOM,
     DEFAULT_MAX_DEPTH,
@@ -56,6 +57,7 @@ from .syntax import format_expr, format_node, parse, parse_expr, parse_type, pri
 from .validate import validate
 from .validate_state import ConditionError, parse_condition
 from .values import Params, VarRef, freeze, thaw
+from .verify import Report, Violation, verify
 from .world import CAUSES, Configuration, OpSite, Outcome, World, WorldFault
 
 __all__ = [
@@ -64,10 +66,12 @@ __all__ = [
     "Configuration", "Document", "EnumType", "Expr", "Failure", "FileError", "Finder", "Frame",
     "Graph", "IntType", "JsonLinesTrace", "Lit", "Local", "Machine", "Node", "Observer", "Op",
     "OpSite", "Operation", "OperationType", "Outcome", "Param", "Params", "Problem", "Program",
-    "ProgramError", "Registry", "RunResult", "Set", "State", "StepEvent", "Success", "Test",
+    "ProgramError", "Property", "PropertyError", "Registry", "Report", "RunResult", "Set",
+    "State", "StepEvent", "Success", "Test", "Violation",
     "TraceRecorder", "Type", "Unary", "Value", "Var", "VarRef", "World", "WorldFault",
     "check_document", "check_file", "dump_document", "eval_expr", "format_document",
     "format_expr", "format_node", "freeze", "has_errors", "is_ident", "json_schema", "link",
-    "load_document", "parse", "parse_condition", "parse_document", "parse_expr", "parse_type",
-    "print_program", "read_document", "run", "thaw", "validate",
+    "load_document", "parse", "parse_condition", "parse_document", "parse_expr",
+    "parse_property", "parse_type", "print_program", "read_document", "run", "thaw",
+    "validate", "verify",
 ]

@@ -62,10 +62,16 @@ BOTTOM = -2
 _OP, _CALL, _SUCCESS, _FAILURE, _BOUND, _SET, _TEST = 0, 1, 2, 3, 4, 5, 6
 """Node kinds. An Op with ``$x`` parameters is a kind of its own (``_BOUND``), so
 a version 1 program's steps take the very path they took before version 2."""
+_KIND_NAMES = {_CALL: "Call", _SUCCESS: "Success", _FAILURE: "Failure", _SET: "Set",
+               _TEST: "Test"}
 _NO_SITE = OpSite("", "", Operation(""), (), "")
 _NO_NEXT: dict[str, int] = {}
 _NO_FRAME = (-3, -3, -3)
 _NO_ARGS: tuple[Compiled, ...] = ()
+
+
+Snapshot = tuple[int, tuple[tuple[int, int, int, tuple[Value, ...]], ...]]
+"""A run's ``(n, Γ)`` as :meth:`Machine.snapshot` gives it: hashable."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -307,6 +313,44 @@ class Machine:
         if self._result is not None:
             halted = self._result.result
         return State(graph, node, frames, self._config, self._steps, halted)
+
+    # -- exploring every outcome (roboflow verify) ----------------------------------
+
+    def snapshot(self) -> Snapshot:
+        """The state ``(n, Γ)`` as a hashable value, without σ and the step count:
+        the node index and each frame's graph, continuations and variables. With
+        a world that keeps no configuration it is the whole state of the run, so
+        a model checker can tell states apart and come back to them."""
+        return self._n, tuple((g, s, f, tuple(rho)) for g, s, f, rho in self._stack)
+
+    def restore(self, snap: Snapshot) -> None:
+        """Go back to a state :meth:`snapshot` gave, not halted, at step 0."""
+        n, stack = snap
+        self._n = n
+        self._stack = [(g, s, f, list(rho)) for g, s, f, rho in stack]
+        self._steps = 0
+        self._result = None
+
+    def frame_values(self) -> tuple[dict[str, Value], ...]:
+        """Each frame's variables, the running frame first: :attr:`state`'s, without
+        building the rest of it."""
+        names = self._variables
+        return tuple(dict(zip(names[g], rho, strict=True))
+                     for g, _, _, rho in reversed(self._stack))
+
+    def pending(self) -> tuple[str, OpSite | None]:
+        """The kind of the node the run is at (``Op``, ``Call``, ``Set``, ``Test``,
+        ``Success``, ``Failure``; ``halted`` once it ended) and, for an Op, its
+        site with the running frame's values put in for its ``$x`` (o[ρ])."""
+        n = self._n
+        if n < 0 or self._result is not None:
+            return "halted", None
+        kind = self._kinds[n]
+        if kind == _OP:
+            return "Op", self._sites[n]
+        if kind == _BOUND:
+            return "Op", _substitute(self._bound[n], self._stack[-1][3])  # type: ignore[arg-type]
+        return _KIND_NAMES[kind], None
 
     # -- the rules ---------------------------------------------------------------
 

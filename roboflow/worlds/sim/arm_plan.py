@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -89,20 +89,23 @@ class Planner:
     touchable: set[str] = field(default_factory=set)
     seen: list[Detection] = field(default_factory=list)  # what the things were seen as
     paths: list[Path] = field(default_factory=list)
-    _checkers: dict[tuple[int, tuple[str, ...], bool],
+    _checkers: dict[tuple[int, tuple[str, ...], bool, tuple[str, ...] | None],
                     tuple[Attached | None, ArmCollision]] = field(default_factory=dict, repr=False)
 
     def checker(self, held: Attached | None, *, without: Sequence[str] = (),
-                touching: bool = True) -> ArmCollision:
+                touching: bool = True, only: Iterable[str] | None = None) -> ArmCollision:
         """The collision checker with ``held`` in the hand, without the things of
-        ``without``; ``touching``: whether the hand may touch the touchable ones.
-        (One of each is built: building one takes tens of milliseconds.)"""
-        key = (id(held), tuple(sorted(without)), touching)
+        ``without``; ``touching``: whether the hand may touch the touchable ones;
+        ``only``: of those, only these (at a grasp, what it closes on). (One of
+        each is built: building one takes tens of milliseconds.)"""
+        key = (id(held), tuple(sorted(without)), touching,
+               None if only is None else tuple(sorted(only)))
         kept = self._checkers.get(key)
         if kept is None or kept[0] is not held:  # (the held thing kept, so its id is its own)
             things = [t for t in self.things if not t.of(without)]
+            touch = self.touchable if only is None else self.touchable & set(only)
             kept = held, ArmCollision(self.side, self.posture, things,
-                                      self.touchable if touching else (), held)
+                                      touch if touching else (), held)
             self._checkers[key] = kept
         return kept[1]
 
@@ -320,7 +323,11 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
     for k, step in enumerate(steps, start=1):
         way: list[np.ndarray] = [q]
         n_paths = len(planner.paths)
-        check = planner.checker(held, without=gone)
+        closing = step.gripper == "closed" and held is None and not handle
+        # at a grasp the hand touches what it closes on, not another landmark: the
+        # fingers round a block by the box it goes into are not in the box's wall
+        check = planner.checker(held, without=gone, only=together(
+            planner.things, [step.on.name]) if closing and step.on is not None else None)
         where = step.name or f"pose {k}"
         # out of the last grasp or release, straight
         out = _out_of(planner, after, q, held, [*gone, placed], handle)
@@ -328,7 +335,6 @@ def plan_action(planner: Planner, steps: Sequence[Step], start: np.ndarray, home
             return f"{where}: {out}"
         way += out
         q = way[-1]
-        closing = step.gripper == "closed" and held is None and not handle
         opening = step.gripper == "open" and (held is not None or handle)
         goal = None
         demonstrated = step.target

@@ -19,7 +19,8 @@ shoulder against the torso it hangs on, say) are left out, as MoveIt's setup
 assistant leaves out the pairs in collision in the default pose.
 
 Only the hand may touch the things an action is demonstrated on (its
-landmarks, ``touchable``): a grasp closes the fingers around one, a push sweeps
+landmarks, ``touchable``): a grasp closes the fingers around one (and touches
+only that one: :meth:`.arm_plan.Planner.checker`'s ``only``), a push sweeps
 it. The rest of the arm touches nothing. The arm and what it holds keep a
 margin of ``MARGIN`` from everything, so that a path keeps clear of what
 perception measured within its noise; the hand, which works close to things,
