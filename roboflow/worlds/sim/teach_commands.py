@@ -31,21 +31,26 @@ class TeachCommand(BaseModel):
     command: ClassVar[str]
 
 
-class LookAtPixel(TeachCommand):
-    """Turn the head to centre what is at pixel (u, v) of the head camera image."""
+class _AtPixel(TeachCommand):
+    """A command about pixel (u, v) of a head camera image of width x height."""
 
-    command = "look_at_pixel"
     u: float = Field(ge=0, lt=1280)
     v: float = Field(ge=0, lt=960)
     width: int = Field(320, ge=16, le=1280)
     height: int = Field(240, ge=16, le=960)
 
     @model_validator(mode="after")
-    def _inside(self) -> LookAtPixel:
+    def _inside(self) -> _AtPixel:
         if self.u >= self.width or self.v >= self.height:
             raise ValueError(f"pixel ({self.u}, {self.v}) is outside the "
                              f"{self.width}x{self.height} image")
         return self
+
+
+class LookAtPixel(_AtPixel):
+    """Turn the head to centre what is at pixel (u, v) of the head camera image."""
+
+    command = "look_at_pixel"
 
 
 class LookAtPose(TeachCommand):
@@ -155,23 +160,12 @@ class ProposeRelations(TeachCommand):
     command = "propose_relations"
 
 
-class DescribeAtPixel(TeachCommand):
+class DescribeAtPixel(_AtPixel):
     """Look, and describe the object seen at pixel (u, v) of the head camera image:
     its shape, size and colour as perception measures them, and its relations to
     the other objects seen (what a Detect of it would look for)."""
 
     command = "describe_at_pixel"
-    u: float = Field(ge=0, lt=1280)
-    v: float = Field(ge=0, lt=960)
-    width: int = Field(320, ge=16, le=1280)
-    height: int = Field(240, ge=16, le=960)
-
-    @model_validator(mode="after")
-    def _inside(self) -> DescribeAtPixel:
-        if self.u >= self.width or self.v >= self.height:
-            raise ValueError(f"pixel ({self.u}, {self.v}) is outside the "
-                             f"{self.width}x{self.height} image")
-        return self
 
 
 class Detect(TeachCommand):
