@@ -295,8 +295,10 @@ def test_teaching_shows_what_it_records_and_what_it_sees(page: Page, server: str
     page.get_by_test_id("jog-z+").click()
     page.get_by_test_id("save-pose").click()
     expect(page.get_by_test_id("teach-panel")).to_contain_text("1 pose saved")
-    page.once("dialog", lambda d: d.accept("lift_nothing"))
-    page.get_by_test_id("save-action").click()
+    page.get_by_test_id("save-action").click()  # no relations to propose: only the name
+    expect(page.get_by_test_id("save-action-dialog")).to_contain_text("No relation held")
+    page.get_by_test_id("action-name").fill("lift_nothing")
+    page.get_by_test_id("save-action-confirm").click()
     expect(page.get_by_test_id("teach-note")).to_contain_text("no landmarks", timeout=30_000)
     expect(record).to_be_checked()
     # looking down at the table, a demonstration shows what it relates the poses to
@@ -309,7 +311,16 @@ def test_teaching_shows_what_it_records_and_what_it_sees(page: Page, server: str
     page.get_by_test_id("start-action").click()
     outlines = page.locator("[data-testid^=detection-]")
     expect(outlines.first).to_be_visible(timeout=30_000)
-    # the head turns away: what was seen is not drawn on the new view
+    # the head turns away: what was seen is not drawn on the new view (the head
+    # looks again where it turned, and outlines what it sees from there, if any)
+    def drawn() -> set[str]:
+        return set(outlines.evaluate_all("els => els.map(e => e.getAttribute('style'))"))
+
+    before = drawn()
     page.get_by_test_id("camera-head").click(position={"x": 10, "y": 10})
-    expect(outlines).to_have_count(0, timeout=20_000)
+    for _ in range(40):
+        if not drawn() & before:
+            break
+        page.wait_for_timeout(500)
+    assert not drawn() & before, "the old view's outlines are still drawn"
     page.get_by_test_id("stop").click()

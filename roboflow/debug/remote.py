@@ -191,6 +191,7 @@ class RemoteSession:
                  stall_timeout: float = DEFAULT_STALL_TIMEOUT) -> None:
         self.listeners: list[Listener] = []
         self.crashed: str | None = None
+        self._failing = False  # _fail under way (from the reader thread or a caller)
         self.call_timeout = call_timeout
         self.stall_timeout = stall_timeout
         self.running = False
@@ -259,11 +260,14 @@ class RemoteSession:
         return f"the simulator process ended unexpectedly (exit code {self._process.exitcode})"
 
     def _fail(self, why: str) -> None:
-        """The session is over: say so to whoever waits and listens, kill the child."""
-        if self.crashed:
+        """The session is over: kill the child, then say so to whoever waits and
+        listens (a state that says it stopped answering finds it dead, not about to
+        be killed)."""
+        if self.crashed or self._failing:
             return
-        self.crashed = why
+        self._failing = True
         self._kill()
+        self.crashed = why
         self._replies.put((False, SessionCrashed(why)))
         for listener in list(self.listeners):
             listener("error", {"error": why})
