@@ -19,6 +19,7 @@ from roboflow.atomic import atomic_write_text
 from roboflow.lang import (
     DEFAULT_MAX_DEPTH,
     DEFAULT_MAX_STEPS,
+    Checked,
     FileError,
     JsonLinesTrace,
     Machine,
@@ -113,6 +114,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         library, where = _library(args, Path(args.program))
         checked = replace(checked, problems=[
             *checked.problems, *check_library(checked.program, library, str(where))])
+    if checked.valid:
+        checked = replace(checked, problems=[*checked.problems, *_broken_properties(checked)])
     if args.json:
         json.dump(
             {"valid": checked.valid, "problems": [p.to_json() for p in checked.problems]},
@@ -127,6 +130,25 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(f"{args.program}: {verdict} ({_count(errors, 'error')}, "
               f"{_count(warnings, 'warning')})")
     return EXIT_SUCCESS if checked.valid else EXIT_INVALID
+
+
+def _broken_properties(checked: Checked) -> list[Problem]:
+    """W107 for each property the file keeps that some run breaks (verify's
+    exploration, properties only; a program too large to explore says so)."""
+    from roboflow.lang.properties import read_properties
+    from roboflow.lang.verify import verify
+
+    props, _ = read_properties(checked.document.metadata, list(REGISTRY))
+    if not props:
+        return []
+    report = verify(checked.program, REGISTRY, props, checks=False)
+    out = [Problem("W107", f"property '{v.prop}' is broken by a run with outcomes "
+                           f"{json.dumps(v.outcomes)}: 'roboflow verify' shows it step by step")
+           for v in report.violations if v.check == "property"]
+    if not report.complete:
+        out.append(Problem("W107", "the program has too many states to check its properties "
+                                   "here: run 'roboflow verify --max-states N'"))
+    return out
 
 
 def _library(args: argparse.Namespace, program: Path) -> tuple[Library, Path]:
@@ -377,17 +399,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return EXIT_SUCCESS
 
 
-def program_properties(metadata: dict[str, Any], where: str) -> list[str]:
-    """The properties a program file keeps in its metadata (``"properties"``: a list
-    of texts), checked to be that."""
-    kept = metadata.get("properties", [])
-    if not isinstance(kept, list) or not all(isinstance(t, str) for t in kept):
-        raise UsageError(f"{where}: metadata.properties must be a list of property texts")
-    return kept
-
-
 def cmd_verify(args: argparse.Namespace) -> int:
-    from roboflow.lang.properties import PropertyError, parse_property
+    from roboflow.lang.properties import PropertyError, parse_property, read_properties
     from roboflow.lang.verify import verify
 
     path = Path(args.program)
@@ -397,9 +410,11 @@ def cmd_verify(args: argparse.Namespace) -> int:
         print(f"roboflow: {path} is not valid: fix it first ('roboflow check')",
               file=sys.stderr)
         return EXIT_INVALID
-    texts = [*program_properties(read_document(path).metadata, str(path)), *args.property]
+    kept, unread = read_properties(read_document(path).metadata, list(REGISTRY))
+    if unread:
+        raise UsageError(f"{path}: {unread[0]}")
     try:
-        props = [parse_property(t, list(REGISTRY)) for t in texts]
+        props = [*kept, *(parse_property(t, list(REGISTRY)) for t in args.property)]
     except PropertyError as exc:
         raise UsageError(f"--property {exc}") from None
     report = verify(checked.program, REGISTRY, props, checks=not args.properties_only,

@@ -117,9 +117,17 @@ def test_eval_reports_runs_goal_rate_results_and_coverage(
          "vary": {"objects.0.count": 1, "objects.0.color": [0.15, 0.65, 0.2]},
          "expect": {"goal": False}},
     ])
-    out = rf(roboflow_cmd, "eval", str(BLOCKS), "--scenarios", scenarios, "--workers", "2",
+    doc = json.loads(BLOCKS.read_text())  # with two properties kept, which eval watches
+    doc["metadata"]["properties"] = ["never failure", "eventually node main.find=success"]
+    program = tmp_path / "blocks_into_box.json"
+    program.write_text(json.dumps(doc))
+    out = rf(roboflow_cmd, "eval", str(program), "--scenarios", scenarios, "--workers", "2",
+             "--library", str(PROGRAMS / "library"),
              "--json", str(tmp_path / "r.json"), "--html", str(tmp_path / "r.html"))
     assert out.returncode == 0, out.stderr
+    assert "property kept by 3 of 3 runs: never failure" in out.stdout
+    assert ("property kept by 1 of 3 runs: eventually node main.find=success; broken by "
+            "none, green, strict") in out.stdout
     assert "none" in out.stdout and "expectations met 3/3" in out.stdout
     assert "goal reached in 67% (95 % CI 21%-94%)" in out.stdout
     assert "[3/3]" in out.stderr  # progress, one line per run when not on a terminal
@@ -131,6 +139,10 @@ def test_eval_reports_runs_goal_rate_results_and_coverage(
     assert find == {"success": 1, "not_found": 3, "unreachable": 0, "failed": 0}
     assert report["coverage"]["main.look"] == {"success": 4}
     assert report["branches_taken"] == [3, 5]
+    assert report["properties"] == {"never failure": [3, 3],
+                                    "eventually node main.find=success": [1, 3]}
+    assert [r["properties"]["eventually node main.find=success"] for r in report["runs"]] \
+        == [False, True, False]
     one = report["runs"][1]
     assert one["steps"] == 5 and one["sim_time"] > 0 and one["goal"] is True
     page = (tmp_path / "r.html").read_text()

@@ -16,7 +16,8 @@ from reference import run as reference_run
 from test_state_properties import v2_program
 
 from conftest import PROGRAMS
-from roboflow.lang import OpSite, Program, check_file, parse, print_program
+from roboflow.lang import Machine, OpSite, Program, check_file, parse, print_program
+from roboflow.lang.monitor import PropertyMonitor
 from roboflow.lang.properties import PropertyError, parse_property
 from roboflow.lang.verify import StateSpace, outcomes_of, verify
 from roboflow.procedures import REGISTRY
@@ -84,6 +85,24 @@ def test_each_pattern_holds_of_one_program_and_is_broken_by_another(
     stepped = [f"{r['graph']}.{r['node']}" + (f" -> {r['outcome']}" if "outcome" in r else "")
                for r in trace if "graph" in r]
     assert stepped[:len(v["path"])] == v["path"]
+    # a real run with those outcomes, watched as eval watches one, breaks it too;
+    # every run of the program that keeps it keeps it (a few scripts)
+    assert watched(program, prop, v["outcomes"]) is False
+    for script in ({}, v["outcomes"], {"main.pick": ["not_found", "success"]}):
+        assert watched(parse(keeps), prop, script) is True
+
+
+def watched(program: Program, prop: str, outcomes: dict[str, list[str]]) -> bool:
+    """Whether one dry run with these outcomes kept ``prop``, by :class:`PropertyMonitor`
+    (what `roboflow eval` reports of each run)."""
+    machine = Machine(program, REGISTRY, DryWorld({k: v for k, v in outcomes.items()
+                                                   if k.split(".")[1] in dict(
+                                                       program.graphs[0].nodes)}),
+                      max_steps=500)
+    monitor = PropertyMonitor(program, [parse_property(prop, TYPES)], machine.frame_values)
+    machine.observers.append(monitor)
+    machine.run()
+    return monitor.verdicts()[prop]
 
 
 LOOP = """
@@ -195,6 +214,32 @@ def test_properties_kept_in_the_program_file_are_checked(tmp_path: Path,
     # the block goes in only after the drawer opened: it does, when the open succeeds;
     # when it fails, close_anyway runs and no block goes in
     assert out.returncode == 0, report["violations"]
+    checked = subprocess.run([*roboflow_cmd, "check", str(path), "--json"],
+                             capture_output=True, text=True)
+    assert checked.returncode == 0 and json.loads(checked.stdout)["problems"] == []
+
+
+def test_check_runs_the_kept_properties_and_reports_what_breaks_them(
+        tmp_path: Path, roboflow_cmd: list[str]) -> None:
+    """`roboflow check` reads metadata.properties (W106 for one it cannot read) and
+    runs them (W107 for one a run breaks, with that run's outcomes); warnings, so
+    the program stays valid and runs."""
+    doc = json.loads((PROGRAMS / "put_block_in_drawer.json").read_text())
+    move = next(n for n in doc["graphs"][0]["nodes"] if n["id"] == "move")
+    move["next"] = ["done", "close_anyway", "close_anyway", "close"]  # skips the close
+    doc["metadata"]["properties"] = [DRAWER, "sometimes Manipulate(x)", 7]
+    path = tmp_path / "mutated.json"
+    path.write_text(json.dumps(doc))
+    out = subprocess.run([*roboflow_cmd, "check", str(path), "--json"], capture_output=True,
+                         text=True)
+    assert out.returncode == 0, out.stderr
+    problems = json.loads(out.stdout)["problems"]
+    assert sorted(p["code"] for p in problems) == ["W106", "W106", "W107"]
+    [broken_one] = [p for p in problems if p["code"] == "W107"]
+    assert DRAWER in broken_one["message"] and '"main.move": ["success"' in broken_one["message"]
+    unread = [p["message"] for p in problems if p["code"] == "W106"]
+    assert any("metadata.properties[1]" in m and "is not a property" in m for m in unread)
+    assert any("metadata.properties[2] is not a text" in m for m in unread)
 
 
 BUILTIN = {

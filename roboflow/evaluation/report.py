@@ -63,7 +63,8 @@ def build_report(program_name: str, program: Program, registry: Registry,
                  records: Sequence[RunRecord], *, backend: str, workers: int,
                  wall_time: float) -> dict[str, Any]:
     """The JSON report: ``runs``, ``goal_rate``, ``results``, ``coverage`` keyed by
-    ``graph.node`` then outcome (zero for outcomes never taken), and times."""
+    ``graph.node`` then outcome (zero for outcomes never taken), ``properties``
+    (each kept property: runs that kept it, runs that watched it), and times."""
     runs = sorted(records, key=lambda r: r["index"])
     coverage = {key: dict.fromkeys(outs, 0) for key, outs in branches(program, registry).items()}
     for r in runs:
@@ -88,10 +89,23 @@ def build_report(program_name: str, program: Program, registry: Registry,
         "met": sum(1 for r in runs if r["met"]),
         "coverage": coverage,
         "branches_taken": [taken, total],
+        "properties": _properties(runs),
         "sim_time": round(sum(r["sim_time"] for r in runs), 3),
         "run_wall_time": round(sum(r["wall_time"] for r in runs), 3),
         "wall_time": round(wall_time, 3),
     }
+
+
+def _properties(runs: Sequence[RunRecord]) -> dict[str, list[int]]:
+    """``properties``: each property the program file keeps -> [runs that kept it,
+    runs that watched it] (a run that could not start watched none)."""
+    out: dict[str, list[int]] = {}
+    for r in runs:
+        for text, held in r.get("properties", {}).items():
+            slot = out.setdefault(text, [0, 0])
+            slot[0] += bool(held)
+            slot[1] += 1
+    return out
 
 
 def _causes(runs: Sequence[RunRecord]) -> dict[str, Any]:
@@ -164,6 +178,10 @@ def print_table(report: dict[str, Any], out: IO[str]) -> None:
     never = [f"{k}.{o}" for k, by in report["coverage"].items() for o, n in by.items() if not n]
     print(f"branches taken: {taken} of {total}"
           + (f"; never: {', '.join(never)}" if never else ""), file=out)
+    for text, (kept, watched) in report.get("properties", {}).items():
+        broke = [r["name"] for r in runs if r.get("properties", {}).get(text) is False]
+        print(f"property kept by {kept} of {watched} runs: {text}"
+              + (f"; broken by {', '.join(broke[:5])}" if broke else ""), file=out)
     classes = {k: n for k, n in report.get("failures", {}).items() if n}
     if classes:
         print("runs that missed, by class: "

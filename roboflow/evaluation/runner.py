@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any, assert_never
 
 from roboflow.lang import Machine, RunResult, StepEvent, check_file, validate
+from roboflow.lang.monitor import PropertyMonitor
+from roboflow.lang.properties import read_properties
 from roboflow.procedures import REGISTRY
 from roboflow.procedures.library import Library, check_library
 
@@ -25,7 +27,8 @@ from .scenarios import Scenario, ScenarioError, apply_settings
 RunRecord = dict[str, Any]
 """name, scene, seed, result, goal, steps, sim_time, wall_time, error, coverage
 (``graph.node`` -> outcome -> count), reasons (the world's reason for each Op
-that did not succeed: step, node, outcome, cause, detail), expect, met, and
+that did not succeed: step, node, outcome, cause, detail), properties (each
+property the program file keeps -> whether the run kept it), expect, met, and
 failure (why the run missed: class, node, outcome, detail; see
 :mod:`.failures`)."""
 
@@ -105,7 +108,7 @@ def run_job(job: Job) -> RunRecord:
         "seed": scenario.seed, "result": "error", "goal": None, "steps": 0,
         "sim_time": 0.0, "wall_time": 0.0, "error": None, "coverage": {}, "reasons": [],
         "expect": scenario.expect.model_dump(exclude_none=True), "met": False,
-        "failure": None,
+        "failure": None, "properties": {},
     }
     t0 = time.perf_counter()
     try:
@@ -145,8 +148,14 @@ def _run(job: Job, scenario: Scenario) -> dict[str, Any]:
         missing = check_library(program, world.library, job.library)
         if missing:
             raise ScenarioError(str(missing[0]))
-        result = Machine(program, REGISTRY, world, max_steps=scenario.max_steps,
-                         observers=[coverage], final_fields=world.final_fields).run()
+        machine = Machine(program, REGISTRY, world, max_steps=scenario.max_steps,
+                          observers=[coverage], final_fields=world.final_fields)
+        kept, _ = read_properties(checked.document.metadata, list(REGISTRY))
+        monitor = PropertyMonitor(program, kept, machine.frame_values) if kept else None
+        if monitor is not None:
+            machine.observers.append(monitor)
+        result = machine.run()
     return {"result": result.result, "goal": result.extra.get("goal"), "steps": result.steps,
             "sim_time": result.extra.get("sim_time", 0.0), "error": result.error,
-            "coverage": coverage.counts, "reasons": coverage.reasons}
+            "coverage": coverage.counts, "reasons": coverage.reasons,
+            "properties": monitor.verdicts() if monitor is not None else {}}

@@ -16,6 +16,7 @@ from .linking import Finder, link
 from .model import Program
 from .operations import Registry
 from .problems import Problem, ProgramError
+from .properties import read_properties
 from .syntax import parse, print_program
 from .validate import validate
 from .values import MAX_NESTING
@@ -118,7 +119,9 @@ def check_document(doc: Document, find: Finder, registry: Registry) -> Checked:
     """Link a document with the programs it calls (found by ``find``) and validate
     the whole: the one way every caller (CLI, store, sessions) checks a program."""
     program, problems = link(doc, find)
-    return Checked(doc, program, problems + validate(program, registry))
+    _, unread = read_properties(doc.metadata, list(registry))
+    return Checked(doc, program, problems + validate(program, registry)
+                   + [Problem("W106", message) for message in unread])
 
 
 def check_file(path: Path, registry: Registry) -> Checked:

@@ -29,6 +29,9 @@ CODES: dict[str, tuple[Severity, str]] = {
                       "main graph with parameters"),
     "E014": ("error", "an operation parameter $x that some value of x would make invalid"),
     "W105": ("warning", "a variable that is never read"),
+    "W106": ("warning", "a property in the file's metadata that cannot be read"),
+    "W107": ("warning", "a property in the file's metadata that some run breaks "
+                        "(roboflow check and verify, issue 19)"),
 }
 """Every problem code, with its severity and a one-line summary."""
 

@@ -273,6 +273,33 @@ def parse_property(text: str, operation_types: Sequence[str] = ()) -> Property:
     return Property(text.strip(), pattern, a, b, scope, q, r)
 
 
+def kept_properties(metadata: Mapping[str, object]) -> tuple[list[str], list[str]]:
+    """The property texts a program file keeps in ``metadata.properties``, and what
+    is wrong with that list (a message for each entry that is not a text)."""
+    kept = metadata.get("properties", [])
+    if not isinstance(kept, list):
+        return [], ["metadata.properties must be a list of property texts, e.g. "
+                    "[\"never Manipulate(throw)\"]"]
+    texts = [t for t in kept if isinstance(t, str)]
+    wrong = [f"metadata.properties[{i}] is not a text: write the property in quotes"
+             for i, t in enumerate(kept) if not isinstance(t, str)]
+    return texts, wrong
+
+
+def read_properties(metadata: Mapping[str, object], operation_types: Sequence[str]
+                    ) -> tuple[list[Property], list[str]]:
+    """The properties a program file keeps, parsed, and a message for each that
+    cannot be read (W106: the program still runs; the property is not checked)."""
+    texts, wrong = kept_properties(metadata)
+    props: list[Property] = []
+    for i, text in enumerate(texts):
+        try:
+            props.append(parse_property(text, operation_types))
+        except PropertyError as exc:
+            wrong.append(f"metadata.properties[{i}]: {exc}")
+    return props, wrong
+
+
 def _reads(body: str, types: Sequence[str]) -> bool:
     try:
         return _pattern_of(body, types) is not None
