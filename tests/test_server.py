@@ -431,3 +431,64 @@ def test_teaching_over_the_api(client: TestClient, programs: Path) -> None:
     assert [n["id"] for n in made["program"]["graphs"][0]["nodes"]] == ["s1", "s2", "done",
                                                                           "fail"]
     assert client.get("/api/programs/taught").json()["valid"] is True
+
+
+# -- checking over every outcome (issue 19) --------------------------------------------------
+
+DRAWER = "after Manipulate(open_drawer)=success eventually Manipulate(close_drawer) before end"
+
+
+def test_verify_checks_a_program_and_its_counterexample_replays_in_a_session(
+        client: TestClient) -> None:
+    ok = client.post("/api/verify", json={"program": "put_block_in_drawer"})
+    assert ok.status_code == 200, ok.text
+    report = ok.json()
+    assert report["holds"] is True and report["states"] > 10
+    assert [v["property"] for v in report["verdicts"] if v["check"] == "property"] == \
+        json.loads((PROGRAMS / "put_block_in_drawer.json").read_text())["metadata"]["properties"]
+    mutated = json.loads((PROGRAMS / "put_block_in_drawer.json").read_text())
+    move = next(n for n in mutated["graphs"][0]["nodes"] if n["id"] == "move")
+    move["next"] = ["done", "close_anyway", "close_anyway", "close"]  # skips the close
+    bad = client.post("/api/verify", json={"inline": mutated, "properties": [DRAWER],
+                                           "checks": False}).json()
+    assert bad["holds"] is False
+    [v] = bad["violations"]
+    assert v["check"] == "property" and v["property"] == DRAWER and v["result"] == "success"
+    assert v["path"][-1] == {"graph": "main", "node": "done", "kind": "Success", "outcome": None}
+    # the counterexample in a dry session: the same steps, and no close
+    s = start(client, inline=mutated, world={"kind": "dry", "outcomes": v["outcomes"]})
+    client.post(f"/api/sessions/{s['id']}/continue")
+    end = wait_idle(client, s["id"])
+    assert end["result"]["result"] == "success"
+    trace = client.get(f"/api/sessions/{s['id']}/trace").json()["records"]
+    stepped = [(r["graph"], r["node"], r.get("outcome")) for r in trace]
+    assert stepped[:len(v["path"])] == [(p["graph"], p["node"], p["outcome"]) for p in v["path"]]
+    assert not any(r["graph"] == "drawer_close" for r in trace)
+    # bad input: a clear 422 that says what to fix
+    assert "is not a property" in problem(client.post("/api/verify", json={
+        "program": "put_block_in_drawer", "properties": ["sometimes Manipulate(x)"]}),
+        422)["detail"]
+    assert "exactly one of" in problem(client.post("/api/verify", json={}), 422)["detail"]
+    problem(client.post("/api/verify", json={"program": "nothing"}), 404)
+    problem(client.post("/api/verify", json={"program": "put_block_in_drawer",
+                                             "max_states": 10**9}), 422)
+
+
+def test_a_sim_session_follows_outcomes_with_the_robot_performing_each_op(
+        client: TestClient) -> None:
+    """A counterexample tried on the simulated robot: each Op is performed, then takes
+    the script's outcome; the trace says so, and where the robot's own differed."""
+    s = start(client, program="blocks_into_box", world={
+        "kind": "sim", "scene": "blocks", "seed": 2, "outcomes": {"main.find": ["not_found"]}})
+    sid = s["id"]
+    client.post(f"/api/sessions/{sid}/step")  # look
+    before = client.get(f"/api/sessions/{sid}").json()["state"]["world"]["sim_time"]
+    after = client.post(f"/api/sessions/{sid}/step").json()["state"]
+    assert after["node"] == "done"  # the script's branch, whatever the robot did
+    assert after["world"]["sim_time"] > before + 1.0  # the robot really tried
+    find = client.get(f"/api/sessions/{sid}/trace").json()["records"][-1]
+    assert find["node"] == "find" and find["outcome"] == "not_found" and find["followed"]
+    assert find.get("actual", "not_found") in ("success", "unreachable", "failed")
+    assert "names no Op node" in problem(client.post("/api/sessions", json={
+        "program": "blocks_into_box", "world": {"kind": "sim", "outcomes": {"main.x": ["y"]}}}),
+        422)["detail"]

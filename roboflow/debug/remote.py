@@ -22,7 +22,7 @@ import multiprocessing as mp
 import queue
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
@@ -57,6 +57,7 @@ class SimSpec:
     max_depth: int
     grasp_slip: float | None = None
     perception_noise: str = "default"
+    follow: dict[str, list[str]] = field(default_factory=dict)  # outcomes to follow
 
 
 class _Pipe:
@@ -122,7 +123,8 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
             own_world = make_world()
         else:
             session = Session(parse(spec.program_rf), REGISTRY, make_world,
-                              max_steps=spec.max_steps, max_depth=spec.max_depth)
+                              max_steps=spec.max_steps, max_depth=spec.max_depth,
+                              follow=spec.follow)
     except Exception as exc:  # noqa: BLE001 - reported to the parent as the session's error
         pipe.send(("reply", False, f"{type(exc).__name__}: {exc}"))
         return

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -72,7 +72,8 @@ class _Forcing:
         outcome = self.session._take_forced(site.graph, site.node)
         if outcome is not None:
             return config, outcome
-        return self.inner.perform(site, config)
+        config, actual = self.inner.perform(site, config)
+        return config, self.session._followed(site.key, actual)
 
 
 @dataclass
@@ -89,6 +90,11 @@ class _Recorder:
             record["sim_time"] = sim_time
         if s._forced_at.get(event.step) is not None and event.rule in ("op", "test"):
             record["forced"] = True
+        actual = s._actual_at.get(event.step)
+        if actual is not None and event.rule == "op":
+            record["followed"] = True  # the outcome of the script, not of the world
+            if actual != str(event.outcome):
+                record["actual"] = actual
         self.records.append(record)
         if not s._replaying:
             s._emit("step", record)
@@ -108,8 +114,15 @@ class Session:
         *,
         max_steps: int = DEFAULT_MAX_STEPS,
         max_depth: int = DEFAULT_MAX_DEPTH,
+        follow: Mapping[str, Sequence[str]] | None = None,
     ) -> None:
         self.program = program
+        self.follow = {key: list(names) for key, names in (follow or {}).items()}
+        """Outcomes to follow (a counterexample's, ``{"graph.node": [...]}``): each Op
+        is performed by the world, then takes the next of its list, so a run
+        follows that path and the world shows where the robot would be on it."""
+        self._used: dict[str, int] = {}
+        self._actual_at: dict[int, str] = {}
         self.registry = registry
         self._types = {g.id: {v.name: v.type for v in g.variables()}
                        for g in reversed(program.graphs)}
@@ -140,6 +153,8 @@ class Session:
         if sim is not None and hasattr(sim, "on_progress"):
             sim.on_progress = lambda t: self.progress({"sim_time": t})
         self._recorder = _Recorder(self)
+        self._used = {}
+        self._actual_at = {}
         self._started = time.perf_counter()
         final = getattr(self.world, "final_fields", None)
         self.machine = Machine(
@@ -354,6 +369,18 @@ class Session:
             if outcome is not None:
                 self._forced_at[step] = outcome
         return outcome
+
+    def _followed(self, key: str, actual: str) -> str:
+        """The outcome an Op at ``key`` takes after the world answered ``actual``: the
+        next one the script to follow has for it, if any (its visits counted as the
+        dry world counts them)."""
+        names = self.follow.get(key)
+        used = self._used.get(key, 0)
+        if not names or used >= len(names):
+            return actual
+        self._used[key] = used + 1
+        self._actual_at[self.machine.steps + 1] = str(actual)
+        return names[used]
 
     def progress(self, data: dict[str, Any]) -> None:
         """For worlds: report progress during a long operation."""

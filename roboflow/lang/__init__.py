@@ -40,6 +40,7 @@ from .model import (
     Var,
     is_ident,
 )
+from .monitor import PropertyMonitor
 from .operations import CALL_OUTCOMES, OperationType, Registry
 from .problems import CODES, Problem, ProgramError, has_errors
 from .properties import Property, PropertyError, parse_property
@@ -66,6 +67,7 @@ __all__ = [
     "Configuration", "Document", "EnumType", "Expr", "Failure", "FileError", "Finder", "Frame",
     "Graph", "IntType", "JsonLinesTrace", "Lit", "Local", "Machine", "Node", "Observer", "Op",
     "OpSite", "Operation", "OperationType", "Outcome", "Param", "Params", "Problem", "Program",
+    "PropertyMonitor",
     "ProgramError", "Property", "PropertyError", "Registry", "Report", "RunResult", "Set",
     "State", "StepEvent", "Success", "Test", "Violation",
     "TraceRecorder", "Type", "Unary", "Value", "Var", "VarRef", "World", "WorldFault",

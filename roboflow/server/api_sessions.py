@@ -19,6 +19,7 @@ from roboflow.debug.remote import SimSpec
 from roboflow.lang import (
     DEFAULT_MAX_DEPTH,
     DEFAULT_MAX_STEPS,
+    Checked,
     ConditionError,
     Program,
     ProgramError,
@@ -69,6 +70,11 @@ class SimWorldIn(_In):
         description="The head camera's sensor model: default (a Kinect-class sensor), "
                     "none (perfect depth), or a factor of the default noise from 0 to 10; "
                     "the server's (serve --perception-noise) if left out")
+    outcomes: dict[str, list[str]] = Field(
+        default_factory=dict, description='Outcomes to follow, "graph.node" -> outcome names '
+        "(a counterexample of verify): each Op is performed on the robot, then takes the next "
+        "outcome of its list, so the run follows that path; a trace record says followed, and "
+        "actual where the robot's own outcome differed")
 
 
 class NodeRef(_In):
@@ -123,16 +129,19 @@ class TracePage(BaseModel):
     records: list[dict[str, Any]]
 
 
-def _program(store: ProgramStore, body: SessionIn) -> tuple[Program, str]:
-    if (body.program is None) == (body.inline is None):
+def checked_program(store: ProgramStore, program: str | None, inline: dict[str, Any] | None,
+                    ) -> tuple[Checked, str]:
+    """The program a request names (a saved one) or holds (a document), read, linked
+    and valid, with its name; an ApiError that lists the problems otherwise."""
+    if (program is None) == (inline is None):
         raise ApiError(422, "give exactly one of program (a saved program's name) or inline "
                             "(a program document)")
     try:
-        if body.program is not None:
-            doc = store.document(body.program)
-            name = body.program
+        if program is not None:
+            doc = store.document(program)
+            name = program
         else:
-            doc = load_document(body.inline)
+            doc = load_document(inline)
             name = doc.name or "inline"
     except StoreError as exc:
         raise ApiError(exc.status, str(exc)) from None
@@ -144,7 +153,7 @@ def _program(store: ProgramStore, body: SessionIn) -> tuple[Program, str]:
         raise ApiError(422, f"program '{name}' is not valid, so it cannot run: fix the "
                             f"problems listed", problems=[p.to_json() for p in checked.problems
                                                           if p.is_error])
-    return checked.program, name
+    return checked, name
 
 
 def _out(entry: Entry, state: dict[str, Any] | None = None) -> SessionOut:
@@ -159,7 +168,12 @@ async def create_session(body: SessionIn, settings: SettingsDep, store: StoreDep
     if body.max_steps > settings.max_steps:
         raise ApiError(422, f"max_steps may be at most {settings.max_steps} on this server")
     teaching = body.program is None and body.inline is None and body.world.kind == "sim"
-    program, name = (None, "teaching") if teaching else _program(store, body)
+    program: Program | None
+    if teaching:
+        program, name = None, "teaching"
+    else:
+        checked, name = checked_program(store, body.program, body.inline)
+        program = checked.program
     world = body.world
     make: Callable[[], Session | RemoteSession]
     if isinstance(world, DryWorldIn):
@@ -190,9 +204,19 @@ async def create_session(body: SessionIn, settings: SettingsDep, store: StoreDep
         if missing:
             raise ApiError(422, "the program uses procedures the library lacks",
                            problems=[p.to_json() for p in missing])
+        follow: dict[str, list[str]] = {}
+        if world.outcomes:
+            if program is None:
+                raise ApiError(422, "outcomes: a teaching session has no program to follow "
+                                    "them in: name a program, or leave outcomes out")
+            try:
+                follow = check_outcome_script(world.outcomes, program, REGISTRY)
+            except OutcomeScriptError as exc:
+                raise ApiError(422, f"outcomes: {exc}") from None
         spec = SimSpec(None if program is None else print_program(program), scene_name,
                        world.seed, str(settings.library_dir), body.max_steps, body.max_depth,
-                       world.grasp_slip, world.perception_noise or settings.perception_noise)
+                       world.grasp_slip, world.perception_noise or settings.perception_noise,
+                       follow)
 
         def make() -> Session | RemoteSession:
             return RemoteSession(spec, call_timeout=settings.sim_call_timeout,

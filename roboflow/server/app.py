@@ -17,7 +17,16 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
-from . import api_library, api_meta, api_outcomes, api_programs, api_sessions, api_teach, errors
+from . import (
+    api_library,
+    api_meta,
+    api_outcomes,
+    api_programs,
+    api_sessions,
+    api_teach,
+    api_verify,
+    errors,
+)
 from .errors import ProblemDocument
 from .middleware import BodyLimit, CatchAll, HostCheck, TokenAuth
 from .sessions import SessionManager
@@ -67,7 +76,8 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.sessions = manager
     errors.install(app)
     for r in (api_programs.router, api_programs.history, api_outcomes.router,
-              api_library.router, api_meta.router, api_sessions.router, api_teach.router):
+              api_library.router, api_meta.router, api_sessions.router, api_teach.router,
+              api_verify.router):
         app.include_router(r)
 
     @app.websocket("/api/sessions/{sid}/events")

@@ -9,6 +9,7 @@ import { useCallback, useMemo, useRef, useState } from "react";
 import { api } from "./api";
 import { FRAME, isFrame } from "./boxes";
 import { Canvas } from "./components/Canvas";
+import { CheckPanel } from "./components/CheckPanel";
 import { ConflictDialog } from "./components/ConflictDialog";
 import type { MenuCommands } from "./components/ContextMenu";
 import { DraftBanner } from "./components/DraftBanner";
@@ -194,6 +195,10 @@ export default function App() {
           <details open>
             <summary>Problems ({problems.length})</summary>
             <ProblemList problems={problems} onShow={showProblem} />
+          </details>
+          <details>
+            <summary data-testid="check-summary-toggle">Check</summary>
+            <CheckPanel />
           </details>
           <details open>
             <summary>Debugger</summary>

@@ -873,6 +873,28 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/verify": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Check a program over every outcome
+         * @description Explore every run the dry world allows (each Op may take any of its outcomes)
+         *     and check the built-in checks and the properties; each violation comes with
+         *     its shortest counterexample, to replay in a dry or a simulated session.
+         */
+        post: operations["verify_program_api_verify_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
 }
 export type webhooks = Record<string, never>;
 export interface components {
@@ -1687,6 +1709,13 @@ export interface components {
              * @description The head camera's sensor model: default (a Kinect-class sensor), none (perfect depth), or a factor of the default noise from 0 to 10; the server's (serve --perception-noise) if left out
              */
             perception_noise?: string | null;
+            /**
+             * Outcomes
+             * @description Outcomes to follow, "graph.node" -> outcome names (a counterexample of verify): each Op is performed on the robot, then takes the next outcome of its list, so the run follows that path; a trace record says followed, and actual where the robot's own outcome differed
+             */
+            outcomes?: {
+                [key: string]: string[];
+            };
         };
         /**
          * SourceIn
@@ -1730,6 +1759,17 @@ export interface components {
              * @enum {string}
              */
             side: "r" | "l";
+        };
+        /** StepOut */
+        StepOut: {
+            /** Graph */
+            graph: string;
+            /** Node */
+            node: string;
+            /** Kind */
+            kind: string;
+            /** Outcome */
+            outcome: string | null;
         };
         /** TeachOut */
         TeachOut: {
@@ -1865,6 +1905,73 @@ export interface components {
             /** Value */
             value: boolean | number | string;
         };
+        /** VerdictOut */
+        VerdictOut: {
+            /** Check */
+            check: string;
+            /** Property */
+            property?: string | null;
+            /** Holds */
+            holds: boolean;
+        };
+        /** VerifyIn */
+        VerifyIn: {
+            /**
+             * Program
+             * @description A saved program's name
+             */
+            program?: string | null;
+            /**
+             * Inline
+             * @description Or a program file document
+             */
+            inline?: {
+                [key: string]: unknown;
+            } | null;
+            /**
+             * Properties
+             * @description The properties to check; left out: those the program file keeps in metadata.properties
+             */
+            properties?: string[] | null;
+            /**
+             * Checks
+             * @description Also run the built-in checks (reachable, success, livelock, error)
+             * @default true
+             */
+            checks: boolean;
+            /**
+             * Max Depth
+             * @default 256
+             */
+            max_depth: number;
+            /**
+             * Max States
+             * @default 200000
+             */
+            max_states: number;
+        };
+        /** VerifyOut */
+        VerifyOut: {
+            /** Program */
+            program: string;
+            /** Holds */
+            holds: boolean;
+            /**
+             * Complete
+             * @description False when the states ran past max_states
+             */
+            complete: boolean;
+            /** States */
+            states: number;
+            /** Transitions */
+            transitions: number;
+            /** Seconds */
+            seconds: number;
+            /** Verdicts */
+            verdicts: components["schemas"]["VerdictOut"][];
+            /** Violations */
+            violations: components["schemas"]["ViolationOut"][];
+        };
         /** VersionOut */
         VersionOut: {
             /** Version */
@@ -1873,6 +1980,35 @@ export interface components {
             etag: string;
             /** Current */
             current: boolean;
+        };
+        /** ViolationOut */
+        ViolationOut: {
+            /**
+             * Check
+             * @enum {string}
+             */
+            check: "reachable" | "success" | "livelock" | "error" | "property" | "limit";
+            /** Property */
+            property: string | null;
+            /** Message */
+            message: string;
+            /**
+             * Outcomes
+             * @description The counterexample as a dry-world outcomes file ("graph.node" -> outcomes in turn)
+             */
+            outcomes: {
+                [key: string]: string[];
+            };
+            /**
+             * Path
+             * @description Its steps, from the start
+             */
+            path: components["schemas"]["StepOut"][];
+            /**
+             * Result
+             * @description How that run ends: success, failure, error; none for a check no run shows
+             */
+            result: string | null;
         };
         /**
          * Which
@@ -7652,6 +7788,102 @@ export interface operations {
             };
             /** @description Service unavailable */
             503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    verify_program_api_verify_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["VerifyIn"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["VerifyOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Content too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
                 headers: {
                     [name: string]: unknown;
                 };

@@ -37,7 +37,9 @@ async function call<T>(method: string, path: string, body?: unknown, headers: Re
 
 type SavedProgram = Omit<Saved, "program"> & { program: ProgramFile };
 export type SessionOut = components["schemas"]["SessionOut"];
-export type WorldSpec = { kind: "dry"; outcomes?: Record<string, string[]> } | { kind: "sim"; scene?: string; seed?: number };
+export type WorldSpec = { kind: "dry"; outcomes?: Record<string, string[]> } | { kind: "sim"; scene?: string; seed?: number; outcomes?: Record<string, string[]> };
+export type VerifyOut = components["schemas"]["VerifyOut"];
+export type Violation = components["schemas"]["ViolationOut"];
 
 export const api = {
   registry: async () => (await call<Registry>("GET", "/api/registry")).data,
@@ -65,6 +67,10 @@ export const api = {
   /** A program document from .rf text (the server's parser: problems come back as an ApiError). */
   fromRf: async (rf: string, name: string) => (await call<{ program: ProgramFile }>("POST", "/api/convert", { rf, name })).data.program,
   convert: async (program: ProgramFile) => (await call<{ rf: string; complete: boolean }>("POST", "/api/convert", { program })).data,
+  /** Check a program over every outcome: the built-in checks and `properties`
+   *  (none given: those its metadata keeps); each violation with its counterexample. */
+  verify: async (program: ProgramFile, properties?: string[]) =>
+    (await call<VerifyOut>("POST", "/api/verify", { inline: program, properties })).data,
   startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string; condition?: string | null }[]) =>
     (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,
   startTeaching: async (scene: string, seed: number) =>

@@ -26,6 +26,7 @@ export type BoxData = {
   forced: string | null; // the outcome the next run of this box is forced to take
   runs: number; // how often the run has been in this box
   lastOutcome: string | null; // the outcome it last took
+  onPath: boolean; // a step of the counterexample chosen in the Check panel
 };
 
 /** A comment or group on the canvas: frame `index` of the open graph. */
@@ -82,7 +83,8 @@ function BreakpointButton({ nid, on }: { nid: string; on: boolean }) {
 
 function boxClasses(data: BoxData, selected: boolean | undefined, ...more: string[]): string {
   return ["box", ...more, data.current ? "current" : "", data.running ? "running" : "", selected ? "selected" : "",
-    data.problems.some((p) => p.severity === "error") ? "invalid" : "", data.lastOutcome ? `last-${data.lastOutcome}` : ""].filter(Boolean).join(" ");
+    data.problems.some((p) => p.severity === "error") ? "invalid" : "", data.lastOutcome ? `last-${data.lastOutcome}` : "",
+    data.onPath ? "on-path" : ""].filter(Boolean).join(" ");
 }
 
 /** A frame behind the boxes: its title is the comment; dragged, it takes the boxes

@@ -124,7 +124,7 @@ export function Trace({ records }: { records: TraceRecord[] }) {
             <tr key={r.step} data-testid={`trace-${r.step}`}>
               <td>{r.step}</td><td><code>{r.graph}.{r.node}</code></td><td>{r.rule}</td>
               <td style={{ color: OUTCOME_COLOR[r.outcome ?? ""] }}>
-                {r.outcome ?? ""}{r.forced ? " (forced)" : ""}
+                {r.outcome ?? ""}{r.forced ? " (forced)" : ""}{r.actual ? ` (followed; the robot's: ${r.actual})` : ""}
                 {r.detail && <div className="reason" data-testid={`reason-${r.step}`}>{r.cause ? `${r.cause}: ` : ""}{r.detail}</div>}
               </td>
               <td>{r.sim_time !== undefined ? r.sim_time.toFixed(1) : ""}</td>

@@ -28,6 +28,8 @@ export type Highlight = { objects: string[]; links: { from: string; to: string; 
 export type Picked = { object: string; description: Description; relations: Witness[] };
 /** A relation and the seen object it holds to. */
 export type Witness = { relation: Relation; object: string };
+/** A counterexample of the Check panel shown on the canvas: its steps in turn. */
+export type CheckPath = { graph: string; node: string; outcome: string | null }[];
 export type Menu = { x: number; y: number; at: { x: number; y: number }; on: "box" | "edge" | "pane"; id: string };
 
 /** Edits of one field in a row (typing a name, dragging a slider) within this
@@ -83,6 +85,9 @@ type EditorState = {
   /** The dry world's outcomes of this program: "graph.node" -> the outcomes its
    *  box takes in turn (saved as the program's outcomes file). */
   outcomes: Record<string, string[]>;
+  /** The steps of the counterexample chosen in the Check panel, marked on the
+   *  canvas (null: none chosen). */
+  checkPath: CheckPath | null;
 };
 
 type EditorActions = {
@@ -154,6 +159,7 @@ export const useEditor = create<Store>()((set, get) => ({
   picked: null,
   breakpoints: [],
   outcomes: {},
+  checkPath: null,
 
   load: (name, etag, program, gid = "main", keepCrumbs = false) => set((s) => ({
     name, etag, saved: program, hist: history(program), lastEdit: null,
@@ -161,6 +167,7 @@ export const useEditor = create<Store>()((set, get) => ({
     selection: new Set(), crumbs: keepCrumbs ? s.crumbs : [], menu: null,
     breakpoints: s.name === name ? s.breakpoints : [],
     outcomes: s.name === name ? s.outcomes : {},
+    checkPath: s.name === name ? s.checkPath : null,
   })),
   markSaved: (name, etag, program) => set((s) => ({
     name, etag, saved: program, hist: { ...s.hist, present: program }, conflict: null, lastEdit: null,

@@ -98,6 +98,10 @@ export type TraceRecord = {
   wall_time?: number;
   sim_time?: number;
   forced?: boolean;
+  /** the outcome of a script the run follows (a counterexample), not the world's */
+  followed?: boolean;
+  /** where the robot's own outcome differed from the one followed: the robot's */
+  actual?: string;
   /** the world's reason for an outcome other than success, and its class */
   detail?: string;
   cause?: string;

@@ -8,11 +8,30 @@ import type { Connection, Edge, EdgeChange, NodeChange } from "@xyflow/react";
 import { useCallback, useMemo, useRef, useState } from "react";
 import { FRAME, isFrame, type BoxData, type BoxNode, type FrameNode } from "../boxes";
 import { START, boxesIn, connect, deleteFrames, deleteNodes, framesOf, outputs, problemsByNode, setFrame, setPositions, targets, outcomesIn } from "../doc";
-import { useEditor } from "../store";
+import { useEditor, type CheckPath } from "../store";
 import { outputIndex, wire } from "./useAddBox";
 import type { NodeFile, Pos, TraceRecord } from "../types";
 
 type Size = { width: number; height: number };
+
+/** The boxes and wires of graph `gid` a counterexample goes through. A wire is
+ *  "source|outcome|target" (outcome empty for a step with none, a Set or a Call);
+ *  the steps in between in other graphs (a Call's callee) do not break it. */
+export function pathIn(path: CheckPath | null, gid: string): { nodes: Set<string>; edges: Set<string> } {
+  const nodes = new Set<string>();
+  const wires = new Set<string>();
+  let prev: CheckPath[number] | null = null;
+  for (const step of path ?? []) {
+    if (step.graph !== gid) continue;
+    nodes.add(step.node);
+    if (prev) wires.add(`${prev.node}|${prev.outcome ?? ""}|${step.node}`);
+    prev = step;
+  }
+  return { nodes, edges: wires };
+}
+
+const onPathWire = (path: { edges: Set<string> }, source: string, outcome: string, target: string) =>
+  path.edges.has(`${source}|${outcome}|${target}`) || path.edges.has(`${source}||${target}`);
 
 /** How often each box ran and each wire was taken in the run so far (the run's
  *  coverage, as Groot2's monitor shows it), and the last outcome of each box. */
@@ -81,6 +100,7 @@ export function useCanvasModel() {
   const trace = useEditor((s) => s.trace);
   const selection = useEditor((s) => s.selection);
   const breakpointList = useEditor((s) => s.breakpoints);
+  const checkPath = useEditor((s) => s.checkPath);
   const { edit, toggleSelected } = useEditor.getState();
   const [drag, setDrag] = useState<Record<string, Pos>>({});
   const dragging = useRef<Record<string, Pos>>({}); // the drag's positions so far, for its end
@@ -94,6 +114,7 @@ export function useCanvasModel() {
   const breakpoints = useMemo(() => new Set(breakpointList.filter((b) => b.graph === gid).map((b) => b.node)), [breakpointList, gid]);
   const forced = useMemo(() => new Map((sstate?.forced ?? []).filter((f) => f.graph === gid).map((f) => [f.node, f.outcome])), [sstate, gid]);
   const cover = useMemo(() => coverage(trace, gid), [trace, gid]);
+  const path = useMemo(() => pathIn(checkPath, gid), [checkPath, gid]);
   const last = useMemo(() => {
     for (let i = trace.length - 1; i >= 0; i--) if (trace[i].graph === gid && (trace[i].rule === "op" || trace[i].rule === "test" || trace[i].rule === "set")) return trace[i];
     return undefined;
@@ -110,7 +131,7 @@ export function useCanvasModel() {
     const here = sstate && sstate.graph === graph.id ? sstate.node : null;
     const running = !!sstate?.running;
     const fresh = (d: BoxData) => out.set(d.nid, keptData.keep(d.nid, d, sameBox));
-    fresh({ nid: START, kind: "Start", label: "Start", outputs: ["start"], connected: [!!graph.entry], problems: [], current: false, running: false, breakpoint: false, taken: null, forced: null, runs: 0, lastOutcome: null });
+    fresh({ nid: START, kind: "Start", label: "Start", outputs: ["start"], connected: [!!graph.entry], problems: [], current: false, running: false, breakpoint: false, taken: null, forced: null, runs: 0, lastOutcome: null, onPath: false });
     for (const n of graph.nodes) {
       const outs = outputs(n, outcomesOf);
       const tg = targets(n);
@@ -122,10 +143,11 @@ export function useCanvasModel() {
         problems: byNode.get(n.id) ?? [], current: here === n.id && !running, running: here === n.id && running,
         breakpoint: breakpoints.has(n.id), taken: taken >= 0 ? taken : null, forced: forced.get(n.id) ?? null,
         runs: cover.runs.get(n.id) ?? 0, lastOutcome: cover.lastOutcome.get(n.id) ?? null,
+        onPath: path.nodes.has(n.id),
       });
     }
     return out;
-  }, [graph, problems, outcomesOf, sstate, breakpoints, last, forced, cover, keptData]);
+  }, [graph, problems, outcomesOf, sstate, breakpoints, last, forced, cover, keptData, path]);
 
   const nodes: BoxNode[] = useMemo(() => {
     if (!graph) return [];
@@ -174,7 +196,7 @@ export function useCanvasModel() {
         const taken = !!last && last.node === n.id && last.outcome === outs[i];
         const count = cover.taken.get(`${n.id}:${outs[i]}`) ?? 0;
         const id = `${n.id}:${i}`;
-        const className = `${outs[i]}${taken ? " taken" : ""}`;
+        const className = `${outs[i]}${taken ? " taken" : ""}${onPathWire(path, n.id, outs[i], t) ? " on-path" : ""}`;
         const label = count ? `${count}×` : undefined;
         const edge: Edge = { id, source: n.id, sourceHandle: outs[i], target: t, targetHandle: "in", className, animated: taken, selected: selection.has(id), label, type: "flow" };
         out.push(keptEdges.keep(id, edge, (old, e) => old.target === e.target && old.className === e.className
@@ -182,7 +204,7 @@ export function useCanvasModel() {
       });
     }
     return out;
-  }, [graph, outcomesOf, last, selection, cover, keptEdges]);
+  }, [graph, outcomesOf, last, selection, cover, keptEdges, path]);
 
   const onNodesChange = useCallback((changes: NodeChange<BoxNode>[]) => {
     const moved: Record<string, Pos> = {};

@@ -112,7 +112,10 @@ export async function setOutcomes(graph: string, node: string, names: string[]) 
   } catch (e) { fail(e); }
 }
 
-export async function startRun() {
+/** Start a run of the document in the chosen world. With `script` (a counterexample's
+ *  outcomes), the run takes those outcomes: the dry world answers them; on the
+ *  simulated robot each Op is performed, then takes them. */
+export async function startRun(script?: Record<string, string[]>) {
   const { hist, choice, name, breakpoints, set, flash, fail, nextFrame } = store();
   const doc = hist.present;
   try {
@@ -120,7 +123,8 @@ export async function startRun() {
     set({ problems: checked.problems });
     const errors = checked.problems.filter((p) => p.severity === "error");
     if (errors.length) { flash(`Fix ${errors.length} problem${errors.length > 1 ? "s" : ""} before running.`); return; }
-    const world = choice.kind === "dry" ? { kind: "dry" as const, outcomes: scripted(doc, store().outcomes) } : { kind: "sim" as const, scene: choice.scene, seed: choice.seed };
+    const world = choice.kind === "dry" ? { kind: "dry" as const, outcomes: script ?? scripted(doc, store().outcomes) }
+      : { kind: "sim" as const, scene: choice.scene, seed: choice.seed, ...(script ? { outcomes: script } : {}) };
     const bps = live(doc, breakpoints);
     const s = await api.startSession({ ...doc, name: name || "untitled" }, world, bps);
     set({ session: s.id, teaching: false, trace: [], breakpoints: bps });
