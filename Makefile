@@ -14,7 +14,7 @@ EDITOR := web/dist/index.html
 CHROMIUM ?= /usr/bin/chromium
 WEB_SOURCES := $(wildcard web/src/* web/src/*/*) web/index.html web/vite.config.ts web/tsconfig.json
 
-.PHONY: demo test test-all evaluation robustness lint bench setup editor browser clean screenshots api-types
+.PHONY: demo test test-all evaluation robustness lint bench bench-fuzz setup editor browser clean screenshots api-types
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -96,6 +96,10 @@ bench: setup browser
 	$(PY) bench/eval.py
 	$(PY) bench/verify.py
 	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) bench/editor.py
+
+## bench-fuzz: runs fuzz needs to find a failure, against random search (10-20 min)
+bench-fuzz: setup
+	$(PY) bench/fuzz.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis web/node_modules web/dist

@@ -1,4 +1,4 @@
-"""The ``roboflow`` command: check, run, verify, eval, fmt, serve and schema (spec
+"""The ``roboflow`` command: check, run, verify, eval, fuzz, fmt, serve and schema (spec
 section 6).
 
 Every bad input ends in one line on standard error that says what to fix and
@@ -317,6 +317,52 @@ def cmd_eval(args: argparse.Namespace) -> int:
     return EXIT_SUCCESS if report["met"] == len(report["runs"]) else EXIT_FAILURE
 
 
+def cmd_fuzz(args: argparse.Namespace) -> int:
+    from roboflow.evaluation import BackendError
+    from roboflow.evaluation.fuzz import fuzz, local_runner, ray_runner, why, write_found
+    from roboflow.worlds.sim.scene import SceneError, load_scene
+
+    program = Path(args.program)
+    checked = check_file(program, REGISTRY) if program.is_file() else None
+    if checked is None:
+        raise UsageError(f"{args.program}: no such file")
+    if not checked.valid:
+        _print_problems([p for p in checked.problems if p.is_error], sys.stderr)
+        raise UsageError(f"{program} is not valid: fix it first ('roboflow check')")
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address is for --backend ray")
+    try:
+        scene = load_scene(args.scene)
+    except SceneError as exc:
+        raise UsageError(f"--scene {exc}") from None
+    library = Path(args.library) if args.library else program.resolve().parent / "library"
+    if not library.is_dir():
+        raise UsageError(f"--library {library}: no such directory")
+    out = Path(args.out) if args.out else Path(f"fuzz-{program.stem}-{scene.name}")
+    runner = local_runner(args.workers) if args.backend == "local" else \
+        ray_runner(args.workers, args.address)
+    try:
+        with runner as run:
+            fz, found = fuzz(program, library, scene, run, budget=args.budget, seed=args.seed,
+                             rng_seed=args.rng_seed, batch=args.workers,
+                             log=lambda line: print(line, file=sys.stderr, flush=True))
+            if found is None:
+                print(f"no failure in {fz.runs} runs of {program} on {scene.name}: "
+                      f"{len(fz.seen)} branches taken, {len(fz.corpus)} variations kept")
+                return EXIT_SUCCESS
+            written = write_found(fz, found, out, run)
+    except BackendError as exc:
+        raise UsageError(str(exc)) from None
+    print(f"{program} fails on {scene.name} after {found.runs_to_find} runs: "
+          f"{why(found.record)}")
+    print(f"reduced in {found.runs_to_reduce} runs to: "
+          + (", ".join(f"{k} = {json.dumps(v)}" for k, v in sorted(found.reduced.items()))
+             or "the scene as it is"))
+    print(f"wrote {written} (run it: roboflow eval {program} --scenarios {written}) and "
+          f"{written.parent / 'trace.jsonl'}")
+    return EXIT_FAILURE
+
+
 def cmd_fmt(args: argparse.Namespace) -> int:
     source = Path(args.input)
     try:
@@ -543,6 +589,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--perception-noise", type=_perception_noise, default="default",
                    metavar="NOISE", help=NOISE_HELP + " (default: default)")
     p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser(
+        "fuzz", help="search a scene's variations for one where the program fails",
+        description="Coverage-guided falsification on the simulated PR2: vary what the scene "
+                    "declares as variable (where objects are, how many, their size, colour "
+                    "and yaw, the robot's start, containers, obstacles) and the faults "
+                    "(perception noise, grasp slip, an object that appears, an obstacle the "
+                    "map lacks), keeping variations that take new branches or come closer "
+                    "to failing, until a run fails (an error, a failure, the goal missed, a "
+                    "kept property broken). The failing variation is reduced by delta "
+                    "debugging and written as a scenario file for 'roboflow eval', with its "
+                    "trace. Exit 1 when a failure was found, 0 when none was in the budget, "
+                    "2 on bad input.",
+    )
+    p.add_argument("program", metavar="PROGRAM", help="a .rf or .json program file")
+    p.add_argument("--scene", metavar="SCENE", required=True,
+                   help="a shipped scene's name or a .json scene file")
+    p.add_argument("--budget", type=_limit(1, "--budget"), default=50, metavar="N",
+                   help="runs to search at most, before reducing (default 50)")
+    p.add_argument("--workers", type=_limit(1, "--workers"), default=1, metavar="K",
+                   help="runs at once (default 1)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: processes of this machine; ray: Ray tasks (default local)")
+    p.add_argument("--address", metavar="ADDR",
+                   help="ray backend: the cluster to join (default: start a local Ray)")
+    p.add_argument("--library", metavar="DIR",
+                   help="the procedure library (default: library/ beside PROGRAM)")
+    p.add_argument("--seed", type=_limit(0, "--seed"), default=0, metavar="N",
+                   help="the scene's seed before any variation (default 0)")
+    p.add_argument("--rng-seed", type=_limit(0, "--rng-seed"), default=0, metavar="N",
+                   help="the search's own random seed (default 0)")
+    p.add_argument("--out", metavar="DIR",
+                   help="where to write scenario.json and trace.jsonl "
+                        "(default fuzz-PROGRAM-SCENE)")
+    p.set_defaults(func=cmd_fuzz)
 
     p = sub.add_parser(
         "fmt", help="convert between .rf and .json",

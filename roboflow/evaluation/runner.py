@@ -9,13 +9,14 @@ so (``result: "error"``); a run never takes the evaluation down.
 
 from __future__ import annotations
 
+import contextlib
 import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, assert_never
 
-from roboflow.lang import Machine, RunResult, StepEvent, check_file, validate
+from roboflow.lang import JsonLinesTrace, Machine, RunResult, StepEvent, check_file, validate
 from roboflow.lang.monitor import PropertyMonitor
 from roboflow.lang.properties import read_properties
 from roboflow.procedures import REGISTRY
@@ -42,6 +43,7 @@ class Job:
     library: str  # path of the library directory
     scenario: dict[str, Any]  # Scenario.model_dump()
     perception_noise: str = "default"  # the head camera's sensor model (SensorModel.parse)
+    trace: str | None = None  # a path: write the run's trace there (JSON lines)
 
 
 MAX_REASONS = 200  # kept per run: a loop that fails on and on says the same thing
@@ -143,13 +145,18 @@ def _run(job: Job, scenario: Scenario) -> dict[str, Any]:
         raise ScenarioError(f"scene {exc}") from None
     library = Library.load(Path(job.library))
     coverage = Coverage()
+    noise = scenario.perception_noise or job.perception_noise
     with SimWorld(scene, scenario.seed, library, grasp_slip=scenario.grasp_slip,
-                  perception_noise=job.perception_noise) as world:
+                  perception_noise=noise) as world, \
+            contextlib.ExitStack() as files:
+        observers: list[Any] = [coverage]
+        if job.trace is not None:
+            observers.append(JsonLinesTrace(files.enter_context(open(job.trace, "w"))))
         missing = check_library(program, world.library, job.library)
         if missing:
             raise ScenarioError(str(missing[0]))
         machine = Machine(program, REGISTRY, world, max_steps=scenario.max_steps,
-                          observers=[coverage], final_fields=world.final_fields)
+                          observers=observers, final_fields=world.final_fields)
         kept, _ = read_properties(checked.document.metadata, list(REGISTRY))
         monitor = PropertyMonitor(program, kept, machine.frame_values) if kept else None
         if monitor is not None:

@@ -57,6 +57,10 @@ class Scenario(BaseModel):
     set: dict[str, Any] = Field(default_factory=dict,
                                 description="operation parameters: graph.node.param -> value")
     grasp_slip: float | None = Field(default=None, ge=0.0, le=1.0)
+    perception_noise: str | None = Field(
+        default=None, pattern=r"^(default|none|(10(\.0+)?|\d(\.\d+)?))$",
+        description="the head camera's sensor model for this run: default, none, or a factor "
+                    "of the default noise (0 to 10); the evaluation's when left out")
     max_steps: int = Field(default=1000, ge=1)
 
 
