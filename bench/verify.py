@@ -75,6 +75,17 @@ def generated(n: int, seed: int = 1) -> str:
     return "main {\n" + "\n".join(lines) + "\n}\n"
 
 
+def machine_speed() -> float:
+    """Seconds for a fixed pure-Python workload (3 million dictionary inserts): the
+    baseline measured in the same run, as this machine's speed varies by 1.5x
+    from one minute to the next."""
+    t0 = time.perf_counter()
+    d = {}
+    for i in range(3_000_000):
+        d[i * 7] = i
+    return time.perf_counter() - t0
+
+
 def props(texts: list[str]) -> list:  # type: ignore[type-arg]
     return [parse_property(t, list(REGISTRY)) for t in texts]
 
@@ -87,15 +98,19 @@ def main() -> None:
     program = parse(generated(args.nodes))
     big = props(["eventually end", "never {a > b} before success",
                  "Manipulate precedes failure", "always {c <= 10}"])
+    before = machine_speed()
     t0 = time.perf_counter()
     report = verify(program, REGISTRY, big, max_states=5_000_000)
     seconds = time.perf_counter() - t0
+    base = (before + machine_speed()) / 2
     rows.append((f"generated {args.nodes}-node program, 4 int[0..10]: states",
                  f"{report.states:,}", "", None))
     rows.append(("  its steps explored", f"{report.transitions:,}", "", None))
     rows.append(("  states explored per second", f"{report.states / seconds:,.0f}", "", None))
     rows.append(("  whole space, 4 checks and 4 properties", f"{seconds:.2f} s", "< 10 s",
                  seconds < 10 and report.complete))
+    rows.append(("  baseline: 3 million dict inserts, same run", f"{base:.2f} s", "", None))
+    rows.append(("  verify / baseline", f"{seconds / base:.1f}x", "", None))
     worst = 0.0
     for path in sorted((ROOT / "programs").glob("*.json")):
         checked = check_file(path, REGISTRY)

@@ -358,18 +358,19 @@ WHOLE: list[bool] = []  # which examples brute force walked whole
 def test_the_state_space_agrees_with_brute_force_enumeration(program: Program) -> None:
     space = StateSpace(program, REGISTRY, max_depth=3)
     assert space.complete
-    mine = {(e.step.graph, e.step.node) for edges in space.edges.values() for e in edges
-            if e.end is None or e.end[0] != "error"}
-    my_ends = {e.end[0] for edges in space.edges.values() for e in edges if e.end}
+    mine = {space.node(space.source(e)) for e in range(space.transitions)
+            if space.target[e] >= 0 or space.ends[e][0] != "error"}
+    my_ends = {end[0] for end in space.ends.values()}
     theirs, their_ends, whole = brute_force(program, max_depth=3)
     assert theirs <= mine and their_ends <= my_ends
     WHOLE.append(whole)
     if whole:
         assert theirs == mine and their_ends == my_ends
     # and every state the exploration claims is reached by its shortest run
-    for snap, (graph, node) in list(space.at.items())[:40]:
-        trace = reference_run(program, REGISTRY, DryWorld(outcomes_of(space.path_to(snap))),
-                              max_steps=len(space.path_to(snap)) + 1, max_depth=3)
+    for state in range(min(40, space.states)):
+        graph, node = space.node(state)
+        trace = reference_run(program, REGISTRY, DryWorld(outcomes_of(space.path_to(state))),
+                              max_steps=len(space.path_to(state)) + 1, max_depth=3)
         at = [(r["graph"], r["node"]) for r in trace if "graph" in r]
         assert (graph, node) in at or trace[-1].get("result") == "error"
 
@@ -381,3 +382,36 @@ def test_brute_force_walked_a_good_part_of_the_examples_whole() -> None:
     if not WHOLE:
         pytest.skip("run with the agreement test")
     assert sum(WHOLE) >= 0.3 * len(WHOLE), f"{sum(WHOLE)} of {len(WHOLE)}"
+
+
+DEAD = """
+main {
+  var x: int[0..5] = 0
+  pick  -> Op(Manipulate(action="pick"), [a, b, c, d])
+  a     -> Set(x, 1, t)
+  b     -> Set(x, 2, t)
+  c     -> Set(x, 3, t)
+  d     -> Set(x, 4, t)
+  t     -> Test(x > 2, high, low)
+  high  -> Op(LookAt(pose="table"), [done])
+  low   -> Op(LookAt(pose="table"), [done])
+  done  -> Success
+}
+"""
+
+
+def test_states_that_differ_in_dead_variables_alone_are_one() -> None:
+    """After the Test, nothing reads x again: the states at high (x = 3 or 4) and at
+    low (x = 1 or 2) are one each, unless a property reads x, and what holds is
+    the same either way."""
+    program = parse(DEAD)
+    reduced = StateSpace(program, REGISTRY)
+    whole = StateSpace(program, REGISTRY, observed={"x"})
+    at = [reduced.node(i)[1] for i in range(reduced.states)]
+    assert at.count("high") == 1 and at.count("low") == 1
+    assert [whole.node(i)[1] for i in range(whole.states)].count("high") == 2
+    assert (reduced.states, whole.states) == (12, 17)  # high 2 -> 1, low 2 -> 1, done 4 -> 1
+    prop = "always {x <= 4}"
+    assert verify(program, REGISTRY, [parse_property(prop, TYPES)]).holds
+    [v] = broken(DEAD.replace("Set(x, 4, t)", "Set(x, 5, t)"), "always {x <= 4}")
+    assert v["path"][-1].startswith("main.d")

@@ -136,28 +136,41 @@ class Property:
     def start(self) -> tuple[int, int]:
         return (1 if self.scope in ("global", "before") else 0), 0
 
+    def letter(self, e: Event) -> int:
+        """What the monitor reads of a step: which of its atoms hold, as bits (``a``
+        1, ``b`` 2, ``q`` 4, ``r`` 8), and 16 for the end of the run. A monitor's
+        step is a function of its state and the letter, so a model checker can
+        tabulate it (:meth:`step_on`)."""
+        return ((self.a.holds(e)) | (self.b is not None and self.b.holds(e)) << 1
+                | (self.q is not None and self.q.holds(e)) << 2
+                | (self.r is not None and self.r.holds(e)) << 3 | (e.kind == "end") << 4)
+
     def step(self, state: tuple[int, int], e: Event) -> tuple[tuple[int, int], bool]:
         """The monitor after step ``e``, and whether the property is broken for good
         by the run so far (a violation found)."""
+        return self.step_on(state, self.letter(e))
+
+    def step_on(self, state: tuple[int, int], letter: int) -> tuple[tuple[int, int], bool]:
+        """:meth:`step` on the letter of the step (:meth:`letter`)."""
+        end = bool(letter & 16)
         phase, mark = state
         if phase == 2:
             return state, False
         if phase == 0:  # after or between: waiting for the scope to open
-            if self.q is not None and self.q.holds(e):
+            if letter & 4:
                 phase, mark = 1, 0
                 if self.scope == "between":
-                    return (phase, self._see(mark, e)), False
+                    return (phase, self._see(mark, letter)), False
             else:
                 return state, False
         # in the scope: does this step close it?
-        closes = self.r is not None and self.r.holds(e)
-        if closes:
+        if letter & 8:
             bad = self._unmet(mark)
             if self.scope == "before":
                 return (2, 0), bad
             return (0, 0), bad  # between: wait for the next A
-        mark = self._see(mark, e)
-        if e.kind == "end":  # the whole run, or after A: the end closes the scope
+        mark = self._see(mark, letter)
+        if end:  # the whole run, or after A: the end closes the scope
             if self.scope in ("global", "after"):
                 return (2, 0), self._unmet(mark)
             return (2, 0), False  # before, between: a scope the run left open
@@ -165,17 +178,16 @@ class Property:
             return (2, 0), True  # a safety pattern is broken at once
         return (phase, mark), False
 
-    def _see(self, mark: int, e: Event) -> int:
+    def _see(self, mark: int, letter: int) -> int:
         p = self.pattern
-        a = self.a.holds(e)
+        a = bool(letter & 1)
         if p == "absence":
             return 1 if a or mark else 0
         if p == "existence":
             return 1 if a or mark else 0
         if p == "universality":
-            return 1 if mark or (not a and e.kind != "end") else 0
-        assert self.b is not None
-        b = self.b.holds(e)
+            return 1 if mark or (not a and not letter & 16) else 0
+        b = bool(letter & 2)
         if p == "precedence":
             if mark:
                 return mark

@@ -24,12 +24,14 @@ frames have none.
 
 from __future__ import annotations
 
+import gc
+from array import array
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, assert_never
 
 from .events import Observer, Result, Rule, RunResult, StateEvent, StepEvent
-from .expressions import Compiled, compile_expr
+from .expressions import Compiled, compile_expr, variables_read
 from .model import (
     Call,
     Failure,
@@ -72,6 +74,43 @@ _NO_ARGS: tuple[Compiled, ...] = ()
 
 Snapshot = tuple[int, tuple[tuple[int, int, int, tuple[Value, ...]], ...]]
 """A run's ``(n, Γ)`` as :meth:`Machine.snapshot` gives it: hashable."""
+
+
+End = tuple[str, str | None]
+"""How a run ended: ``("success" | "failure" | "error", the error's message)``."""
+_END: dict[int, End] = {TOP: ("success", None), BOTTOM: ("failure", None)}
+
+
+@dataclass(frozen=True, slots=True)
+class Explored:
+    """The states of :meth:`Machine.explore` (``snap(i)``: state ``i`` as a
+    :data:`Snapshot`), numbered in the order breadth-first
+    search met them, and the steps between them, kept flat: state ``i``'s steps
+    are ``first[i]`` to ``first[i + 1]``, each with the outcome it took (an
+    Op's or a Test's, None for the others), the state after (``target``, -1
+    where the run ended) and, where it ended, how (``ends``, by step; ``limit``
+    where ``max_states`` cut it). ``pedge[j]`` is the step that first reached
+    state ``j``, so those links give shortest runs; ``levels[d]`` is the first
+    state ``d`` steps from the start."""
+
+    keys: array[int]  # each state's node + width * its stack's number
+    stacks: list[tuple[Any, ...]]
+    width: int
+    pedge: array[int]
+    first: array[int]
+    outcome: array[int]  # each step's outcome, by its code in outcome_names
+    outcome_names: list[str | None]
+    target: array[int]
+    ends: dict[int, End]
+    levels: list[int]
+    complete: bool
+
+    def node(self, state: int) -> int:
+        return self.keys[state] % self.width
+
+    def snap(self, state: int) -> Snapshot:
+        sid, n = divmod(self.keys[state], self.width)
+        return n, self.stacks[sid]
 
 
 @dataclass(frozen=True, slots=True)
@@ -249,6 +288,7 @@ class Machine:
         self._bound = bound
         self._params = [tuple(_Store(i, p.name, p.type) for i, p in enumerate(g.params))
                         for g in program.graphs]
+        self._branches = [tuple(nxt.items()) for nxt in nexts]
 
     # -- inspection ------------------------------------------------------------
 
@@ -330,6 +370,287 @@ class Machine:
         self._stack = [(g, s, f, list(rho)) for g, s, f, rho in stack]
         self._steps = 0
         self._result = None
+
+    def node_name(self, n: int) -> tuple[str, str]:
+        """Node index ``n``'s (graph, node)."""
+        return self._names[n]
+
+    def node_kind(self, n: int) -> str:
+        """Node index ``n``'s kind: Op, Call, Set, Test, Success or Failure."""
+        kind = self._kinds[n]
+        return "Op" if kind in (_OP, _BOUND) else _KIND_NAMES[kind]
+
+    def is_op(self, n: int) -> bool:
+        return self._kinds[n] in (_OP, _BOUND)
+
+    def is_bound(self, n: int) -> bool:
+        """Whether node index ``n`` is an Op with ``$x`` parameters."""
+        return self._kinds[n] == _BOUND
+
+    def site_at(self, snap: Snapshot) -> OpSite:
+        """The site of the Op a snapshot is at, its ``$x`` put in (o[ρ])."""
+        n, stack = snap
+        bind = self._bound[n]
+        return self._sites[n] if bind is None else _substitute(bind, stack[-1][3])
+
+    @property
+    def slot_names(self) -> list[tuple[str, ...]]:
+        """Each graph's variables, in the order of a frame's slots."""
+        return self._variables
+
+    def explore(self, max_states: int, observed: Iterable[str] = ()) -> Explored:
+        """Every state the run can reach from the current one, whatever the world
+        answers: breadth first, each state once, an Op taking each of its outcomes
+        and every other node the step its rule gives (see :class:`Explored`).
+
+        These are the rules of :meth:`advance`, with the same tables, applied to
+        snapshots rather than to the running state, for the model checker
+        (``roboflow verify``), which takes every branch of every state once and
+        cannot afford a restore and a step per branch. tests/test_verify.py holds
+        them to agree with the reference interpreter over generated programs.
+
+        A variable no step can read before it is set again (dead, as a compiler's
+        liveness analysis has it) is put back to its initial value, so that
+        states that differ in dead variables alone, which have the same futures,
+        are one (the dead-variable reduction of explicit-state model checkers,
+        as SPIN does). ``observed`` names variables that stay live everywhere:
+        those a property reads."""
+        collecting = gc.isenabled()
+        gc.disable()  # millions of tuples made, none in a cycle: the collector would
+        # walk the growing index again and again for nothing (8 s against 5.6 s)
+        try:
+            return self._explore(max_states, set(observed))
+        finally:
+            if collecting:
+                gc.enable()
+
+    def _explore(self, max_states: int, observed: set[str]) -> Explored:
+        kinds, nexts, branches, exprs, stores = (self._kinds, self._nexts, self._branches,
+                                                 self._exprs, self._stores)
+        reset = self._dead_slots(observed)  # (node, target) -> the slots to put back
+        inits = self._inits
+        width = len(kinds)
+        n0, stack0 = self.snapshot()
+        # a state is one int, node + width * (its call stack's number): Ops and Tests
+        # keep the stack, so their steps look up two ints, never a stack
+        stacks: list[tuple[Any, ...]] = [stack0]
+        stack_ids: dict[tuple[Any, ...], int] = {stack0: 0}
+        keys = array("q", [n0])
+        index: dict[int, int] = {n0: 0}
+        get = index.get
+        pedge = array("q", [-1])
+        first = array("q", [0])
+        names: list[str | None] = [None, "true", "false"]  # outcomes by code
+        code = {o: i for i, o in enumerate(names)}
+        coded = [tuple((code.setdefault(o, len(code)), t, reset.get((n, t)))
+                       for o, t in b) for n, b in enumerate(branches)]
+        names = list(code)
+        true, false = code["true"], code["false"]
+        outcome = array("b")
+        target = array("q")
+        ends: dict[int, End] = {}
+        levels: list[int] = [0, 1]
+        add_out, add_target, add_key, add_pedge = (outcome.append, target.append, keys.append,
+                                                   pedge.append)
+        def visit(key: int, step: int) -> int:
+            """The number of the state ``key``, a new one if it is new (reached by
+            ``step``); -1 past ``max_states``."""
+            j = get(key)
+            if j is None:
+                if len(keys) >= max_states:
+                    return -1
+                j = index[key] = len(keys)
+                add_key(key)
+                add_pedge(step)
+            return j
+
+        steps = 0
+        i = 0
+        op_kinds = (_OP, _BOUND)
+        for here in keys:  # the states found while going are gone through in turn
+            if i == levels[-1]:
+                levels.append(len(keys))
+            sid, n = divmod(here, width)
+            kind = kinds[n]
+            if kind in op_kinds:  # each outcome; the call stack stays unless dead slots go
+                base = width * sid
+                for o, t, dead in coded[n]:
+                    j = visit(t + base if dead is None else t + width * self._intern(
+                        stacks, stack_ids, _revive(stacks[sid], dead, inits)), steps)
+                    if j < 0:
+                        ends[steps] = ("limit", None)
+                    add_out(o)
+                    add_target(j)
+                    steps += 1
+                first.append(steps)
+                i += 1
+                continue
+            stack = stacks[sid]
+            o = 0
+            after: Snapshot | None
+            end: End | None = None
+            if kind == _TEST:
+                if exprs[n](stack[-1][3]):  # type: ignore[misc]
+                    o, after = true, (nexts[n]["true"], stack)
+                else:
+                    o, after = false, (nexts[n]["false"], stack)
+                dead = reset.get((n, after[0]))
+                if dead is not None:
+                    after = (after[0], _revive(stack, dead, inits))
+            elif kind == _SET:
+                g, on_s, on_f, rho = stack[-1]
+                value = exprs[n](rho)  # type: ignore[misc]
+                store = stores[n]
+                assert store is not None
+                if type(store.type) is IntType and not fits(value, store.type):
+                    after, end = None, ("error", _out_of_range(
+                        self._names[n], f"store {value_text(value)} in '{store.name}'",
+                        store.type))
+                else:
+                    k = store.slot
+                    t = nexts[n]["next"]
+                    after = (t, (*stack[:-1],
+                                 (g, on_s, on_f, (*rho[:k], value, *rho[k + 1:]))))
+                    dead = reset.get((n, t))
+                    if dead is not None:
+                        after = (t, _revive(after[1], dead, inits))
+            else:
+                after, end = self._leave_or_call(n, stack, reset)
+            if after is None:  # the run ends here
+                add_out(o)
+                ends[steps] = end  # type: ignore[assignment]
+                add_target(-1)
+                steps += 1
+                first.append(steps)
+                i += 1
+                continue
+            t, new_stack = after
+            j = visit(t + width * (sid if new_stack is stack else
+                                   self._intern(stacks, stack_ids, new_stack)), steps)
+            if j < 0:
+                ends[steps] = ("limit", None)
+            add_out(o)
+            add_target(j)
+            steps += 1
+            first.append(steps)
+            i += 1
+        complete = "limit" not in (end[0] for end in ends.values())
+        return Explored(keys, stacks, width, pedge, first, outcome, names, target, ends,
+                        levels[:-1], complete)
+
+    @staticmethod
+    def _intern(stacks: list[tuple[Any, ...]], ids: dict[tuple[Any, ...], int],
+                stack: tuple[Any, ...]) -> int:
+        """A call stack's number (:meth:`explore`), a new one for a new stack."""
+        sid = ids.get(stack)
+        if sid is None:
+            sid = ids[stack] = len(stacks)
+            stacks.append(stack)
+        return sid
+
+    def _dead_slots(self, observed: set[str]) -> dict[tuple[int, int], tuple[int, ...]]:
+        """For each step from node ``n`` to node ``t`` of its graph, the slots of the
+        frame that may hold a value there but are dead at ``t``: put back to
+        their initial values (:meth:`explore`). ``(n, -1 - e)``: a Call's callee
+        frame at its entry ``e``; ``(-1, t)``: a caller's frame when a callee
+        returns to ``t``. Liveness as compilers compute it, backwards to
+        a fixed point: a node's live slots are those it reads, and those live
+        after it that it does not set; ``observed`` names are live everywhere."""
+        names, kinds = self._names, self._kinds
+        reads: list[set[int]] = []
+        writes: list[set[int]] = []
+        succ: list[list[int]] = []
+        graph_of: list[int] = []
+        lookup = {name: i for i, name in enumerate(names)}
+        for gi, g in enumerate(self.program.graphs):
+            slots = {v: i for i, v in enumerate(self._variables[gi])}
+            always = {i for v, i in slots.items() if v in observed}
+            for nid, node in g.nodes:
+                n = lookup[(g.id, nid)]
+                graph_of.append(gi)
+                match node:
+                    case Op(operation=o):
+                        r = {slots[x] for x in o.variables().values()}
+                    case Call(args=call_args):
+                        r = {slots[x] for a in call_args for x in variables_read(a)}
+                    case Set(expr=e) | Test(expr=e):
+                        r = {slots[x] for x in variables_read(e)}
+                    case _:
+                        r = set()
+                reads.append(r | always)
+                writes.append({slots[node.var]} if isinstance(node, Set) else set())
+                if isinstance(node, Call):
+                    succ.append([self._frames[n][1], self._frames[n][2]])
+                else:
+                    succ.append([t for t in self._nexts[n].values() if t >= 0])
+        live = [set(r) for r in reads]
+        changed = True
+        while changed:
+            changed = False
+            for n in range(len(names) - 1, -1, -1):
+                after = set().union(*(live[t] for t in succ[n])) if succ[n] else set()
+                new = reads[n] | (after - writes[n])
+                if new != live[n]:
+                    live[n], changed = new, True
+        out: dict[tuple[int, int], tuple[int, ...]] = {}
+        for n in range(len(names)):
+            width = len(self._variables[graph_of[n]])
+            held = live[n] | writes[n]
+            for t in succ[n]:
+                dead = tuple(i for i in range(width) if i in held and i not in live[t])
+                if dead:
+                    out[(n, t)] = dead
+            if kinds[n] == _CALL:  # the callee's frame, at its entry
+                callee = self._frames[n][0]
+                entry = self._entries[callee]
+                dead = tuple(i for i in range(len(self._variables[callee]))
+                             if i not in live[entry])
+                if dead:
+                    out[(n, -1 - entry)] = dead
+                for t in succ[n]:  # the caller's, when the callee returns there
+                    dead = tuple(i for i in range(width) if i not in live[t])
+                    if dead:
+                        out[(-1, t)] = dead
+        return out
+
+    def _leave_or_call(self, n: int, stack: tuple[Any, ...],
+                       reset: dict[tuple[int, int], tuple[int, ...]]
+                       ) -> tuple[Snapshot | None, End | None]:
+        """The call, success or failure rule on a snapshot (:meth:`explore`), with
+        the dead slots of the frame that goes on put back (``reset``)."""
+        kind = self._kinds[n]
+        if kind == _CALL:
+            rho = stack[-1][3]
+            callee, ns, nf = self._frames[n]
+            new = list(self._inits[callee])
+            for a, p in zip(self._args[n], self._params[callee], strict=True):
+                v = a(rho)
+                if type(p.type) is IntType and not fits(v, p.type):
+                    return None, ("error", _out_of_range(
+                        self._names[n], f"pass {value_text(v)} to parameter '{p.name}' of "
+                        f"'{self._graph_ids[callee]}'", p.type))
+                new[p.slot] = v
+            if len(stack) >= self.max_depth:
+                graph, node = self._names[n]
+                return None, ("error", (
+                    f"the call at {graph}.{node} would make the call stack deeper than "
+                    f"max_depth ({self.max_depth} frames): make the recursion end, or raise "
+                    f"--max-depth"))
+            entry = self._entries[callee]
+            frame = (callee, ns, nf, tuple(new))
+            dead = reset.get((n, -1 - entry))
+            if dead is not None:
+                frame = _revive((frame,), dead, self._inits)[0]
+            return (entry, (*stack, frame)), None
+        _, on_s, on_f, _ = stack[-1]
+        nxt = on_s if kind == _SUCCESS else on_f
+        if nxt < 0:
+            return None, _END[nxt]
+        rest = stack[:-1]
+        dead = reset.get((-1, nxt))  # the caller goes on at its Call's ns or nf
+        if dead is not None:
+            rest = _revive(rest, dead, self._inits)
+        return (nxt, rest), None
 
     def frame_values(self) -> tuple[dict[str, Value], ...]:
         """Each frame's variables, the running frame first: :attr:`state`'s, without
@@ -515,6 +836,18 @@ class Machine:
         result = self.advance(max(self.max_steps - self._steps, 0))
         assert result is not None  # the budget reaches max_steps, so the run has ended
         return result
+
+
+def _revive(stack: tuple[Any, ...], dead: tuple[int, ...], inits: list[tuple[Value, ...]]
+            ) -> tuple[Any, ...]:
+    """``stack`` with the running frame's ``dead`` slots put back to their initial
+    values (:meth:`Machine.explore`)."""
+    g, s, f, rho = stack[-1]
+    init = inits[g]
+    new = list(rho)
+    for i in dead:
+        new[i] = init[i]
+    return (*stack[:-1], (g, s, f, tuple(new)))
 
 
 def _substitute(bind: _Bound, rho: Sequence[Value]) -> OpSite:

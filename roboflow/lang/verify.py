@@ -29,15 +29,16 @@ world's outcomes file (``{"graph.node": [outcomes in turn]}``, the
 from __future__ import annotations
 
 import time
-from collections import deque
-from collections.abc import Iterable, Sequence
+from array import array
+from bisect import bisect_right
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from .events import RunResult, StepEvent
+from .expressions import compile_expr, variables_read
 from .model import Program, Value
 from .operations import Registry
-from .properties import Event, Property
+from .properties import Atom, Event, Property
 from .semantics import DEFAULT_MAX_DEPTH, Machine, Snapshot
 from .world import Configuration, OpSite
 
@@ -115,125 +116,146 @@ class Report:
 
 
 class _Choose:
-    """A world that answers the outcome it is told (and keeps no configuration, so
-    a run's state is its snapshot alone)."""
-
-    def __init__(self) -> None:
-        self.outcome = ""
+    """A world that keeps no configuration (a run's state is its snapshot alone); the
+    exploration never asks it to perform, it takes every outcome itself."""
 
     def perform(self, site: OpSite, config: Configuration) -> tuple[Configuration, str]:
-        return config, self.outcome
+        raise AssertionError("the state space is explored by Machine.successors")
 
 
-class _Last:
-    """An observer keeping the last step's event (a Test's branch, a Set's value)."""
+class _Outcomes:
+    """Each step's outcome (None for a step that has none), read from the
+    explorer's codes."""
 
-    def __init__(self) -> None:
-        self.event: StepEvent | None = None
+    def __init__(self, codes: array[int], names: list[str | None]) -> None:
+        self._codes, self._names = codes, names
 
-    def on_step(self, event: StepEvent) -> None:
-        self.event = event
-
-    def on_halt(self, result: RunResult) -> None:
-        pass
-
-
-End = tuple[str, str | None]
-"""A run's end: ``("success" | "failure" | "error", the error's message)``."""
-
-
-@dataclass(frozen=True, slots=True)
-class _Edge:
-    step: Step
-    event: Event
-    to: Snapshot | None  # the state after, None when the run ended
-    end: End | None = None
+    def __getitem__(self, step: int) -> str | None:
+        return self._names[self._codes[step]]
 
 
 class StateSpace:
     """Every state of a program's runs over all outcomes, with the steps between
-    them (explored once; checks and properties read it)."""
+    them (:meth:`.semantics.Machine.explore`), explored once; the checks and
+    the properties read it. States are numbered breadth first, so the run to a
+    state along the links that first reached it is a shortest one, and a lower
+    number is never farther from the start."""
 
     def __init__(self, program: Program, registry: Registry, *,
                  max_depth: int = DEFAULT_MAX_DEPTH, max_states: int = DEFAULT_MAX_STATES,
-                 frames: bool = True) -> None:
+                 observed: Iterable[str] = ()) -> None:
+        """``observed``: the variables the properties read (kept live everywhere by
+        the dead-variable reduction, :meth:`.semantics.Machine.explore`)."""
         self.program = program
-        self._world = _Choose()
-        self._last = _Last()
-        self.machine = Machine(program, registry, self._world, max_steps=2**62,
-                               max_depth=max_depth, observers=[self._last])
-        self._frames = frames
-        self.start: Snapshot = self.machine.snapshot()
-        self.start_event = Event("start", frames=self._variables())
-        self.edges: dict[Snapshot, list[_Edge]] = {}
-        self.parent: dict[Snapshot, tuple[Snapshot, Step] | None] = {self.start: None}
-        self.depth: dict[Snapshot, int] = {self.start: 0}  # steps of its shortest run
-        self.at: dict[Snapshot, tuple[str, str]] = {}
-        self.complete = True
-        self._explore(max_states)
-
-    def _variables(self) -> tuple[dict[str, Value], ...]:
-        return self.machine.frame_values() if self._frames else ()
-
-    def _explore(self, max_states: int) -> None:
-        m = self.machine
-        queue: deque[Snapshot] = deque([self.start])
-        while queue:
-            snap = queue.popleft()
-            m.restore(snap)
-            here = m.at
-            assert here is not None
-            self.at[snap] = here
-            kind, site = m.pending()
-            here_frames = self._variables()  # what a step that ends the run is seen with
-            choices: Sequence[str | None] = site.outcomes if site is not None else (None,)
-            out: list[_Edge] = []
-            for choice in choices:
-                m.restore(snap)
-                if choice is not None:
-                    self._world.outcome = choice
-                result = m.step()
-                step_event = self._last.event
-                outcome = choice if choice is not None else (
-                    step_event.outcome if step_event is not None and kind == "Test" else None)
-                step = Step(here[0], here[1], kind, outcome)
-                event = Event(kind, here[0], here[1],
-                              site.operation.type if site is not None else None,
-                              dict(site.operation.params) if site is not None else None,
-                              outcome,
-                              frames=self._variables() if result is None else here_frames)
-                if result is not None:
-                    end: End = (result.result, result.error)
-                    out.append(_Edge(step, event, None, end))
-                    continue
-                after = m.snapshot()
-                out.append(_Edge(step, event, after))
-                if after not in self.parent:
-                    if len(self.parent) >= max_states:
-                        self.complete = False
-                        continue
-                    self.parent[after] = (snap, step)
-                    self.depth[after] = self.depth[snap] + 1
-                    queue.append(after)
-            self.edges[snap] = out
+        self.machine = Machine(program, registry, _Choose(), max_steps=2**62,
+                               max_depth=max_depth)
+        x = self._explored = self.machine.explore(max_states, observed)
+        self.first, self.target, self.ends = x.first, x.target, x.ends
+        self.outcome = _Outcomes(x.outcome, x.outcome_names)
+        self._pedge, self._levels = x.pedge, x.levels
+        self.complete = x.complete
+        self._arrays: tuple[Any, Any, Any] | None = None
+        self._values: dict[str, Any] = {}
+        self._classes: tuple[list[str | None], int, Any, Any] | None = None
 
     @property
     def states(self) -> int:
-        return len(self.edges)
+        return len(self._explored.keys)
+
+    def snap(self, state: int) -> Snapshot:
+        """State ``state`` as the machine's snapshot (node index, call stack)."""
+        return self._explored.snap(state)
 
     @property
     def transitions(self) -> int:
-        return sum(len(e) for e in self.edges.values())
+        return len(self.target)
 
-    def path_to(self, snap: Snapshot) -> list[Step]:
-        """The shortest run's steps from the start to ``snap``."""
+    def depth(self, state: int) -> int:
+        """The steps of the shortest run to ``state``."""
+        return bisect_right(self._levels, state) - 1
+
+    def source(self, step: int) -> int:
+        """The state step ``step`` is taken from."""
+        return bisect_right(self.first, step) - 1
+
+    def node(self, state: int) -> tuple[str, str]:
+        """The (graph, node) a state is at."""
+        return self.machine.node_name(self._explored.node(state))
+
+    def step(self, state: int, outcome: str | None) -> Step:
+        """The step taken from ``state`` with ``outcome``."""
+        graph, node = self.node(state)
+        return Step(graph, node, self.machine.node_kind(self._explored.node(state)), outcome)
+
+    def path_to(self, state: int) -> list[Step]:
+        """The shortest run's steps from the start to ``state``."""
         steps: list[Step] = []
-        link = self.parent.get(snap)
-        while link is not None:
-            snap, step = link
-            steps.append(step)
-            link = self.parent.get(snap)
+        while state > 0:
+            e = self._pedge[state]
+            state = self.source(e)
+            steps.append(self.step(state, self.outcome[e]))
         return steps[::-1]
+
+    def frames(self, state: int) -> tuple[dict[str, Value], ...]:
+        """A state's variables, each frame's, innermost first."""
+        names = self.machine.slot_names
+        return tuple(dict(zip(names[g], rho, strict=True))
+                     for g, _, _, rho in reversed(self.snap(state)[1]))
+
+    def arrays(self) -> tuple[Any, Any, Any]:
+        """numpy arrays: each step's source state and target (-1: the run ended),
+        and each state's node index."""
+        if self._arrays is None:
+            import numpy as np
+
+            x = self._explored  # the explorer's arrays, read in place
+            first = np.frombuffer(x.first, dtype=np.int64)
+            src = np.repeat(np.arange(self.states, dtype=np.int64), np.diff(first))
+            tgt = np.frombuffer(x.target, dtype=np.int64)
+            keys = np.frombuffer(x.keys, dtype=np.int64)
+            self._arrays = (src, tgt, keys % x.width)
+        return self._arrays
+
+    def classes(self) -> tuple[list[str | None], int, Any, Any]:
+        """The kinds of step: each step's (node, outcome) as ``node * k + code``, the
+        outcomes by code, ``k``, the distinct kinds and each step's among them."""
+        if self._classes is None:
+            import numpy as np
+
+            src, _, nodes = self.arrays()
+            names = self._explored.outcome_names
+            k = len(names)
+            codes = np.frombuffer(self._explored.outcome, dtype=np.int8).astype(np.int64)
+            kinds, inverse = np.unique(nodes[src] * k + codes, return_inverse=True)
+            self._classes = (names, k, kinds, inverse)
+        return self._classes
+
+    def truth(self, atom: Atom) -> Any:
+        """An expression atom's value in each state (a numpy bool array), read in
+        the innermost frame that has every variable it names (false where none
+        has), computed once per expression."""
+        import numpy as np
+
+        cached = self._values.get(atom.text)
+        if cached is None:
+            assert atom.expr is not None
+            names = set(variables_read(atom.expr))
+            fns = [compile_expr(atom.expr, {v: i for i, v in enumerate(slots)})
+                   if names <= set(slots) else None for slots in self.machine.slot_names]
+
+            def value(stack: tuple[Any, ...]) -> bool:
+                for g, _, _, rho in reversed(stack):
+                    fn = fns[g]
+                    if fn is not None:
+                        return fn(rho) is True
+                return False
+
+            x = self._explored  # once per call stack, then per state by its stack
+            by_stack = np.fromiter((value(s) for s in x.stacks), dtype=bool,
+                                   count=len(x.stacks))
+            keys = np.frombuffer(x.keys, dtype=np.int64)
+            cached = self._values[atom.text] = by_stack[keys // x.width]
+        return cached
 
 
 def _nodes(program: Program) -> list[tuple[str, str]]:
@@ -242,102 +264,213 @@ def _nodes(program: Program) -> list[tuple[str, str]]:
 
 def builtin_checks(space: StateSpace) -> list[Violation]:
     """The violations of the built-in checks (see the module docstring)."""
+    import numpy as np
+
     out: list[Violation] = []
-    reached = set(space.at.values())
+    _, _, nodes = space.arrays()
+    reached = {space.machine.node_name(int(n)) for n in np.unique(nodes)}
     for graph, node in _nodes(space.program):
         if (graph, node) not in reached:
             out.append(Violation("reachable", f"{graph}.{node} is reached by no run, whatever "
                                               f"the outcomes: connect it, or delete it"))
-    ends = [(snap, e) for snap, edges in space.edges.items() for e in edges if e.end]
-    if space.complete and not any(e.end and e.end[0] == "success" for _, e in ends):
+    results = {end[0] for end in space.ends.values()}
+    if space.complete and "success" not in results:
         out.append(Violation("success", "no run ends in success, whatever the outcomes: "
                                         "wire a way to a Success of main"))
-    errors = [(snap, e) for snap, e in ends if e.end and e.end[0] == "error"]
-    if errors:  # the one at the end of a shortest run
-        snap, e = min(errors, key=lambda se: space.depth[se[0]])
-        out.append(Violation("error", str(e.end[1] if e.end else ""), path=[
-            *space.path_to(snap), e.step], result="error"))
+    errors = [e for e, end in space.ends.items() if end[0] == "error"]
+    if errors:  # the one at the end of a shortest run (a lower state is never farther)
+        e = min(errors, key=space.source)
+        src = space.source(e)
+        out.append(Violation("error", str(space.ends[e][1]), path=[
+            *space.path_to(src), space.step(src, space.outcome[e])], result="error"))
     loop = _livelock(space)
     if loop is not None:
         entry, cycle = loop
-        nodes = " -> ".join(f"{s.graph}.{s.node}" for s in cycle)
+        names = " -> ".join(f"{s.graph}.{s.node}" for s in cycle)
         out.append(Violation(
-            "livelock", f"a run can loop for ever without an Op: {nodes} -> ...: make a "
+            "livelock", f"a run can loop for ever without an Op: {names} -> ...: make a "
                         f"variable the loop tests change, or put an Op in it",
             path=[*space.path_to(entry), *cycle]))
     return out
 
 
-def _livelock(space: StateSpace) -> tuple[Snapshot, list[Step]] | None:
-    """A cycle of states joined by steps other than Ops (each has one successor),
-    nearest the start: the state where it begins, and its steps."""
-    nxt: dict[Snapshot, tuple[Snapshot, Step]] = {}
-    for snap, edges in space.edges.items():
-        if len(edges) == 1 and edges[0].step.kind != "Op" and edges[0].to is not None:
-            nxt[snap] = (edges[0].to, edges[0].step)
-    done: set[Snapshot] = set()
-    best: tuple[int, Snapshot, list[Step]] | None = None
-    for start in nxt:
-        if start in done:
-            continue
-        trail: list[Snapshot] = []
-        on: dict[Snapshot, int] = {}
-        s: Snapshot | None = start
-        while s is not None and s in nxt and s not in done and s not in on:
-            on[s] = len(trail)
-            trail.append(s)
-            s = nxt[s][0]
-        if s is not None and s in on:
-            cycle_states = trail[on[s]:]
-            entry = min(cycle_states, key=lambda c: space.depth[c])
-            k = cycle_states.index(entry)
-            ordered = cycle_states[k:] + cycle_states[:k]
-            depth = space.depth[entry]
-            if best is None or depth < best[0]:
-                best = (depth, entry, [nxt[c][1] for c in ordered])
-        done.update(trail)
-    return None if best is None else (best[1], best[2])
+def _livelock(space: StateSpace) -> tuple[int, list[Step]] | None:
+    """A cycle of states joined by steps other than Ops (each such state has one
+    step), nearest the start: the state where it begins, and its steps."""
+    import numpy as np
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    src, tgt, nodes = space.arrays()
+    n = space.states
+    first = np.asarray(space.first, dtype=np.int64)
+    ops = np.fromiter((space.machine.is_op(i) for i in range(_node_count(space))), dtype=bool)
+    head = tgt[first[:-1]]  # each state's first step's target (every state has a step)
+    follow = (np.diff(first) == 1) & (head >= 0) & ~ops[nodes]
+    states = np.nonzero(follow)[0]
+    if not len(states):
+        return None
+    graph = csr_matrix((np.ones(len(states), dtype=bool), (states, head[states])),
+                       shape=(n, n))
+    _, label = connected_components(graph, directed=True, connection="strong")
+    sizes = np.bincount(label[states], minlength=label.max() + 1)
+    cyclic = states[(sizes[label[states]] > 1) | (head[states] == states)]
+    if not len(cyclic):
+        return None
+    entry = int(cyclic.min())  # the lowest state: nearest the start
+    cycle = [entry]
+    while int(head[cycle[-1]]) != entry:
+        cycle.append(int(head[cycle[-1]]))
+    return entry, [space.step(c, space.outcome[space.first[c]]) for c in cycle]
+
+
+def _node_count(space: StateSpace) -> int:
+    return sum(len(g.nodes) for g in space.program.graphs)
+
+
+_END_CODES = ("success", "failure", "error")
+
+
+def _letters(space: StateSpace, prop: Property) -> Any:
+    """What the property's monitor reads at each step (:meth:`Property.letter`,
+    the end not included), as a numpy array: computed once per node and outcome
+    for operation and node atoms (per step for an Op with ``$x``), and from each
+    state's value for expression atoms."""
+    import numpy as np
+
+    src, tgt, nodes = space.arrays()
+    names, k, kinds, inverse = space.classes()
+    machine = space.machine
+
+    def static(c: int) -> int:
+        n, o = divmod(c, k)
+        graph, node = machine.node_name(n)
+        op = machine.is_op(n)
+        site = machine.site_at((n, ())) if op and not machine.is_bound(n) else None
+        return prop.letter(Event(machine.node_kind(n), graph, node,
+                                 site.operation.type if site is not None else None,
+                                 dict(site.operation.params) if site is not None else None,
+                                 names[o]))
+
+    table = np.fromiter((static(int(c)) for c in kinds), dtype=np.int64, count=len(kinds))
+    letters = table[inverse]
+    bound = np.fromiter((machine.is_bound(i) for i in range(_node_count(space))), dtype=bool)
+    for step in np.nonzero(bound[nodes[src]])[0]:  # an Op with $x: its parameters per step
+        e = int(step)
+        s = int(src[e])
+        graph, node = space.node(s)
+        site = machine.site_at(space.snap(s))
+        letters[e] = prop.letter(Event("Op", graph, node, site.operation.type,
+                                       dict(site.operation.params), space.outcome[e]))
+    after = np.where(tgt >= 0, tgt, src)  # the variables after the step (the end: before)
+    for bit, atom in ((1, prop.a), (2, prop.b), (4, prop.q), (8, prop.r)):
+        if atom is not None and atom.expr is not None:
+            letters = letters & ~bit | np.where(space.truth(atom)[after], bit, 0)
+    return letters
+
+
+def _tabulate(prop: Property, first: tuple[int, int]) -> tuple[Any, Any]:
+    """The monitor as tables over its states reachable from ``first`` (numbered from
+    0) and the 32 letters: the next state, and whether the step breaks it."""
+    import numpy as np
+
+    index = {first: 0}
+    states = [first]
+    rows: list[list[tuple[int, bool]]] = []
+    i = 0
+    while i < len(states):
+        row = []
+        for letter in range(32):
+            after, broken = prop.step_on(states[i], letter)
+            row.append((index.setdefault(after, len(index)), broken))
+            if len(index) > len(states):
+                states.append(after)
+        rows.append(row)
+        i += 1
+    return (np.array([[t for t, _ in r] for r in rows], dtype=np.int64),
+            np.array([[b for _, b in r] for r in rows], dtype=bool))
 
 
 def check_property(space: StateSpace, prop: Property) -> Violation | None:
     """The shortest run that breaks ``prop``, or None when every run that ends keeps
-    it (breadth first over the states of the program and of the property's
-    monitor)."""
-    first, bad = prop.step(prop.start(), space.start_event)
+    it: reachability over the product of the program's states with the
+    property's monitor (tabulated), breadth first, in scipy."""
+    import numpy as np
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    start_letter = prop.letter(Event("start", frames=space.frames(0)))
+    m0, bad = prop.step_on(prop.start(), start_letter)
     if bad:
-        return Violation("property", f"'{prop.text}' does not hold at the start",
-                         prop.text)
-    start = (space.start, first)
-    parent: dict[tuple[Snapshot, tuple[int, int]], tuple[Any, Step] | None] = {start: None}
-    queue = deque([start])
+        return Violation("property", f"'{prop.text}' does not hold at the start", prop.text)
+    nxt, broken = _tabulate(prop, m0)
+    m_count = len(nxt)
+    src, tgt, _ = space.arrays()
+    letters = _letters(space, prop)
+    n = space.states * m_count
+    live = tgt >= 0
+    # the product's steps in CSR form, made directly: row s * m_count + m holds the
+    # live steps of state s, each to its target with the monitor after it
+    live_src = src[live]
+    degree = np.bincount(live_src, minlength=space.states)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    indptr[1:] = np.cumsum(np.repeat(degree, m_count))
+    live_tgt, live_letters = tgt[live], letters[live]  # by source state: steps come so
+    within = np.arange(len(live_tgt)) - np.repeat(np.cumsum(degree) - degree, degree)
+    base = indptr[live_src * m_count] + within
+    step_degree = degree[live_src]
+    indices = np.empty(len(live_tgt) * m_count, dtype=np.int64)
+    for m in range(m_count):
+        indices[base + m * step_degree] = live_tgt * m_count + nxt[m, live_letters]
+    graph = csr_matrix((np.ones(len(indices), dtype=bool), indices, indptr), shape=(n, n))
+    order, pred = breadth_first_order(graph, 0, directed=True, return_predecessors=True)
+    rank = np.full(n, n, dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    # the steps that break it: in the step itself, or at the run's end just after
+    bad_step = broken[:, letters]  # (monitor, step)
+    ended = np.nonzero(~live)[0]
+    result = np.array([_END_CODES.index(space.ends[int(e)][0])
+                       if space.ends[int(e)][0] in _END_CODES else -1 for e in ended],
+                      dtype=np.int64)
+    if len(ended):
+        end_table = np.array([[broken[m, 16 | _end_letter(prop, r)] for r in _END_CODES]
+                              for m in range(m_count)], dtype=bool)
+        mid = nxt[:, letters[ended]]  # the monitor after the step, before the end
+        at_end = np.where(result >= 0, end_table[mid, result.clip(min=0)], False)
+        bad_step[:, ended] |= at_end & (result >= 0)
+    mon_i, step_i = np.nonzero(bad_step)
+    if not len(step_i):
+        return None
+    where = src[step_i] * m_count + mon_i
+    best = int(np.argmin(rank[where]))
+    if rank[where[best]] >= n:
+        return None  # no breaking step is reached
+    e = int(step_i[best])
+    s = int(src[e])
+    how = space.ends[e][0] if tgt[e] < 0 and space.ends[e][0] in _END_CODES else None
+    run = [*_product_path(space, pred, int(where[best]), m_count, nxt, letters),
+           space.step(s, space.outcome[e])]
+    return Violation("property", _broken(prop, how), prop.text, run, how)
 
-    def path(key: Any) -> list[Step]:
-        steps: list[Step] = []
-        link = parent[key]
-        while link is not None:
-            key, step = link
-            steps.append(step)
-            link = parent[key]
-        return steps[::-1]
 
-    while queue:
-        key = queue.popleft()
-        snap, mon = key
-        for edge in space.edges.get(snap, ()):
-            after, broken = prop.step(mon, edge.event)
-            if not broken and edge.end is not None:
-                after, broken = prop.step(after, Event("end", result=edge.end[0]))
-            if broken:
-                run = [*path(key), edge.step]
-                how = edge.end[0] if edge.end else None
-                return Violation("property", _broken(prop, how), prop.text, run, how)
-            if edge.to is None:
-                continue
-            nk = (edge.to, after)
-            if nk not in parent:
-                parent[nk] = (key, edge.step)
-                queue.append(nk)
-    return None
+def _end_letter(prop: Property, result: str) -> int:
+    return prop.letter(Event("end", result=result)) & 15
+
+
+def _product_path(space: StateSpace, pred: Any, node: int, m_count: int, nxt: Any,
+                  letters: Any) -> list[Step]:
+    """The steps of the breadth-first path to product state ``node``."""
+    chain = [node]
+    while pred[chain[-1]] >= 0:
+        chain.append(int(pred[chain[-1]]))
+    chain.reverse()
+    steps: list[Step] = []
+    for u, v in zip(chain, chain[1:], strict=False):
+        (s, m), (t, m2) = divmod(u, m_count), divmod(v, m_count)
+        e = next(e for e in range(space.first[s], space.first[s + 1])
+                 if space.target[e] == t and nxt[m, letters[e]] == m2)
+        steps.append(space.step(s, space.outcome[e]))
+    return steps
 
 
 def _broken(prop: Property, end: str | None) -> str:
@@ -352,8 +485,11 @@ def verify(program: Program, registry: Registry, properties: Iterable[Property] 
     ``checks`` is False) and each property."""
     props = list(properties)
     t0 = time.perf_counter()
+    observed = {name for p in props for atom in (p.a, p.b, p.q, p.r)
+                if atom is not None and atom.expr is not None
+                for name in variables_read(atom.expr)}
     space = StateSpace(program, registry, max_depth=max_depth, max_states=max_states,
-                       frames=any(_uses_variables(p) for p in props))
+                       observed=observed)
     violations: list[Violation] = []
     verdicts: list[dict[str, Any]] = []
     if checks:
@@ -372,10 +508,6 @@ def verify(program: Program, registry: Registry, properties: Iterable[Property] 
                      f"on those only; raise --max-states"))
     return Report(violations, verdicts, space.states, space.transitions,
                   time.perf_counter() - t0, space.complete)
-
-
-def _uses_variables(prop: Property) -> bool:
-    return any(a is not None and a.expr is not None for a in (prop.a, prop.b, prop.q, prop.r))
 
 
 __all__ = ["CHECKS", "DEFAULT_MAX_STATES", "Report", "StateSpace", "Step", "Violation",
