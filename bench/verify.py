@@ -122,7 +122,7 @@ def main() -> None:
         took = time.perf_counter() - t0
         worst = max(worst, took)
         rows.append((f"  {path.stem} (3 properties)", f"{took * 1000:.1f} ms", "< 1 s", took < 1))
-    rows.insert(4, ("every sample program, 3 properties each: the slowest",
+    rows.insert(6, ("every sample program, 3 properties each: the slowest",
                     f"{worst * 1000:.1f} ms", "< 1 s", worst < 1))
     print_table(rows)
 
