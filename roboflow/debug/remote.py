@@ -81,6 +81,38 @@ def _heartbeat(pipe: _Pipe) -> None:  # pragma: no cover - child process
             return
 
 
+class _PosePump:  # pragma: no cover - child process
+    """Keeps the 3D view's frames coming at FRAME_RATE while a command runs: the
+    simulation sends one as it steps (:class:`roboflow.worlds.sim.live.Throttle`),
+    but while the robot plans or looks it does not step, and then this thread
+    sends the last frame again, marked ``repeat`` (the robot is where it was).
+    It never calls the simulator: that belongs to the command's thread."""
+
+    def __init__(self, pipe: _Pipe) -> None:
+        from roboflow.worlds.sim.live import FRAME_RATE
+
+        self.pipe = pipe
+        self.period = 1.0 / FRAME_RATE
+        self.busy = False
+        self.last: dict[str, Any] | None = None
+        self.at = 0.0
+        threading.Thread(target=self._run, daemon=True).start()
+
+    def sent(self, frame: dict[str, Any]) -> None:
+        self.last, self.at = frame, time.monotonic()
+
+    def _run(self) -> None:
+        while True:
+            time.sleep(self.period / 2)
+            frame = self.last
+            if self.busy and frame is not None and time.monotonic() - self.at >= self.period:
+                self.at = time.monotonic()
+                try:
+                    self.pipe.send(("event", "pose", {**frame, "repeat": True}))
+                except OSError:
+                    return
+
+
 def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - child process
     pipe = _Pipe(conn)
     threading.Thread(target=_heartbeat, args=(pipe,), daemon=True).start()
@@ -88,6 +120,7 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
     from roboflow.lang import parse
     from roboflow.procedures import REGISTRY
     from roboflow.procedures.library import Library
+    from roboflow.worlds.sim import live
     from roboflow.worlds.sim.teach import COMMANDS, Teacher, TeachError, perform
     from roboflow.worlds.sim.world import SimWorld
 
@@ -103,8 +136,11 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
     last_frame = [0.0]
     pending: list[Any] = []
     session: Session | None = None
+    pose = _PosePump(pipe)
 
     def forward(kind: str, data: dict[str, Any]) -> None:
+        if kind == "pose":
+            pose.sent(data)
         pipe.send(("event", kind, data))
         if kind == "progress" and time.monotonic() - last_frame[0] > FRAME_EVERY:
             # during a long operation, fresh camera frames for viewers (2 a second)
@@ -160,9 +196,12 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
             return
         if cmd == "pause":
             continue
+        pose.busy = True
         try:
             if cmd == "camera":
                 value: Any = world().camera_png(*args)
+            elif cmd == "scene3d":
+                value = live.scene_model(world().sim)
             elif cmd == "state":
                 value = state()
             elif cmd == "teach":
@@ -180,9 +219,12 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
             else:
                 value = getattr(session, cmd)(*args)
             pipe.send(("mirror", state()))
+            pipe.send(("event", "pose", live.frame(world().sim)))  # where it all stands now
             pipe.send(("reply", True, value))
         except (SessionError, TeachError, ValueError, KeyError) as exc:
             pipe.send(("reply", False, str(exc)))
+        finally:
+            pose.busy = False
 
 
 class RemoteSession:
@@ -389,6 +431,18 @@ class RemoteSession:
             return dict(self._call("teach", command, body))
         finally:
             self.running = False
+
+    def preview(self, scope: str = "op") -> dict[str, Any]:
+        """What the next operation or Call would do (:meth:`Session.preview`)."""
+        self.running = True
+        try:
+            return dict(self._call("preview", scope))
+        finally:
+            self.running = False
+
+    def scene3d(self) -> dict[str, Any]:
+        """The place's bodies for the 3D view (:func:`roboflow.worlds.sim.live.scene_model`)."""
+        return dict(self._call("scene3d"))
 
     def default_program(self) -> str:
         """The default program of the demonstrated run, as .rf text."""

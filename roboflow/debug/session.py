@@ -20,7 +20,7 @@ import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 from roboflow.lang import (
     DEFAULT_MAX_DEPTH,
@@ -44,7 +44,7 @@ from roboflow.lang import (
 from .tracelog import TraceLog
 
 Listener = Callable[[str, dict[str, Any]], None]
-"""Called with an event kind ("step", "state", "progress") and its data."""
+"""Called with an event kind ("step", "state", "progress", "pose") and its data."""
 
 WorldFactory = Callable[[], World]
 
@@ -77,6 +77,21 @@ class _Forcing:
 
 
 @dataclass
+class _Returns:
+    """Notes how each frame at ``depth`` ends (a previewed Call's callee)."""
+
+    depth: int
+    ends: list[str]
+
+    def on_step(self, event: StepEvent) -> None:
+        if event.depth == self.depth and event.rule in ("success", "failure"):
+            self.ends.append(event.rule)
+
+    def on_halt(self, result: RunResult) -> None:
+        pass
+
+
+@dataclass
 class _Recorder:
     session: Session
     records: TraceLog = field(default_factory=TraceLog)
@@ -95,6 +110,9 @@ class _Recorder:
             record["followed"] = True  # the outcome of the script, not of the world
             if actual != str(event.outcome):
                 record["actual"] = actual
+        predicted = s._prediction(event)
+        if predicted is not None:
+            record["predicted"] = predicted  # what the preview said this step would do
         self.records.append(record)
         if not s._replaying:
             s._emit("step", record)
@@ -152,9 +170,14 @@ class Session:
         sim = getattr(self.world, "sim", None)
         if sim is not None and hasattr(sim, "on_progress"):
             sim.on_progress = lambda t: self.progress({"sim_time": t})
+        if sim is not None and hasattr(sim, "on_frame"):
+            from roboflow.worlds.sim.live import Throttle
+
+            sim.on_frame = Throttle(sim, self._pose)
         self._recorder = _Recorder(self)
         self._used = {}
         self._actual_at = {}
+        self._predicted: tuple[int, str, str, str, int, str] | None = None
         self._started = time.perf_counter()
         final = getattr(self.world, "final_fields", None)
         self.machine = Machine(
@@ -370,6 +393,77 @@ class Session:
                 self._forced_at[step] = outcome
         return outcome
 
+    # -- previews ----------------------------------------------------------------------
+
+    def preview(self, scope: Literal["op", "call"] = "op") -> dict[str, Any]:
+        """What the next operation (``scope`` "op") or the next Call to its return
+        ("call") would do, tried on a checkpoint of the world that is then put back
+        exactly: the trace, the step count and the world stay as they were. The
+        world performs it (a forced outcome or a followed script does not count),
+        and the step that then runs it records the prediction (``predicted``), so
+        a difference shows where the place changed in between and the program
+        adapted."""
+        machine, world = self.machine, self.world
+        if machine.halted:
+            raise SessionError("the run has ended: restart it or rewind to preview a step")
+        if not hasattr(world, "preview"):
+            raise SessionError("only the simulated robot can preview an operation: start "
+                               "a sim session")
+        kind, site = machine.pending()
+        graph, node = machine.at or ("", "")
+        want = "Op" if scope == "op" else "Call"
+        if kind != want:
+            hint = ("step to an Op to preview it" if scope == "op" else
+                    "step to a Call to preview it, or preview the next operation")
+            raise SessionError(f"the run is at {graph}.{node}, a {kind}, not an "
+                               f"{'operation' if scope == 'op' else 'Call'}: {hint}")
+        config = machine.state.config
+        if scope == "op":
+            assert site is not None
+
+            def perform() -> str:
+                return world.perform(site, config)[1]  # type: ignore[union-attr]
+        else:
+            def perform() -> str:
+                return self._call_outcome(world, config)  # type: ignore[arg-type]
+
+        result: dict[str, Any] = world.preview(perform)  # type: ignore[union-attr]
+        step = machine.steps + 1
+        self._predicted = (step, graph, node, scope, machine.depth, result["outcome"])
+        return {"graph": graph, "node": node, "scope": scope, "step": step, **result}
+
+    def _call_outcome(self, world: World, config: Any) -> str:
+        """The run of the Call the machine is at, to its return, in a machine of its
+        own over ``world``: "success" or "failure" (the callee's end), or "error"
+        (the run ended inside it)."""
+        scratch = Machine(self.program, self.registry, world, max_steps=self.max_steps,
+                          max_depth=self.max_depth, config=config)
+        scratch.restore(self.machine.snapshot())
+        depth = scratch.depth
+        ends: list[str] = []
+        scratch.observers.append(_Returns(depth + 1, ends))
+        budget = self.max_steps - self.machine.steps
+        while budget > 0 and (scratch.step() is None) and scratch.depth > depth:
+            budget -= 1
+        return ends[-1] if ends and scratch.depth <= depth else "error"
+
+    def _prediction(self, event: StepEvent) -> str | None:
+        """The outcome a preview predicted for this step, if it did: an op step's, or
+        the return of a previewed Call (then the prediction is used up)."""
+        if self._predicted is None:
+            return None
+        step, graph, node, scope, depth, outcome = self._predicted
+        if scope == "op":
+            if event.step == step:
+                self._predicted = None
+                return outcome if (event.graph, event.node) == (graph, node) else None
+            return None
+        if event.step > step and event.depth == depth + 1 and event.rule in ("success",
+                                                                             "failure"):
+            self._predicted = None
+            return outcome
+        return None
+
     def _followed(self, key: str, actual: str) -> str:
         """The outcome an Op at ``key`` takes after the world answered ``actual``: the
         next one the script to follow has for it, if any (its visits counted as the
@@ -381,6 +475,11 @@ class Session:
         self._used[key] = used + 1
         self._actual_at[self.machine.steps + 1] = str(actual)
         return names[used]
+
+    def _pose(self, frame: dict[str, Any]) -> None:
+        """A frame of the 3D view while the robot moves (not while a rewind replays)."""
+        if not self._replaying:
+            self._emit("pose", frame)
 
     def progress(self, data: dict[str, Any]) -> None:
         """For worlds: report progress during a long operation."""

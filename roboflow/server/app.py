@@ -25,6 +25,7 @@ from . import (
     api_sessions,
     api_teach,
     api_verify,
+    api_view,
     errors,
 )
 from .errors import ProblemDocument
@@ -77,7 +78,7 @@ def create_app(settings: Settings) -> FastAPI:
     errors.install(app)
     for r in (api_programs.router, api_programs.history, api_outcomes.router,
               api_library.router, api_meta.router, api_sessions.router, api_teach.router,
-              api_verify.router):
+              api_verify.router, api_view.router):
         app.include_router(r)
 
     @app.websocket("/api/sessions/{sid}/events")

@@ -25,7 +25,7 @@ WINDOW = 256
 behind it may fall before the oldest are skipped."""
 KEPT = 256
 """State, error and closed events kept for watchers that fell behind."""
-_SKIPPABLE = frozenset({"step", "progress"})
+_SKIPPABLE = frozenset({"step", "progress", "pose"})
 
 
 @dataclass(eq=False)

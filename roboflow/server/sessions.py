@@ -186,12 +186,12 @@ class SessionManager:
             raise ApiError(409, f"the session stopped with an error: {entry.error}; "
                                 f"delete it and start another")
 
-    async def run(self, entry: Entry, fn: Callable[[], T], *, background: bool = False
-                  ) -> T | None:
+    async def run(self, entry: Entry, fn: Callable[[], T], *, background: bool = False,
+                  wait: float | None = None) -> T | None:
         """Run a session command on the session's thread.
 
-        A command still running after ``wait`` seconds (at once with ``background``)
-        answers None, and goes on."""
+        A command still running after ``wait`` seconds (the manager's unless given;
+        at once with ``background``) answers None, and goes on."""
         self._check(entry)
         with entry.lock:
             if entry.running:
@@ -203,7 +203,7 @@ class SessionManager:
             return None
         try:
             return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(future)),
-                                          self.wait)
+                                          self.wait if wait is None else wait)
         except TimeoutError:
             return None
 

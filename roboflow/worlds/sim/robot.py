@@ -68,6 +68,10 @@ BASE_TURN_SPEED = 0.8  # rad/s
 
 _ARM_GAINS = ([0.2] * 7, [1.0] * 7)  # position and velocity gains of the arm motors
 _FINGERS = ("l_finger", "r_finger")  # the tips and parallel links are fixed (assets.py)
+_PLURAL = {"targetPosition": "targetPositions", "targetVelocity": "targetVelocities",
+           "force": "forces", "positionGain": "positionGains", "velocityGain": "velocityGains"}
+Motor = tuple[int, dict[str, float]]
+"""A joint's last motor command: PyBullet's control mode and its values by keyword."""
 
 
 class Counterbalance:
@@ -115,6 +119,8 @@ class PR2:
         self._arm_effort = {s: np.array([self.effort[n] for n in arm_joint_names(s)])
                             for s in "rl"}
         self._gravity = Counterbalance()
+        self.motors: dict[int, Motor] = {}
+        """Each joint's last motor command (:meth:`_command`)."""
         self.fingers = {s: [self.joint[f"{s}_gripper_{f}_joint"] for f in _FINGERS]
                         for s in "rl"}
         self.head = [self.joint["head_pan_joint"], self.joint["head_tilt_joint"]]
@@ -150,10 +156,36 @@ class PR2:
     def drive(self, joints: Sequence[int], targets: Sequence[float],
               speeds: Sequence[float], forces: Sequence[float]) -> None:
         """Position motors towards ``targets`` with per-joint velocity limits."""
-        for j, t, v, f in zip(joints, targets, speeds, forces, strict=True):
-            p.setJointMotorControl2(self.id, j, p.POSITION_CONTROL, targetPosition=t,
-                                    maxVelocity=max(v, 1e-3), force=f, positionGain=0.3,
-                                    physicsClientId=self.client)
+        self._command(joints, p.POSITION_CONTROL, targetPosition=targets,
+                      maxVelocity=[max(v, 1e-3) for v in speeds], force=forces,
+                      positionGain=[0.3] * len(joints))
+
+    def _command(self, joints: Sequence[int], mode: int, **values: Sequence[float]) -> None:
+        """Command the motors of ``joints`` (each keyword's values, one per joint) and
+        remember each joint's command in :attr:`motors`: PyBullet's saveState keeps
+        no motors, so a checkpoint puts them back from there. A velocity limit
+        goes through the one-joint call, the only one that takes it."""
+        joints = list(joints)
+        for i, j in enumerate(joints):
+            self.motors[j] = (mode, {k: float(v[i]) for k, v in values.items()})
+        self._issue(joints, mode)
+
+    def _issue(self, joints: list[int], mode: int) -> None:
+        if "maxVelocity" in self.motors[joints[0]][1]:
+            for j in joints:
+                p.setJointMotorControl2(self.id, j, mode, physicsClientId=self.client,
+                                        **self.motors[j][1])
+            return
+        keys = self.motors[joints[0]][1]
+        p.setJointMotorControlArray(
+            self.id, joints, mode, physicsClientId=self.client,
+            **{_PLURAL[k]: [self.motors[j][1][k] for j in joints] for k in keys})
+
+    def restore_motors(self, joints: Sequence[int]) -> None:
+        """Command the motors of ``joints`` as :attr:`motors` says (a checkpoint's
+        restore: those commanded since)."""
+        for j in joints:
+            self._issue([j], self.motors[j][0])
 
     def hold_all(self) -> None:
         """Hold every joint where it is (the motors' initial targets)."""
@@ -195,11 +227,9 @@ class PR2:
         counterbalance carries: the real arm hangs on springs that hold its weight
         in any posture, so its motors only move it (:class:`Counterbalance`)."""
         forces = self._arm_effort[side] + np.abs(self._gravity.torques(side, self.posture()))
-        p.setJointMotorControlArray(
-            self.id, self.arm[side], p.POSITION_CONTROL, targetPositions=list(targets),
-            targetVelocities=list(velocities), forces=forces.tolist(),
-            positionGains=_ARM_GAINS[0], velocityGains=_ARM_GAINS[1],
-            physicsClientId=self.client)
+        self._command(self.arm[side], p.POSITION_CONTROL, targetPosition=list(targets),
+                      targetVelocity=list(velocities), force=forces.tolist(),
+                      positionGain=_ARM_GAINS[0], velocityGain=_ARM_GAINS[1])
 
     def gripper_opening(self, side: str) -> float:
         """How far the fingers of ``side`` stand open (rad, as commanded: 0 closed)."""
@@ -230,9 +260,8 @@ class PR2:
         within a few millimetres."""
         q = self.positions(self.fingers[side])
         speeds = -GRIP_SPEED - LINKAGE * (q - q.mean())
-        p.setJointMotorControlArray(
-            self.id, self.fingers[side], p.VELOCITY_CONTROL, targetVelocities=speeds.tolist(),
-            forces=[GRIP_EFFORT] * len(_FINGERS), physicsClientId=self.client)
+        self._command(self.fingers[side], p.VELOCITY_CONTROL, targetVelocity=speeds.tolist(),
+                      force=[GRIP_EFFORT] * len(_FINGERS))
 
     def fingers_still(self, side: str) -> bool:
         """Whether the fingers of ``side`` have stopped (closed on something, or shut)."""
@@ -245,20 +274,16 @@ class PR2:
         as it closes the other (two motors each pressing with its own effort let a
         held thing drift to one side until a finger reached its stop)."""
         q = self.positions(self.fingers[side])
-        p.setJointMotorControlArray(
-            self.id, self.fingers[side], p.POSITION_CONTROL, targetPositions=q.tolist(),
-            forces=[HOLD_EFFORT] * len(_FINGERS), positionGains=[0.3] * len(_FINGERS),
-            physicsClientId=self.client)
+        self._command(self.fingers[side], p.POSITION_CONTROL, targetPosition=q.tolist(),
+                      force=[HOLD_EFFORT] * len(_FINGERS), positionGain=[0.3] * len(_FINGERS))
 
     def command_head(self, pan: float, tilt: float) -> tuple[float, float]:
         """Turn the head towards (pan, tilt), clipped to its limits; returns the target."""
         lo_p, hi_p = self.limits["head_pan_joint"]
         lo_t, hi_t = self.limits["head_tilt_joint"]
         target = (min(max(pan, lo_p), hi_p), min(max(tilt, lo_t), hi_t))
-        p.setJointMotorControlArray(
-            self.id, self.head, p.POSITION_CONTROL, targetPositions=list(target),
-            forces=[60.0, 60.0], positionGains=[0.1, 0.1], velocityGains=[1.0, 1.0],
-            physicsClientId=self.client)
+        self._command(self.head, p.POSITION_CONTROL, targetPosition=list(target),
+                      force=[60.0, 60.0], positionGain=[0.1, 0.1], velocityGain=[1.0, 1.0])
         return target
 
     def command_base(self, x: float, y: float, yaw: float, speed: float = BASE_SPEED) -> float:

@@ -87,6 +87,9 @@ class Simulation:
         self.steps = 0
         self.on_progress: Callable[[float], None] | None = None
         """Called with the simulated time about twice a simulated second (debuggers)."""
+        self.on_frame: Callable[[], None] | None = None
+        """Called after each step: the 3D view's frames, a preview's trajectory
+        (:mod:`.live`)."""
         self.bodies: dict[str, Body] = {}
         self.started: dict[str, np.ndarray] = {}
         """Where each object's centre was when it was put into the scene (for goals:
@@ -200,6 +203,8 @@ class Simulation:
         now = self.time
         if self.on_progress and self.steps // PROGRESS_EVERY != before // PROGRESS_EVERY:
             self.on_progress(round(now, 4))
+        if self.on_frame is not None:
+            self.on_frame()
         while self.pending and (self.pending[0].appear_at or 0.0) <= now:
             self._add(bodies.movable(c, self.pending.pop(0)))
         for side, g in list(self.grasps.items()):
@@ -294,13 +299,19 @@ class Simulation:
              max_force: float) -> tuple[int, tuple[Sequence[float], Sequence[float]]]:
         """A fixed constraint of bounded force holding ``child`` where it is now
         relative to ``parent``; returns it and the child's pose in the parent's frame."""
-        c = self.client
         inv = p.invertTransform(*self._link_pose(parent, parent_link))
         rel = p.multiplyTransforms(*inv, *self._link_pose(child, child_link))
+        return self.constrain(parent, parent_link, child, child_link, rel, max_force), rel
+
+    def constrain(self, parent: int, parent_link: int, child: int, child_link: int,
+                  rel: tuple[Sequence[float], Sequence[float]], max_force: float) -> int:
+        """A fixed constraint of bounded force holding ``child`` at ``rel`` in the
+        frame of ``parent``'s link; also how a checkpoint puts a grasp back."""
+        c = self.client
         cid = p.createConstraint(parent, parent_link, child, child_link, p.JOINT_FIXED,
                                  [0, 0, 0], rel[0], [0, 0, 0], rel[1], physicsClientId=c)
         p.changeConstraint(cid, maxForce=max_force, physicsClientId=c)
-        return cid, rel
+        return int(cid)
 
     def grasp(self, side: str) -> Body | None:
         """Hold what both pads of ``side`` press on from opposite sides, once the

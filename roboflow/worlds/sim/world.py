@@ -9,7 +9,7 @@ passes ``config`` through untouched.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -18,7 +18,7 @@ from roboflow.lang import OpSite, Outcome, WorldFault, thaw
 from roboflow.procedures.library import Action, Library, Location
 from roboflow.procedures.operations import DetectParams, ManipulateParams
 
-from . import collision, goals, manipulation, navigation, selection
+from . import checkpoint, collision, goals, live, manipulation, navigation, selection
 from .perception import Camera, Detection, render
 from .png import encode_png
 from .robot import READY
@@ -100,6 +100,36 @@ class SimWorld:
         if kind == "Detect":
             return config, self.detect(params)
         raise WorldFault(f"the simulated robot cannot perform {kind}")
+
+    def preview(self, perform: Callable[[], str]) -> dict[str, Any]:
+        """What ``perform`` (one operation, or a Call's run) would do here: it runs
+        against a checkpoint of this world, which is then put back exactly
+        (:mod:`.checkpoint`). Returns the outcome it answered with its reason, and
+        the robot's trajectory: its joints 30 times a simulated second
+        (:data:`live.PREVIEW_EVERY`), with the joints' names."""
+        sim = self.sim
+        frames: list[dict[str, Any]] = []
+        shown = sim.on_frame  # the live view sees none of it
+        last = [sim.steps]
+
+        def record() -> None:
+            if sim.steps - last[0] >= live.PREVIEW_EVERY:
+                last[0] = sim.steps
+                frames.append(live.frame(sim))
+
+        sim.on_frame = record
+        start = sim.time
+        try:
+            with checkpoint.hypothetical(self):
+                frames.append(live.frame(sim))
+                outcome = perform()
+                frames.append(live.frame(sim))
+                took = sim.time - start
+        finally:
+            sim.on_frame = shown
+        return {"outcome": str(outcome), "detail": getattr(outcome, "detail", None),
+                "sim_seconds": round(took, 3), "joints": live.joint_names(sim),
+                "frames": frames}
 
     def look_at(self, params: Any) -> None:
         sim = self.sim
