@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import threading
 import time
@@ -492,3 +493,50 @@ def test_a_sim_session_follows_outcomes_with_the_robot_performing_each_op(
     assert "names no Op node" in problem(client.post("/api/sessions", json={
         "program": "blocks_into_box", "world": {"kind": "sim", "outcomes": {"main.x": ["y"]}}}),
         422)["detail"]
+
+
+# -- the 3D view (issue 20) -------------------------------------------------------------------
+
+
+def test_the_robot_model_and_its_meshes_are_served(client: TestClient) -> None:
+    urdf = client.get("/api/robot/pr2.urdf")
+    assert urdf.status_code == 200 and "<robot" in urdf.text
+    meshes = sorted(set(re.findall(r'filename="(meshes/[^"]+)"', urdf.text)))
+    assert len(meshes) >= 10 and not re.search(r'filename="/', urdf.text)
+    stl = client.get(f"/api/robot/{meshes[0]}")
+    assert stl.status_code == 200 and len(stl.content) > 84  # an STL's header and count
+    problem(client.get("/api/robot/meshes/../../../../etc/passwd"), 404)
+    problem(client.get("/api/robot/meshes/pr2_description/urdf/pr2.urdf"), 404)
+
+
+def test_a_sim_session_shows_its_place_previews_and_streams_frames(client: TestClient) -> None:
+    s = start(client, program="blocks_into_box", world={"kind": "sim", "scene": "blocks",
+                                                        "seed": 1})
+    sid = s["id"]
+    scene = client.get(f"/api/sessions/{sid}/scene3d").json()
+    blocks = [v for v in scene["visuals"] if v["role"] == "object"]
+    assert len(blocks) == 3 and all(v["geometry"] == "box" for v in blocks)
+    assert len(scene["frame"]["joints"]) == len(scene["joints"]) > 20
+    assert {f"{v['body']}:-1" for v in blocks} <= set(scene["moving"])
+    look = client.post(f"/api/sessions/{sid}/preview", json={}).json()
+    assert (look["node"], look["outcome"], look["step"]) == ("look", "success", 1)
+    assert client.get(f"/api/sessions/{sid}").json()["state"]["steps"] == 0
+    with client.websocket_connect(f"/api/sessions/{sid}/events") as ws:
+        assert ws.receive_json()["type"] == "state"
+        client.post(f"/api/sessions/{sid}/step")
+        kinds: list[str] = []
+        while "pose" not in kinds or "steps" not in kinds:
+            kinds.append(ws.receive_json()["type"])
+    find = client.post(f"/api/sessions/{sid}/preview", json={"scope": "op"}).json()
+    assert find["outcome"] == "success" and find["sim_seconds"] > 1 and len(find["frames"]) > 30
+    arm = scene["joints"].index("r_shoulder_pan_joint")
+    assert len({f["joints"][arm] for f in find["frames"]}) > 10  # the arm moves in it
+    problem(client.post(f"/api/sessions/{sid}/preview", json={"scope": "call"}), 409)
+    problem(client.post(f"/api/sessions/{sid}/preview", json={"scope": "all"}), 422)
+    step = client.post(f"/api/sessions/{sid}/step").json()
+    assert step["state"]["steps"] == 2
+    record = client.get(f"/api/sessions/{sid}/trace").json()["records"][-1]
+    assert record["predicted"] == record["outcome"] == "success"
+    dry = start(client, program="blocks_into_box")
+    problem(client.post(f"/api/sessions/{dry['id']}/preview", json={}), 409)
+    problem(client.get(f"/api/sessions/{dry['id']}/scene3d"), 409)

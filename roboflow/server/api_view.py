@@ -56,7 +56,8 @@ class Visual(BaseModel):
     role: str
     geometry: Literal["box", "sphere", "cylinder", "capsule", "cup"]
     size: list[float] = Field(description="box: extents; sphere: radius; cylinder and "
-                                          "capsule: length, radius; cup: diameter, -, height")
+                                          "capsule: length, radius; cup: the rim's and the "
+                                          "bottom's diameters, height (centred)")
     color: list[float]
     local: list[float] = Field(description="the shape in its link's frame: x, y, z, quaternion")
 

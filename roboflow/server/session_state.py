@@ -96,6 +96,8 @@ class WorldOut(_Out):
     holding: dict[str, str | None] | None = None
     detections: list[DetectionOut] | None = None
     matched: dict[str, str] | None = None
+    similarity: dict[str, float] | None = Field(None, description=(
+        "each matched landmark's similarity to the object it was matched to"))
     found: list[str] | None = Field(None, description=(
         "the objects of the last look that fit the last Detect (or the object clicked), "
         "the one found first"))

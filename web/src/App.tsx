@@ -22,7 +22,7 @@ import { CallStack, Controls, RobotView, Trace, Variables } from "./debugger";
 import { START, addFrame, autoLayout, connect, copy, extractProgram, frameAround, paste, renameNode, renameProblem, setParams, type Clip } from "./doc";
 import { exportGraph, exportProgram } from "./exportImage";
 import { useAddBox } from "./hooks/useAddBox";
-import { command, setOutcomes, startRun, stopSession, useDebugSession } from "./hooks/useDebugSession";
+import { command, previewNext, setOutcomes, startRun, stopSession, useDebugSession } from "./hooks/useDebugSession";
 import { FIT, refreshLists, useProgramFile } from "./hooks/useProgramFile";
 import { useShortcuts } from "./hooks/useShortcuts";
 import { useValidation } from "./hooks/useValidation";
@@ -204,7 +204,8 @@ export default function App() {
             <summary>Debugger</summary>
             <Controls session={session} teaching={teaching} state={sstate} choice={choice} scenes={scenes} onChoice={(c) => set({ choice: c })}
               onStart={() => void startRun()} onTeach={() => void startTeaching()} onCommand={(c) => void command(c)} onStop={() => void stopSession()}
-              onRewind={(k) => void command("rewind", { step: k })} />
+              onRewind={(k) => void command("rewind", { step: k })}
+              onPreview={choice.kind === "sim" ? (scope) => void previewNext(scope) : undefined} />
             <CallStack state={sstate} onOpen={(g) => doc.graphs.some((x) => x.id === g) && showGraph(g)} />
             <Variables state={sstate} />
             {session && choice.kind === "sim" && (

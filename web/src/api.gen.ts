@@ -895,6 +895,74 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/sessions/{sid}/preview": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /** What the next operation or Call would do, tried and undone */
+        post: operations["preview_api_sessions__sid__preview_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/sessions/{sid}/scene3d": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /** The session's place for the 3D view */
+        get: operations["scene3d_api_sessions__sid__scene3d_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/robot/pr2.urdf": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /** The simulated PR2's URDF, its meshes under meshes/ */
+        get: operations["robot_model_api_robot_pr2_urdf_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/robot/meshes/{path}": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /** A mesh of the PR2 */
+        get: operations["robot_mesh_api_robot_meshes__path__get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
 }
 export type webhooks = Record<string, never>;
 export interface components {
@@ -1295,6 +1363,75 @@ export interface components {
             /** Yaw */
             yaw: number;
         };
+        /** PoseFrame */
+        PoseFrame: {
+            /**
+             * T
+             * @description simulated seconds
+             */
+            t: number;
+            /**
+             * Joints
+             * @description the robot's joints, in the order of `joints`
+             */
+            joints: number[];
+            /**
+             * Links
+             * @description "body:link" -> x, y, z and a quaternion x, y, z, w, for links that move
+             */
+            links: {
+                [key: string]: number[];
+            };
+        };
+        /** PreviewIn */
+        PreviewIn: {
+            /**
+             * Scope
+             * @description op: the next operation; call: the next Call, to its return
+             * @default op
+             * @enum {string}
+             */
+            scope: "op" | "call";
+        };
+        /** PreviewOut */
+        PreviewOut: {
+            /** Graph */
+            graph: string;
+            /** Node */
+            node: string;
+            /**
+             * Scope
+             * @enum {string}
+             */
+            scope: "op" | "call";
+            /**
+             * Step
+             * @description the step that will run it; its trace record will say `predicted`
+             */
+            step: number;
+            /**
+             * Outcome
+             * @description what it would answer here and now
+             */
+            outcome: string;
+            /**
+             * Detail
+             * @description the world's reason, when it gave one
+             */
+            detail: string | null;
+            /**
+             * Sim Seconds
+             * @description how long it would take, simulated
+             */
+            sim_seconds: number;
+            /** Joints */
+            joints: string[];
+            /**
+             * Frames
+             * @description the robot on its way, 30 a simulated second
+             */
+            frames: components["schemas"]["PoseFrame"][];
+        };
         /**
          * ProblemDocument
          * @description An error answer (RFC 9457): what went wrong and what to do.
@@ -1582,6 +1719,28 @@ export interface components {
          * @description Save the gripper's pose now as the next pose of the action.
          */
         SavePose: Record<string, never>;
+        /** Scene3DOut */
+        Scene3DOut: {
+            /** Joints */
+            joints: string[];
+            /** Floor */
+            floor: number[];
+            /** Visuals */
+            visuals: components["schemas"]["Visual"][];
+            /**
+             * Poses
+             * @description "body:link" -> pose, now
+             */
+            poses: {
+                [key: string]: number[];
+            };
+            /**
+             * Moving
+             * @description the "body:link" that frames move
+             */
+            moving: string[];
+            frame: components["schemas"]["PoseFrame"];
+        };
         /** SceneOut */
         SceneOut: {
             /** Name */
@@ -1807,6 +1966,13 @@ export interface components {
                 [key: string]: string;
             } | null;
             /**
+             * Similarity
+             * @description each matched landmark's similarity to the object it was matched to
+             */
+            similarity: {
+                [key: string]: number;
+            } | null;
+            /**
              * Found
              * @description the objects of the last look that fit the last Detect (or the object clicked), the one found first
              */
@@ -2010,6 +2176,34 @@ export interface components {
              */
             result: string | null;
         };
+        /** Visual */
+        Visual: {
+            /** Body */
+            body: number;
+            /** Link */
+            link: number;
+            /** Name */
+            name: string | null;
+            /** Role */
+            role: string;
+            /**
+             * Geometry
+             * @enum {string}
+             */
+            geometry: "box" | "sphere" | "cylinder" | "capsule" | "cup";
+            /**
+             * Size
+             * @description box: extents; sphere: radius; cylinder and capsule: length, radius; cup: the rim's and the bottom's diameters, height (centred)
+             */
+            size: number[];
+            /** Color */
+            color: number[];
+            /**
+             * Local
+             * @description the shape in its link's frame: x, y, z, quaternion
+             */
+            local: number[];
+        };
         /**
          * Which
          * @description Which objects of the last look fit a landmark of an action under criteria, and
@@ -2058,6 +2252,13 @@ export interface components {
             /** Matched */
             matched: {
                 [key: string]: string;
+            } | null;
+            /**
+             * Similarity
+             * @description each matched landmark's similarity to the object it was matched to
+             */
+            similarity: {
+                [key: string]: number;
             } | null;
             /**
              * Found
@@ -7874,6 +8075,373 @@ export interface operations {
                 };
             };
             /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    preview_api_sessions__sid__preview_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                /** @description A session's id */
+                sid: string;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["PreviewIn"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["PreviewOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Unprocessable content */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    scene3d_api_sessions__sid__scene3d_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                /** @description A session's id */
+                sid: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Scene3DOut"];
+                };
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The request does not fit */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Service unavailable */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    robot_model_api_robot_pr2_urdf_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content?: never;
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The request does not fit */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A bug: please report it */
+            500: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+        };
+    };
+    robot_mesh_api_robot_meshes__path__get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                path: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content?: never;
+            };
+            /** @description Bad request */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The token is missing or wrong */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description A foreign web page may not change anything */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description Not found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The Host header does not name this server */
+            421: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["ProblemDocument"];
+                };
+            };
+            /** @description The request does not fit */
             422: {
                 headers: {
                     [name: string]: unknown;

@@ -90,6 +90,12 @@ export const api = {
     (await call<SessionOut>("POST", `/api/sessions/${id}/force`, { graph, node, outcome })).data,
   trace: async (id: string) => (await call<{ total: number; records: TraceRecord[] }>("GET", `/api/sessions/${id}/trace?limit=10000`)).data,
   closeSession: async (id: string) => call<string>("DELETE", `/api/sessions/${id}`),
+  preview: async (id: string, scope: "op" | "call") =>
+    (await call<components["schemas"]["PreviewOut"]>("POST", `/api/sessions/${id}/preview`, { scope })).data,
+  scene3d: async (id: string) => (await call<components["schemas"]["Scene3DOut"]>("GET", `/api/sessions/${id}/scene3d`)).data,
+  /** The robot's URDF and a mesh of it (the token in the query: loaders fetch them) */
+  robotUrl: () => `/api/robot/pr2.urdf${token ? `?token=${encodeURIComponent(token)}` : ""}`,
+  meshUrl: (path: string) => `${path.startsWith("/") ? path : `/api/robot/${path}`}${token ? `?token=${encodeURIComponent(token)}` : ""}`,
   cameraUrl: (id: string, view: "head" | "overview", version: number) =>
     `/api/sessions/${id}/camera/${view}.png?v=${version}${token ? `&token=${encodeURIComponent(token)}` : ""}`,
   eventsUrl: (id: string) => {

@@ -5,10 +5,11 @@ import { useMemo, useState } from "react";
 import { useEditor, type Highlight } from "./store";
 import { api } from "./api";
 import type { Detection, SessionState, TraceRecord } from "./types";
+import { View3D } from "./components/View3D";
 
 export type WorldChoice = { kind: "dry" | "sim"; scene: string; seed: number };
 
-export function Controls({ session, teaching, state, choice, scenes, onChoice, onStart, onTeach, onCommand, onStop, onRewind }: {
+export function Controls({ session, teaching, state, choice, scenes, onChoice, onStart, onTeach, onCommand, onStop, onRewind, onPreview }: {
   session: string | null;
   teaching: boolean;
   onTeach: () => void;
@@ -20,6 +21,8 @@ export function Controls({ session, teaching, state, choice, scenes, onChoice, o
   onCommand: (cmd: string) => void;
   onStop: () => void;
   onRewind: (step: number) => void;
+  /** preview the next operation on the simulated robot (absent: the dry world) */
+  onPreview?: (scope: "op" | "call") => void;
 }) {
   const [rewindTo, setRewindTo] = useState<number | null>(null);
   const running = state?.running ?? false;
@@ -61,6 +64,11 @@ export function Controls({ session, teaching, state, choice, scenes, onChoice, o
             <button data-testid="continue" disabled={running || ended} onClick={() => onCommand("continue")} title="F8">Continue</button>
             <button data-testid="pause" disabled={!running} onClick={() => onCommand("pause")}>Pause</button>
             <button data-testid="restart" disabled={running} onClick={() => onCommand("restart")}>Restart</button>
+            {onPreview && (
+              <button data-testid="preview" disabled={running || ended || !["Op", "Call"].includes(state?.kind ?? "")}
+                onClick={() => onPreview(state?.kind === "Call" ? "call" : "op")}
+                title="try the next operation (a Call: to its return) on a copy of the world, and show it as a ghost">Preview</button>
+            )}
           </div>
           <div className="row">
             <input type="range" className="rewind" data-testid="rewind" min={0} max={steps} value={rewindTo ?? steps} disabled={running}
@@ -125,6 +133,9 @@ export function Trace({ records }: { records: TraceRecord[] }) {
               <td>{r.step}</td><td><code>{r.graph}.{r.node}</code></td><td>{r.rule}</td>
               <td style={{ color: OUTCOME_COLOR[r.outcome ?? ""] }}>
                 {r.outcome ?? ""}{r.forced ? " (forced)" : ""}{r.actual ? ` (followed; the robot's: ${r.actual})` : ""}
+                {r.predicted && r.predicted !== (r.outcome ?? r.rule) && (
+                  <span className="adapted" data-testid={`adapted-${r.step}`} title="the place changed after the preview, and the program went the way the robot found">
+                    {" "}(preview said {r.predicted}: adapted)</span>)}
                 {r.detail && <div className="reason" data-testid={`reason-${r.step}`}>{r.cause ? `${r.cause}: ` : ""}{r.detail}</div>}
               </td>
               <td>{r.sim_time !== undefined ? r.sim_time.toFixed(1) : ""}</td>
@@ -199,6 +210,7 @@ export function RobotView({ session, version, state, onLook, onPick }: {
   const picking = useEditor((s) => s.picking);
   return (
     <div className="robot-view" data-testid="robot-view">
+      <View3D session={session} version={version} state={state} onPick={picking ? onPick : undefined} />
       <figure>
         <div className={`camera${picking ? " picking" : ""}`} data-testid="camera-head-view">
           <img src={api.cameraUrl(session, "head", version)} alt="head camera" data-testid="camera-head"

@@ -7,6 +7,7 @@
 
 import { create } from "zustand";
 import { ApiError } from "./api";
+import type { components } from "./api.gen";
 import { history, push, redo, undo, type History } from "./doc";
 import type { WorldChoice } from "./debugger";
 import type { Description, Problem, ProgramFile, Registry, Relation, SessionState, TeachState, TraceRecord } from "./types";
@@ -30,6 +31,7 @@ export type Picked = { object: string; description: Description; relations: Witn
 export type Witness = { relation: Relation; object: string };
 /** A counterexample of the Check panel shown on the canvas: its steps in turn. */
 export type CheckPath = { graph: string; node: string; outcome: string | null }[];
+export type Preview = components["schemas"]["PreviewOut"];
 export type Menu = { x: number; y: number; at: { x: number; y: number }; on: "box" | "edge" | "pane"; id: string };
 
 /** Edits of one field in a row (typing a name, dragging a slider) within this
@@ -88,6 +90,9 @@ type EditorState = {
   /** The steps of the counterexample chosen in the Check panel, marked on the
    *  canvas (null: none chosen). */
   checkPath: CheckPath | null;
+  /** The last preview of the next step (the ghost plays it; its predicted edge is
+   *  marked on the canvas until that step has run). */
+  preview: Preview | null;
 };
 
 type EditorActions = {
@@ -160,6 +165,7 @@ export const useEditor = create<Store>()((set, get) => ({
   breakpoints: [],
   outcomes: {},
   checkPath: null,
+  preview: null,
 
   load: (name, etag, program, gid = "main", keepCrumbs = false) => set((s) => ({
     name, etag, saved: program, hist: history(program), lastEdit: null,

@@ -102,6 +102,8 @@ export type TraceRecord = {
   followed?: boolean;
   /** where the robot's own outcome differed from the one followed: the robot's */
   actual?: string;
+  /** what a preview of this step predicted (an op's outcome, a Call's return) */
+  predicted?: string;
   /** the world's reason for an outcome other than success, and its class */
   detail?: string;
   cause?: string;

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 from .assets import pr2_planar_urdf, pr2_source_urdf
 from .bullet import p
+from .cups import BOTTOM_RATIO
 
 if TYPE_CHECKING:
     from .simulation import Simulation
@@ -95,7 +96,8 @@ def scene_model(sim: Simulation) -> dict[str, Any]:
             if kind == "mesh":
                 if named is None or not named.nests:
                     continue  # a mesh of vertices (the floor): drawn by the view itself
-                v.update(geometry="cup", size=_round(named.size))
+                d, _, h = named.size
+                v.update(geometry="cup", size=_round([d, BOTTOM_RATIO * d, h]))
             visuals.append(v)
     links = {f"{b}:{k}" for b, k in _moving(sim)}
     poses = {f"{v['body']}:{v['link']}": _pose(sim, v["body"], v["link"]) for v in visuals}

@@ -47,6 +47,7 @@ class SimWorld:
         self._detections: list[Detection] = []
         self._seen_from = self._view()
         self.last_match: dict[str, str] = {}  # landmark -> the object it was matched to
+        self.last_similarity: dict[str, float] = {}  # landmark -> how alike, when matched
         self.last_found: list[str] = []  # what fitted the last Detect, the one found first
         self.arm_map = collision.known_map(self.scene)
         self._wall_start = time.perf_counter()
@@ -181,6 +182,9 @@ class SimWorld:
         matched = found.matched
         self.last_match = {} if matched is None else {
             lm.name: d.name for lm, d in zip(action.landmarks, matched, strict=True)}
+        self.last_similarity = {} if matched is None else {
+            lm.name: round(selection.similarity(lm, d), 3)
+            for lm, d in zip(action.landmarks, matched, strict=True)}
         if matched is None:
             return Outcome("not_found", found.reason(action.landmarks, threshold), "perception")
         if action.poses and action.poses[0].gripper == "closed" \
@@ -301,6 +305,8 @@ class SimWorld:
             "holding": {s: (b.name if (b := sim.held(s)) else None) for s in "rl"},
             "detections": [d.to_json() for d in self.last_detections] if current else [],
             "matched": dict(self.last_match) if current else {},
+            "similarity": {k: v for k, v in self.last_similarity.items() if k in self.last_match}
+            if current else {},
             "found": list(self.last_found) if current else [],
             "sim_time": round(sim.time, 4),
         }

@@ -115,6 +115,7 @@ export function useCanvasModel() {
   const forced = useMemo(() => new Map((sstate?.forced ?? []).filter((f) => f.graph === gid).map((f) => [f.node, f.outcome])), [sstate, gid]);
   const cover = useMemo(() => coverage(trace, gid), [trace, gid]);
   const path = useMemo(() => pathIn(checkPath, gid), [checkPath, gid]);
+  const preview = useEditor((s) => s.preview);
   const last = useMemo(() => {
     for (let i = trace.length - 1; i >= 0; i--) if (trace[i].graph === gid && (trace[i].rule === "op" || trace[i].rule === "test" || trace[i].rule === "set")) return trace[i];
     return undefined;
@@ -196,7 +197,8 @@ export function useCanvasModel() {
         const taken = !!last && last.node === n.id && last.outcome === outs[i];
         const count = cover.taken.get(`${n.id}:${outs[i]}`) ?? 0;
         const id = `${n.id}:${i}`;
-        const className = `${outs[i]}${taken ? " taken" : ""}${onPathWire(path, n.id, outs[i], t) ? " on-path" : ""}`;
+        const predicted = !!preview && preview.graph === gid && preview.node === n.id && preview.outcome === outs[i];
+        const className = `${outs[i]}${taken ? " taken" : ""}${onPathWire(path, n.id, outs[i], t) ? " on-path" : ""}${predicted ? " predicted" : ""}`;
         const label = count ? `${count}×` : undefined;
         const edge: Edge = { id, source: n.id, sourceHandle: outs[i], target: t, targetHandle: "in", className, animated: taken, selected: selection.has(id), label, type: "flow" };
         out.push(keptEdges.keep(id, edge, (old, e) => old.target === e.target && old.className === e.className
@@ -204,7 +206,7 @@ export function useCanvasModel() {
       });
     }
     return out;
-  }, [graph, outcomesOf, last, selection, cover, keptEdges, path]);
+  }, [graph, outcomesOf, last, selection, cover, keptEdges, path, preview, gid]);
 
   const onNodesChange = useCallback((changes: NodeChange<BoxNode>[]) => {
     const moved: Record<string, Pos> = {};

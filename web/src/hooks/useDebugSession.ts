@@ -10,6 +10,7 @@ import { outputs, targets, outcomesIn } from "../doc";
 import { isDirty, useEditor, type Breakpoint } from "../store";
 import { appendSteps } from "../trace";
 import type { ProgramFile, Registry, SessionState, TraceRecord } from "../types";
+import { emitPose } from "../view3d/frames";
 
 const store = () => useEditor.getState();
 let socket: WebSocket | null = null;
@@ -36,6 +37,8 @@ function applyState(s: SessionState) {
   if (!lastWhole || lastWhole.session !== session) varsBefore = null; // the run's first state
   else if (lastWhole.steps !== s.steps) varsBefore = lastWhole.values;
   lastWhole = { session, steps: s.steps, values: frameValues(s) };
+  const preview = store().preview;
+  if (preview && s.steps >= preview.step) store().set({ preview: null });
   set(Array.isArray(s.breakpoints) ? { sstate: s, breakpoints: s.breakpoints, varsBefore } : { sstate: s, varsBefore });
   if (s.graph && !s.running && s.graph !== gid && hist.present.graphs.some((g) => g.id === s.graph)) showGraph(s.graph);
 }
@@ -79,6 +82,7 @@ function follow(id: string) {
     else if (msg.type === "state") set({ sstate: sstate ? { ...sstate, ...msg.data } : sstate });
     else if (msg.type === "steps") onSteps(msg.records);
     else if (msg.type === "error") set({ sstate: sstate ? { ...sstate, error: msg.data.error, running: false } : sstate });
+    else if (msg.type === "pose") emitPose(msg.data);
     if (msg.type === "progress" || msg.type === "steps" || (msg.type === "state" && msg.data?.running === false)) {
       const now = Date.now();
       if (now - lastFrame > 400 || msg.type === "state") { lastFrame = now; nextFrame(); }
@@ -148,12 +152,24 @@ export async function command(cmd: string, body?: unknown) {
   } catch (e) { fail(e); }
 }
 
+/** Preview the next operation (or Call, to its return): the ghost plays it and its
+ *  predicted outcome's wire is marked until the step runs. */
+export async function previewNext(scope: "op" | "call" = "op") {
+  const { session, set, flash, fail } = store();
+  if (!session) return;
+  try {
+    const p = await api.preview(session, scope);
+    set({ preview: p });
+    flash(`Preview: ${p.node} would answer ${p.outcome}${p.detail ? ` (${p.detail})` : ""} in ${p.sim_seconds.toFixed(1)} s.`);
+  } catch (e) { fail(e); }
+}
+
 export async function stopSession() {
   const { session, set } = store();
   if (session) await api.closeSession(session).catch(() => undefined);
   socket?.close();
   socket = null;
-  set({ session: null, sstate: null, trace: [], teaching: false, teachState: null, picking: false, picked: null, highlight: null });
+  set({ session: null, sstate: null, trace: [], teaching: false, teachState: null, picking: false, picked: null, highlight: null, preview: null });
 }
 
 /** Set or clear a breakpoint: kept by the editor, and given to the run if one goes on. */

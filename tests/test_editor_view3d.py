@@ -1,0 +1,137 @@
+"""The editor's live 3D view (issue 20), in Chromium on SwiftShader's WebGL, with a
+sim session on a real simulator: the PR2 is drawn from the simulator's URDF and
+meshes; its joint angles, read back from the page's three.js scene, follow the
+simulator's; a preview draws a translucent ghost and marks the predicted wire on
+the canvas, and the step then records the prediction; in teaching, a click on a
+block in 3D selects it as a click on the head camera image does."""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+import httpx
+from playwright.sync_api import Page, expect
+
+PREDICTED = re.compile(r"\bpredicted\b")
+
+
+def start_sim(page: Page, server: str, program: str, scene: str, seed: int) -> None:
+    page.goto(f"{server}/?program={program}")
+    expect(page.get_by_test_id("rf-text")).to_contain_text("main {")
+    page.get_by_test_id("world").select_option("sim")
+    page.get_by_test_id("scene").select_option(scene)
+    page.get_by_test_id("seed").fill(str(seed))
+    page.get_by_test_id("run").click()
+    expect(page.get_by_test_id("view3d-canvas")).to_have_attribute("data-ready", "true",
+                                                                    timeout=60_000)
+
+
+def robot_joint(page: Page, name: str) -> float:
+    value: float = page.evaluate(
+        "(n) => window.__roboflow3d.robot.joints[n].angle", name)
+    return value
+
+
+def sessions(server: str) -> list[dict[str, Any]]:
+    out: list[dict[str, Any]] = httpx.get(f"{server}/api/sessions").json()
+    return out
+
+
+def test_the_3d_view_draws_the_pr2_and_follows_the_simulator(page: Page, server: str) -> None:
+    start_sim(page, server, "blocks_into_box", "blocks", 1)
+    drawn = page.evaluate("""() => {
+        const v = window.__roboflow3d; let meshes = 0;
+        v.robot.traverse((o) => { if (o.isMesh) meshes++; });
+        return {meshes, links: Object.keys(v.robot.links).length, fps: v.fps}; }""")
+    assert drawn["meshes"] >= 15 and drawn["links"] > 50
+    # three blocks, as boxes of the scene
+    page.wait_for_function("() => window.__roboflow3d.scene.getObjectsByProperty"
+                           "('isMesh', true).filter(m => m.userData.role === 'object')"
+                           ".length === 3")
+    sid = sessions(server)[0]["id"]
+    page.get_by_test_id("step").click()  # look
+    page.get_by_test_id("step").click()  # find: the arm moves
+    expect(page.get_by_test_id("status")).to_contain_text("at main.", timeout=60_000)
+    expect(page.get_by_test_id("trace-2")).to_be_visible(timeout=60_000)
+    scene = httpx.get(f"{server}/api/sessions/{sid}/scene3d").json()
+    for joint in ("r_shoulder_pan_joint", "r_elbow_flex_joint", "head_tilt_joint",
+                  "torso_lift_joint"):
+        want = scene["frame"]["joints"][scene["joints"].index(joint)]
+        page.wait_for_function(
+            "([n, w]) => Math.abs(window.__roboflow3d.robot.joints[n].angle - w) < 1e-3",
+            arg=[joint, want], timeout=10_000)
+    assert math.isclose(robot_joint(page, "base_x_joint"),
+                        scene["frame"]["joints"][scene["joints"].index("base_x_joint")],
+                        abs_tol=1e-3)
+    # the views, and the head camera's inset
+    for view in ("top", "head", "third"):
+        page.get_by_test_id(f"view3d-{view}").click()
+        expect(page.get_by_test_id(f"view3d-{view}")).to_have_class(re.compile(r"\bon\b"))
+    expect(page.get_by_test_id("view3d-inset")).to_be_visible()
+
+
+def test_a_preview_draws_a_ghost_and_marks_the_predicted_wire(page: Page, server: str) -> None:
+    start_sim(page, server, "blocks_into_box", "blocks", 1)
+    page.get_by_test_id("step").click()  # look: now at find, a Manipulate
+    expect(page.get_by_test_id("status")).to_contain_text("main.find", timeout=60_000)
+    before = robot_joint(page, "r_shoulder_lift_joint")
+    page.get_by_test_id("preview").click()
+    expect(page.get_by_test_id("view3d-ghost")).to_contain_text("find → success",
+                                                                timeout=60_000)
+    ghost = page.evaluate("""() => { const g = window.__roboflow3d.ghost; let glass = 0;
+        g.traverse((o) => { if (o.isMesh && o.material.transparent) glass++; });
+        return {visible: g.visible, glass}; }""")
+    assert ghost["visible"] and ghost["glass"] >= 15
+    # the ghost's arm moves along the preview while the robot's stays where it is
+    page.wait_for_function(
+        "(b) => Math.abs(window.__roboflow3d.ghost.joints['r_shoulder_lift_joint'].angle - b)"
+        " > 0.05", arg=before, timeout=10_000)
+    assert abs(robot_joint(page, "r_shoulder_lift_joint") - before) < 1e-3
+    expect(page.locator(".react-flow__edge.predicted")).to_have_count(1)
+    expect(page.get_by_test_id("status")).to_contain_text("main.find")  # nothing ran
+    page.get_by_test_id("step").click()
+    expect(page.get_by_test_id("trace-2")).to_be_visible(timeout=60_000)
+    expect(page.locator(".react-flow__edge.predicted")).to_have_count(0)
+    sid = sessions(server)[-1]["id"]
+    record = httpx.get(f"{server}/api/sessions/{sid}/trace").json()["records"][-1]
+    assert record["predicted"] == record["outcome"] == "success"
+
+
+def test_clicking_a_block_in_3d_selects_it_as_the_camera_does(page: Page, server: str) -> None:
+    page.goto(server)
+    page.get_by_test_id("world").select_option("sim")
+    page.get_by_test_id("scene").select_option("blocks")
+    page.get_by_test_id("seed").fill("1")
+    page.get_by_test_id("teach").click()
+    expect(page.get_by_test_id("teach-panel")).to_be_visible(timeout=60_000)
+    page.get_by_test_id("head-pose").select_option("table")
+    page.get_by_test_id("look-at-pose").click()
+    expect(page.locator("[data-testid^=detection-]").first).to_be_visible(timeout=30_000)
+    expect(page.get_by_test_id("view3d-canvas")).to_have_attribute("data-ready", "true",
+                                                                    timeout=60_000)
+    page.get_by_test_id("view3d-top").click()
+    page.get_by_test_id("pick-object").click()
+    page.get_by_test_id("view3d-canvas").scroll_into_view_if_needed()
+    page.wait_for_timeout(300)  # the top view's camera has moved
+    at = page.evaluate("""() => { const v = window.__roboflow3d;
+        for (const name of ['block1', 'block2', 'block3']) {  // one not under the inset
+            const p = v.screenOf(name);
+            if (p && document.elementFromPoint(p.x, p.y) === v.canvas) return p; }
+        return null; }""")
+    assert at is not None
+    hit = page.evaluate("(a) => window.__roboflow3d.pick(a.x, a.y)", at)
+    assert hit["role"] == "object" and 0 <= hit["u"] <= 320 and 0 <= hit["v"] <= 240
+    page.mouse.click(at["x"], at["y"])
+    draft = page.get_by_test_id("detect-draft")
+    expect(draft).to_be_visible(timeout=30_000)
+    expect(draft).to_contain_text("box")
+    found = page.locator(".detection.found")
+    expect(found).to_have_count(1, timeout=30_000)
+    # the one picked is the detection at that point of the head camera's image
+    name = (found.get_attribute("data-testid") or "").removeprefix("detection-")
+    sid = sessions(server)[-1]["id"]
+    seen = httpx.get(f"{server}/api/sessions/{sid}").json()["state"]["world"]["detections"]
+    u0, v0, u1, v1 = next(d["bbox"] for d in seen if d["name"] == name)
+    assert u0 - 3 <= hit["u"] <= u1 + 3 and v0 - 3 <= hit["v"] <= v1 + 3, (hit, name)

@@ -1,0 +1,348 @@
+// The 3D view of a simulated place, in plain three.js (no React): the PR2 from the
+// simulator's own URDF and meshes (urdf-loader), the scene's bodies from their
+// shapes, moved by the frames the session streams; a translucent ghost robot that
+// plays a preview's trajectory; what the robot perceived, as boxes and labels; and
+// picking a body with the pointer. Everything is put in a group turned so that
+// the simulator's z-up world stands in three.js's y-up one.
+
+import * as THREE from "three";
+import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import { STLLoader } from "three/examples/jsm/loaders/STLLoader.js";
+import URDFLoader, { type URDFRobot } from "urdf-loader";
+
+export type Visual = {
+  body: number; link: number; name: string | null; role: string;
+  geometry: "box" | "sphere" | "cylinder" | "capsule" | "cup";
+  size: number[]; color: number[]; local: number[];
+};
+export type PoseFrame = { t: number; joints: number[]; links: Record<string, number[]>; repeat?: boolean };
+export type Scene3D = {
+  joints: string[]; floor: number[]; visuals: Visual[]; poses: Record<string, number[]>;
+  moving: string[]; frame: PoseFrame;
+};
+export type Perceived = {
+  name: string; size: number[]; position: number[]; yaw: number; role: string;
+  landmark?: string; similarity?: number; lit?: boolean; found?: boolean;
+};
+export type ViewKind = "third" | "top" | "head";
+
+const HEAD_FRAME = "high_def_optical_frame"; // the link the simulator's head camera is
+const HEAD_FOV = 55; // vertical degrees, as the simulator's camera (perception.py)
+
+function poseOf(o: THREE.Object3D, p: number[]) {
+  o.position.set(p[0], p[1], p[2]);
+  o.quaternion.set(p[3], p[4], p[5], p[6]);
+}
+
+function shape(v: Visual): THREE.BufferGeometry {
+  const s = v.size;
+  switch (v.geometry) {
+    case "box":
+      return new THREE.BoxGeometry(s[0], s[1], s[2]);
+    case "sphere":
+      return new THREE.SphereGeometry(s[0], 24, 16);
+    case "cylinder":
+      return new THREE.CylinderGeometry(s[1], s[1], s[0], 32).rotateX(Math.PI / 2);
+    case "capsule":
+      return new THREE.CapsuleGeometry(s[1], s[0], 8, 16).rotateX(Math.PI / 2);
+    case "cup": // rim and bottom diameters, height; open at the top, centred
+      return new THREE.CylinderGeometry(s[0] / 2, s[1] / 2, s[2], 32, 1, true).rotateX(Math.PI / 2);
+  }
+}
+
+export class PlaceView {
+  readonly renderer: THREE.WebGLRenderer;
+  readonly scene = new THREE.Scene();
+  readonly world = new THREE.Group(); // z up
+  readonly camera = new THREE.PerspectiveCamera(50, 1, 0.05, 60);
+  readonly controls: OrbitControls;
+  robot: URDFRobot | null = null;
+  ghost: URDFRobot | null = null;
+  joints: string[] = [];
+  view: ViewKind = "third";
+  /** frames drawn in the last whole second, and the frames streamed that were applied */
+  fps = 0;
+  applied = 0;
+  private links = new Map<string, THREE.Group>();
+  private pickable: THREE.Object3D[] = [];
+  private perceived = new THREE.Group();
+  private frames = 0;
+  private second = performance.now();
+  private running = true;
+  private ghostPlay: { frames: PoseFrame[]; joints: string[]; start: number } | null = null;
+  private floor: THREE.Mesh | null = null;
+
+  constructor(readonly canvas: HTMLCanvasElement, private meshUrl: (path: string) => string) {
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(1);
+    this.scene.background = new THREE.Color(0xe8ecef);
+    this.world.rotation.x = -Math.PI / 2;
+    this.scene.add(this.world);
+    this.world.add(this.perceived);
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x667788, 2.2));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+    sun.position.set(3, 6, 2);
+    this.scene.add(sun);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.enableDamping = false;
+    this.setView("third");
+    this.loop();
+  }
+
+  /** The robot, from the server's URDF; its meshes through ``meshUrl``. */
+  loadRobot(url: string): Promise<URDFRobot> {
+    const manager = new THREE.LoadingManager();
+    const loader = new URDFLoader(manager);
+    const stl = new STLLoader(manager);
+    loader.loadMeshCb = (path, _manager, material, done) => {
+      stl.load(this.meshUrl(path), (geometry) => done(new THREE.Mesh(geometry, material)),
+        undefined, (err) => done(new THREE.Object3D(), err as Error));
+    };
+    return new Promise((resolve, reject) => {
+      loader.load(url, (robot) => {
+        manager.onLoad = () => {
+          robot.traverse((o) => {
+            const m = o as THREE.Mesh;
+            if (m.isMesh && !(m.material instanceof THREE.MeshStandardMaterial)) m.material = new THREE.MeshStandardMaterial({ color: 0x8a939c });
+          });
+          this.robot = robot;
+          this.world.add(robot);
+          this.ghost = this.makeGhost(robot);
+          resolve(robot);
+        };
+      }, undefined, reject);
+    });
+  }
+
+  private makeGhost(robot: URDFRobot): URDFRobot {
+    const ghost = robot.clone() as URDFRobot;
+    const glass = new THREE.MeshStandardMaterial({ color: 0x3d8bfd, transparent: true, opacity: 0.35, depthWrite: false });
+    ghost.traverse((o) => {
+      const m = o as THREE.Mesh;
+      if (m.isMesh) m.material = glass;
+    });
+    ghost.visible = false;
+    ghost.name = "ghost";
+    this.world.add(ghost);
+    return ghost;
+  }
+
+  /** The place's bodies, as the server describes them. */
+  setScene(model: Scene3D) {
+    for (const g of this.links.values()) this.world.remove(g);
+    this.links.clear();
+    this.pickable = [];
+    this.joints = model.joints;
+    if (this.floor) this.world.remove(this.floor);
+    this.floor = new THREE.Mesh(new THREE.PlaneGeometry(model.floor[0], model.floor[1]),
+      new THREE.MeshStandardMaterial({ color: 0xdcdcd6 }));
+    this.world.add(this.floor);
+    for (const v of model.visuals) {
+      const key = `${v.body}:${v.link}`;
+      let group = this.links.get(key);
+      if (!group) {
+        group = new THREE.Group();
+        group.name = key;
+        const pose = model.poses[key];
+        if (pose) poseOf(group, pose);
+        this.links.set(key, group);
+        this.world.add(group);
+      }
+      const [r, g, b, a] = v.color;
+      const material = new THREE.MeshStandardMaterial({ color: new THREE.Color(r, g, b), transparent: a < 1, opacity: a, side: v.geometry === "cup" ? THREE.DoubleSide : THREE.FrontSide });
+      const mesh = new THREE.Mesh(shape(v), material);
+      poseOf(mesh, v.local);
+      mesh.userData = { body: v.body, name: v.name, role: v.role };
+      group.add(mesh);
+      if (v.name && (v.role === "object" || v.role === "container")) this.pickable.push(mesh);
+    }
+    this.applyFrame(model.frame);
+  }
+
+  /** The robot's joints and the moving links where a frame has them. */
+  applyFrame(frame: PoseFrame) {
+    this.applied++;
+    if (this.robot) this.setJoints(this.robot, this.joints, frame.joints);
+    for (const [key, pose] of Object.entries(frame.links)) {
+      const g = this.links.get(key);
+      if (g) poseOf(g, pose);
+    }
+  }
+
+  private setJoints(robot: URDFRobot, names: string[], values: number[]) {
+    names.forEach((n, i) => {
+      if (robot.joints[n]) robot.setJointValue(n, values[i]);
+    });
+  }
+
+  /** Play a preview's trajectory on the ghost, over its simulated duration (at most
+   *  4 s of wall time); the ghost stays at its end until ``hideGhost``. */
+  playGhost(frames: PoseFrame[], joints: string[]) {
+    if (!this.ghost || !frames.length) return;
+    this.ghost.visible = true;
+    this.ghostPlay = { frames, joints, start: performance.now() };
+  }
+
+  hideGhost() {
+    this.ghostPlay = null;
+    if (this.ghost) this.ghost.visible = false;
+  }
+
+  private stepGhost(now: number) {
+    const play = this.ghostPlay;
+    if (!play || !this.ghost) return;
+    const t0 = play.frames[0].t;
+    const span = Math.max(play.frames[play.frames.length - 1].t - t0, 1e-3);
+    const speed = Math.max(1, span / 4);
+    const t = t0 + ((now - play.start) / 1000) * speed;
+    let i = play.frames.findIndex((f) => f.t >= t);
+    if (i < 0) i = play.frames.length - 1;
+    this.setJoints(this.ghost, play.joints, play.frames[i].joints);
+  }
+
+  /** What the robot perceived: a box per detection, outlined, the matched ones and
+   *  those a hovered criterion lets in marked. */
+  setPerceived(items: Perceived[]) {
+    this.perceived.clear();
+    for (const d of items) {
+      const colour = d.lit ? 0xffb000 : d.landmark ? 0x14a44d : d.found ? 0x3d8bfd : 0x222222;
+      const box = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(d.size[0], d.size[1], d.size[2])),
+        new THREE.LineBasicMaterial({ color: colour }));
+      box.position.set(d.position[0], d.position[1], d.position[2]);
+      box.rotation.z = d.yaw;
+      box.name = `perceived:${d.name}`;
+      box.userData = { ...d };
+      const label = this.label(d.landmark ? `${d.name} = ${d.landmark}${d.similarity !== undefined ? ` (${d.similarity.toFixed(2)})` : ""}` : d.name, colour);
+      label.position.set(d.position[0], d.position[1], d.position[2] + d.size[2] / 2 + 0.05);
+      this.perceived.add(box, label);
+    }
+  }
+
+  /** Arrows (on, in) and lines (near, and the rest) between perceived objects. */
+  setRelations(links: { from: string; to: string; relation: string }[], items: Perceived[]) {
+    const at = new Map(items.map((d) => [d.name, new THREE.Vector3(...d.position)]));
+    for (const l of links) {
+      const a = at.get(l.from);
+      const b = at.get(l.to);
+      if (!a || !b) continue;
+      if (l.relation === "on" || l.relation === "in") {
+        const dir = b.clone().sub(a);
+        const arrow = new THREE.ArrowHelper(dir.clone().normalize(), a, dir.length(), 0xffb000, 0.03, 0.02);
+        arrow.name = `relation:${l.relation}:${l.from}:${l.to}`;
+        this.perceived.add(arrow);
+      } else {
+        const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints([a, b]), new THREE.LineBasicMaterial({ color: 0xffb000 }));
+        line.name = `relation:${l.relation}:${l.from}:${l.to}`;
+        this.perceived.add(line);
+      }
+    }
+  }
+
+  private label(text: string, colour: number): THREE.Sprite {
+    const c = document.createElement("canvas");
+    c.width = 256;
+    c.height = 48;
+    const g = c.getContext("2d")!;
+    g.fillStyle = "rgba(255,255,255,0.85)";
+    g.fillRect(0, 0, c.width, c.height);
+    g.fillStyle = `#${colour.toString(16).padStart(6, "0")}`;
+    g.font = "26px sans-serif";
+    g.fillText(text, 8, 33);
+    const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(c), depthTest: false }));
+    sprite.scale.set(0.24, 0.045, 1);
+    sprite.name = `label:${text}`;
+    return sprite;
+  }
+
+  setView(kind: ViewKind) {
+    this.view = kind;
+    this.controls.enabled = kind !== "head";
+    const base = this.robot ? new THREE.Vector3().setFromMatrixPosition(this.robot.matrixWorld) : new THREE.Vector3();
+    if (kind === "top") {
+      this.camera.position.set(base.x + 0.8, 3.5, base.z + 0.01);
+      this.controls.target.set(base.x + 0.8, 0, base.z);
+    } else if (kind === "third") {
+      this.camera.position.set(base.x - 2.2, 2.0, base.z + 2.2);
+      this.controls.target.set(base.x + 0.6, 0.6, base.z - 0.2);
+    }
+    this.camera.fov = kind === "head" ? HEAD_FOV : 50;
+    this.camera.updateProjectionMatrix();
+    this.controls.update();
+  }
+
+  /** The head camera, placed where the simulator's is (its optical frame: z ahead,
+   *  y down), with the simulator's field of view. */
+  headCamera(aspect = 320 / 240): THREE.PerspectiveCamera | null {
+    const frame = this.robot?.frames?.[HEAD_FRAME] ?? this.robot?.links?.[HEAD_FRAME];
+    if (!frame) return null;
+    frame.updateWorldMatrix(true, false);
+    const cam = new THREE.PerspectiveCamera(HEAD_FOV, aspect, 0.05, 20);
+    const m = frame.matrixWorld.clone().multiply(new THREE.Matrix4().makeRotationX(Math.PI)); // optical to three's -z ahead, y up
+    m.decompose(cam.position, cam.quaternion, cam.scale);
+    cam.updateMatrixWorld(true);
+    return cam;
+  }
+
+  /** The body under a pointer position (client coordinates), with the point hit and
+   *  where that point is in the head camera's image (pixels of 320 x 240). */
+  pick(clientX: number, clientY: number): { name: string; role: string; u: number; v: number } | null {
+    const r = this.canvas.getBoundingClientRect();
+    const ndc = new THREE.Vector2(((clientX - r.left) / r.width) * 2 - 1, -((clientY - r.top) / r.height) * 2 + 1);
+    const ray = new THREE.Raycaster();
+    ray.setFromCamera(ndc, this.camera);
+    const hit = ray.intersectObjects(this.pickable, false)[0];
+    const head = this.headCamera();
+    if (!hit || !head) return null;
+    const p = hit.point.clone().project(head);
+    return { name: hit.object.userData.name, role: hit.object.userData.role, u: ((p.x + 1) / 2) * 320, v: ((1 - p.y) / 2) * 240 };
+  }
+
+  /** Where a body's centre is drawn on the canvas (client pixels), for tests and labels. */
+  screenOf(name: string): { x: number; y: number } | null {
+    const mesh = this.pickable.find((m) => m.userData.name === name);
+    if (!mesh) return null;
+    const p = new THREE.Vector3().setFromMatrixPosition(mesh.matrixWorld).project(this.camera);
+    const r = this.canvas.getBoundingClientRect();
+    return { x: r.left + ((p.x + 1) / 2) * r.width, y: r.top + ((1 - p.y) / 2) * r.height };
+  }
+
+  private resize() {
+    const w = this.canvas.clientWidth;
+    const h = this.canvas.clientHeight;
+    if (w && h && (this.canvas.width !== w || this.canvas.height !== h)) {
+      this.renderer.setSize(w, h, false);
+      this.camera.aspect = w / h;
+      this.camera.updateProjectionMatrix();
+    }
+  }
+
+  private loop = () => {
+    if (!this.running) return;
+    requestAnimationFrame(this.loop);
+    const now = performance.now();
+    this.resize();
+    this.stepGhost(now);
+    if (this.view === "head") {
+      const head = this.headCamera(this.camera.aspect);
+      if (head) {
+        this.camera.position.copy(head.position);
+        this.camera.quaternion.copy(head.quaternion);
+      }
+    } else {
+      this.controls.update();
+    }
+    this.renderer.render(this.scene, this.camera);
+    this.frames++;
+    if (now - this.second >= 1000) {
+      this.fps = (this.frames * 1000) / (now - this.second);
+      this.frames = 0;
+      this.second = now;
+    }
+  };
+
+  dispose() {
+    this.running = false;
+    this.controls.dispose();
+    this.renderer.dispose();
+  }
+}
