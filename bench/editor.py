@@ -6,6 +6,12 @@ frame times while panning the canvas and while dragging a box (p50 and p95 from
 requestAnimationFrame), against the goal of a p95 frame within 33 ms (GOAL_MS).
 ``--editor DIR`` measures another build (an older one, to compare).
 
+Then the 3D view of a sim session (issue 20): the PR2 and 20 objects (the blocks
+scene's three, and 17 more blocks added to the drawing, on the floor around the
+robot, as the view draws any body), drawn at every animation frame for 3 s,
+idle and while the robot runs (its frames streaming): frames drawn a second,
+against the goal of 30 (GOAL_FPS). WebGL is SwiftShader's, on the CPU.
+
 Needs the built editor (make editor) and /usr/bin/chromium (make browser).
 """
 
@@ -26,6 +32,8 @@ from roboflow.server.local import LocalServer
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
+GOAL_FPS = 30.0
+"""Frames a second of the 3D view with the PR2 and 20 objects (issue 20)."""
 GOAL_MS = 33.0
 """Frames of a pan or a drag at 500 boxes, p95 (issue 16): two frames at 60 Hz.
 Frame intervals come in steps of 16.7 ms, so 33.4 is within it."""
@@ -156,6 +164,65 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
     return out
 
 
+MORE_BLOCKS = """(n) => {
+  // n more blocks, copies of a block of the scene, on the floor around the robot
+  const v = window.__roboflow3d;
+  const model = window.__roboflow3d_model;
+  const block = model.visuals.find((x) => x.role === 'object');
+  const extra = [];
+  const poses = {...model.poses};
+  for (let i = 0; i < n; i++) {
+    const body = 1000 + i;
+    extra.push({...block, body, name: `extra${i}`});
+    poses[`${body}:-1`] = [1.0 + 0.15 * (i % 6), -0.6 + 0.2 * Math.floor(i / 6), 0.025, 0, 0, 0, 1];
+  }
+  v.setScene({...model, visuals: [...model.visuals, ...extra], poses});
+  return v.scene.getObjectsByProperty('isMesh', true)
+    .filter((m) => m.userData.role === 'object').length;
+}"""
+
+
+def frames_drawn(page: Page, seconds: float) -> float:
+    """Frames the 3D view drew a second over ``seconds``, drawing at every frame."""
+    page.evaluate("() => { window.__roboflow3d.continuous = true; }")
+    page.wait_for_timeout(300)
+    before = page.evaluate("() => [window.__roboflow3d.drawn, performance.now()]")
+    page.wait_for_timeout(seconds * 1000)
+    after = page.evaluate("() => [window.__roboflow3d.drawn, performance.now()]")
+    page.evaluate("() => { window.__roboflow3d.continuous = false; }")
+    return float((after[0] - before[0]) / ((after[1] - before[1]) / 1000))
+
+
+def measure_3d(page: Page, url: str) -> dict[str, float]:
+    """The 3D view's frames a second with the PR2 and 20 objects, idle and while
+    the robot runs, and the stream's frames applied a second while it runs."""
+    page.goto(f"{url}/?program=blocks_into_box")
+    page.wait_for_function("() => document.querySelectorAll('.react-flow__node').length >= 5")
+    page.get_by_test_id("world").select_option("sim")
+    page.get_by_test_id("scene").select_option("blocks")
+    page.get_by_test_id("seed").fill("1")
+    page.get_by_test_id("run").click()
+    page.wait_for_selector("[data-testid=view3d-canvas][data-ready=true]", timeout=120_000)
+    page.wait_for_timeout(1000)
+    sid = page.evaluate("() => fetch('/api/sessions').then((r) => r.json()).then((s) => s[0].id)")
+    page.evaluate("(sid) => fetch(`/api/sessions/${sid}/scene3d`).then((r) => r.json())"
+                  ".then((m) => { window.__roboflow3d_model = m; })", sid)
+    objects = page.evaluate(MORE_BLOCKS, 17)
+    assert objects == 20, objects
+    idle = frames_drawn(page, 3.0)
+    page.get_by_test_id("continue").click()
+    page.wait_for_timeout(300)
+    applied = page.evaluate("() => window.__roboflow3d.applied")
+    t0 = time.perf_counter()
+    running = frames_drawn(page, 2.0)
+    streamed = (page.evaluate("() => window.__roboflow3d.applied") - applied) / (
+        time.perf_counter() - t0)
+    still = page.get_by_test_id("pause").is_enabled()  # the run went on all along
+    assert still, "the run ended before the measure did: use a longer one"
+    return {"objects": objects, "idle_fps": idle, "running_fps": running,
+            "streamed": streamed}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--boxes", type=int, default=500)
@@ -173,6 +240,7 @@ def main() -> None:
             page = browser.new_page(viewport={"width": 1500, "height": 920})
             base = measure(page, url, "blocks_into_box", 4)
             big = measure(page, url, "big", args.boxes)
+            view = measure_3d(page, url) if not args.editor else None
             browser.close()
     print(f"{'measure':34} {'4 boxes':>10} {f'{args.boxes} boxes':>10}  ratio")
     labels = {"open_s": "open (s)"}
@@ -188,6 +256,13 @@ def main() -> None:
             p95 = big[f"{gesture}_{zoom}_p95"]
             print(f"{gesture} at {args.boxes} boxes, {where}: p95 frame {p95:.1f} ms, "
                   f"{'within' if p95 <= GOAL_MS + 0.5 else 'OVER'} the goal of {GOAL_MS:.0f} ms")
+    if view is not None:
+        n = int(view["objects"])
+        for key, what in (("idle_fps", "idle"), ("running_fps", "while the robot runs")):
+            fps = view[key]
+            print(f"3D view, PR2 and {n} objects, {what}: {fps:.1f} frames/s, "
+                  f"{'within' if fps >= GOAL_FPS else 'UNDER'} the goal of {GOAL_FPS:.0f}")
+        print(f"3D view: {view['streamed']:.1f} frames/s of the robot applied while it runs")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ import re
 from typing import Any
 
 import httpx
+from editor_browser import SHOTS
 from playwright.sync_api import Page, expect
 
 PREDICTED = re.compile(r"\bpredicted\b")
@@ -80,6 +81,8 @@ def test_a_preview_draws_a_ghost_and_marks_the_predicted_wire(page: Page, server
     page.get_by_test_id("preview").click()
     expect(page.get_by_test_id("view3d-ghost")).to_contain_text("find → success",
                                                                 timeout=60_000)
+    page.wait_for_timeout(1500)  # the ghost on its way, for the screenshot
+    page.get_by_test_id("view3d").screenshot(path=str(SHOTS / "view3d.png"))
     ghost = page.evaluate("""() => { const g = window.__roboflow3d.ghost; let glass = 0;
         g.traverse((o) => { if (o.isMesh && o.material.transparent) glass++; });
         return {visible: g.visible, glass}; }""")

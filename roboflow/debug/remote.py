@@ -134,6 +134,7 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
                         perception_noise=spec.perception_noise)
 
     last_frame = [0.0]
+    pushed = [0]
     pending: list[Any] = []
     session: Session | None = None
     pose = _PosePump(pipe)
@@ -143,9 +144,11 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
             pose.sent(data)
         pipe.send(("event", kind, data))
         if kind == "progress" and time.monotonic() - last_frame[0] > FRAME_EVERY:
-            # during a long operation, fresh camera frames for viewers (2 a second)
+            # during a long operation, fresh camera frames for viewers: the head's 2 a
+            # second, the third person's (which the 3D view stands for) one in four
             last_frame[0] = time.monotonic()
-            for view in ("head", "overview"):
+            pushed[0] += 1
+            for view in ("head", "overview") if pushed[0] % 4 == 1 else ("head",):
                 pipe.send(("frame", view, world().camera_png(view)))
         while conn.poll():  # a pause may arrive while a run is going on
             msg = conn.recv()

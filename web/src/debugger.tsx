@@ -226,13 +226,9 @@ export function RobotView({ session, version, state, onLook, onPick }: {
         </div>
         <figcaption>head camera{picking ? ": click an object" : ""}</figcaption>
       </figure>
-      <figure>
-        <img src={api.cameraUrl(session, "overview", version)} alt="third-person view" data-testid="camera-overview" />
-        <figcaption>
-          third-person view
-          {state?.world.holding && ` · holding: ${Object.values(state.world.holding).filter(Boolean).join(", ") || "nothing"}`}
-        </figcaption>
-      </figure>
+      {state?.world.holding && (
+        <p className="muted" data-testid="holding">holding: {Object.values(state.world.holding).filter(Boolean).join(", ") || "nothing"}</p>
+      )}
     </div>
   );
 }

@@ -63,6 +63,11 @@ export class PlaceView {
   /** frames drawn in the last whole second, and the frames streamed that were applied */
   fps = 0;
   applied = 0;
+  /** frames drawn since the view was made */
+  drawn = 0;
+  /** draw at every animation frame, not only when something changed (benchmarks) */
+  continuous = false;
+  private dirty = true;
   private links = new Map<string, THREE.Group>();
   private pickable: THREE.Object3D[] = [];
   private perceived = new THREE.Group();
@@ -73,7 +78,7 @@ export class PlaceView {
   private floor: THREE.Mesh | null = null;
 
   constructor(readonly canvas: HTMLCanvasElement, private meshUrl: (path: string) => string) {
-    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(1);
     this.scene.background = new THREE.Color(0xe8ecef);
     this.world.rotation.x = -Math.PI / 2;
@@ -85,8 +90,16 @@ export class PlaceView {
     this.scene.add(sun);
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.enableDamping = false;
+    this.controls.addEventListener("change", () => this.invalidate());
     this.setView("third");
     this.loop();
+  }
+
+  /** Draw again at the next animation frame: the view draws only when something
+   *  changed (a frame, the camera, a ghost playing), so an idle view costs nothing
+   *  of a CPU that renders WebGL in software. */
+  invalidate() {
+    this.dirty = true;
   }
 
   /** The robot, from the server's URDF; its meshes through ``meshUrl``. */
@@ -103,10 +116,11 @@ export class PlaceView {
         manager.onLoad = () => {
           robot.traverse((o) => {
             const m = o as THREE.Mesh;
-            if (m.isMesh && !(m.material instanceof THREE.MeshStandardMaterial)) m.material = new THREE.MeshStandardMaterial({ color: 0x8a939c });
+            if (m.isMesh && !(m.material instanceof THREE.MeshLambertMaterial)) m.material = new THREE.MeshLambertMaterial({ color: 0x8a939c });
           });
           this.robot = robot;
           this.world.add(robot);
+          this.invalidate();
           this.ghost = this.makeGhost(robot);
           resolve(robot);
         };
@@ -116,7 +130,7 @@ export class PlaceView {
 
   private makeGhost(robot: URDFRobot): URDFRobot {
     const ghost = robot.clone() as URDFRobot;
-    const glass = new THREE.MeshStandardMaterial({ color: 0x3d8bfd, transparent: true, opacity: 0.35, depthWrite: false });
+    const glass = new THREE.MeshLambertMaterial({ color: 0x3d8bfd, transparent: true, opacity: 0.35, depthWrite: false });
     ghost.traverse((o) => {
       const m = o as THREE.Mesh;
       if (m.isMesh) m.material = glass;
@@ -129,13 +143,14 @@ export class PlaceView {
 
   /** The place's bodies, as the server describes them. */
   setScene(model: Scene3D) {
+    this.invalidate();
     for (const g of this.links.values()) this.world.remove(g);
     this.links.clear();
     this.pickable = [];
     this.joints = model.joints;
     if (this.floor) this.world.remove(this.floor);
     this.floor = new THREE.Mesh(new THREE.PlaneGeometry(model.floor[0], model.floor[1]),
-      new THREE.MeshStandardMaterial({ color: 0xdcdcd6 }));
+      new THREE.MeshLambertMaterial({ color: 0xdcdcd6 }));
     this.world.add(this.floor);
     for (const v of model.visuals) {
       const key = `${v.body}:${v.link}`;
@@ -149,7 +164,7 @@ export class PlaceView {
         this.world.add(group);
       }
       const [r, g, b, a] = v.color;
-      const material = new THREE.MeshStandardMaterial({ color: new THREE.Color(r, g, b), transparent: a < 1, opacity: a, side: v.geometry === "cup" ? THREE.DoubleSide : THREE.FrontSide });
+      const material = new THREE.MeshLambertMaterial({ color: new THREE.Color(r, g, b), transparent: a < 1, opacity: a, side: v.geometry === "cup" ? THREE.DoubleSide : THREE.FrontSide });
       const mesh = new THREE.Mesh(shape(v), material);
       poseOf(mesh, v.local);
       mesh.userData = { body: v.body, name: v.name, role: v.role };
@@ -161,6 +176,7 @@ export class PlaceView {
 
   /** The robot's joints and the moving links where a frame has them. */
   applyFrame(frame: PoseFrame) {
+    this.invalidate();
     this.applied++;
     if (this.robot) this.setJoints(this.robot, this.joints, frame.joints);
     for (const [key, pose] of Object.entries(frame.links)) {
@@ -184,6 +200,7 @@ export class PlaceView {
   }
 
   hideGhost() {
+    this.invalidate();
     this.ghostPlay = null;
     if (this.ghost) this.ghost.visible = false;
   }
@@ -198,11 +215,13 @@ export class PlaceView {
     let i = play.frames.findIndex((f) => f.t >= t);
     if (i < 0) i = play.frames.length - 1;
     this.setJoints(this.ghost, play.joints, play.frames[i].joints);
+    if (i === play.frames.length - 1) this.ghostPlay = null; // it stays at the end
   }
 
   /** What the robot perceived: a box per detection, outlined, the matched ones and
    *  those a hovered criterion lets in marked. */
   setPerceived(items: Perceived[]) {
+    this.invalidate();
     this.perceived.clear();
     for (const d of items) {
       const colour = d.lit ? 0xffb000 : d.landmark ? 0x14a44d : d.found ? 0x3d8bfd : 0x222222;
@@ -220,6 +239,7 @@ export class PlaceView {
 
   /** Arrows (on, in) and lines (near, and the rest) between perceived objects. */
   setRelations(links: { from: string; to: string; relation: string }[], items: Perceived[]) {
+    this.invalidate();
     const at = new Map(items.map((d) => [d.name, new THREE.Vector3(...d.position)]));
     for (const l of links) {
       const a = at.get(l.from);
@@ -255,6 +275,7 @@ export class PlaceView {
   }
 
   setView(kind: ViewKind) {
+    this.invalidate();
     this.view = kind;
     this.controls.enabled = kind !== "head";
     const base = this.robot ? new THREE.Vector3().setFromMatrixPosition(this.robot.matrixWorld) : new THREE.Vector3();
@@ -313,6 +334,7 @@ export class PlaceView {
       this.renderer.setSize(w, h, false);
       this.camera.aspect = w / h;
       this.camera.updateProjectionMatrix();
+      this.dirty = true;
     }
   }
 
@@ -321,7 +343,12 @@ export class PlaceView {
     requestAnimationFrame(this.loop);
     const now = performance.now();
     this.resize();
-    this.stepGhost(now);
+    if (this.ghostPlay) { this.stepGhost(now); this.dirty = true; }
+    if (!this.dirty && !this.continuous) {
+      if (now - this.second >= 1000) { this.fps = (this.frames * 1000) / (now - this.second); this.frames = 0; this.second = now; }
+      return;
+    }
+    this.dirty = false;
     if (this.view === "head") {
       const head = this.headCamera(this.camera.aspect);
       if (head) {
@@ -333,6 +360,7 @@ export class PlaceView {
     }
     this.renderer.render(this.scene, this.camera);
     this.frames++;
+    this.drawn++;
     if (now - this.second >= 1000) {
       this.fps = (this.frames * 1000) / (now - this.second);
       this.frames = 0;
