@@ -14,6 +14,7 @@ from typing import Any
 import httpx
 from editor_browser import SHOTS
 from playwright.sync_api import Page, expect
+from test_editor_criteria import teach_in
 
 PREDICTED = re.compile(r"\bpredicted\b")
 
@@ -104,16 +105,17 @@ def test_a_preview_draws_a_ghost_and_marks_the_predicted_wire(page: Page, server
 
 def test_clicking_a_block_in_3d_selects_it_as_the_camera_does(page: Page, server: str) -> None:
     page.goto(server)
-    page.get_by_test_id("world").select_option("sim")
-    page.get_by_test_id("scene").select_option("blocks")
-    page.get_by_test_id("seed").fill("1")
-    page.get_by_test_id("teach").click()
-    expect(page.get_by_test_id("teach-panel")).to_be_visible(timeout=60_000)
-    page.get_by_test_id("head-pose").select_option("table")
-    page.get_by_test_id("look-at-pose").click()
-    expect(page.locator("[data-testid^=detection-]").first).to_be_visible(timeout=30_000)
+    teach_in(page, "blocks")
     expect(page.get_by_test_id("view3d-canvas")).to_have_attribute("data-ready", "true",
                                                                     timeout=60_000)
+    # what the robot perceived, in 3D: each cluster's box, label and some of its points
+    page.wait_for_function("() => window.__roboflow3d.scene.getObjectByName('cluster:block1')")
+    drawn = page.evaluate("""() => { const s = window.__roboflow3d.scene;
+        const c = s.getObjectByName('cluster:block1');
+        return {points: c.geometry.attributes.position.count,
+                box: !!s.getObjectByName('perceived:block1'),
+                label: !!s.getObjectByName('label:block1')}; }""")
+    assert drawn["points"] >= 20 and drawn["box"] and drawn["label"], drawn
     page.get_by_test_id("view3d-top").click()
     page.get_by_test_id("pick-object").click()
     page.get_by_test_id("view3d-canvas").scroll_into_view_if_needed()

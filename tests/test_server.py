@@ -540,3 +540,32 @@ def test_a_sim_session_shows_its_place_previews_and_streams_frames(client: TestC
     dry = start(client, program="blocks_into_box")
     problem(client.post(f"/api/sessions/{dry['id']}/preview", json={}), 409)
     problem(client.get(f"/api/sessions/{dry['id']}/scene3d"), 409)
+
+
+def test_the_websocket_streams_frames_at_20_hz_during_a_manipulate(client: TestClient) -> None:
+    """The pose messages a watcher of the session's WebSocket gets while a Manipulate
+    (find, on blocks) runs: at least 20 a second of its wall time."""
+    sid = start(client, program="blocks_into_box", world={"kind": "sim", "scene": "blocks",
+                                                          "seed": 1})["id"]
+    client.post(f"/api/sessions/{sid}/step")  # look: now at find
+    got: list[float] = []
+    with client.websocket_connect(f"/api/sessions/{sid}/events") as ws:
+        assert ws.receive_json()["type"] == "state"
+        done = threading.Event()
+        took: list[float] = []
+
+        def step() -> None:
+            t0 = time.monotonic()
+            client.post(f"/api/sessions/{sid}/step")
+            took.append(time.monotonic() - t0)
+            done.set()
+
+        threading.Thread(target=step).start()
+        while True:
+            msg = ws.receive_json()
+            if msg["type"] == "pose":
+                got.append(time.monotonic())
+            if done.is_set() and msg["type"] == "state" and msg["data"].get("running") is False:
+                break
+    assert took and took[0] > 0.5
+    assert len(got) / took[0] >= 20, (len(got), took[0])

@@ -84,6 +84,8 @@ class DetectionOut(_Out):
     color: list[float] | None = None
     position: list[float] | None = None
     yaw: float | None = None
+    points: list[list[float]] | None = Field(None, description=(
+        "some of its points in the world (x, y, z), for a viewer to draw its cluster"))
 
 
 class WorldOut(_Out):

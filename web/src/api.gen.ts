@@ -1149,6 +1149,11 @@ export interface components {
             position: number[] | null;
             /** Yaw */
             yaw: number | null;
+            /**
+             * Points
+             * @description some of its points in the world (x, y, z), for a viewer to draw its cluster
+             */
+            points: number[][] | null;
         } & {
             [key: string]: unknown;
         };

@@ -1,11 +1,12 @@
 // The debugger panel: world and scene, the stepping controls, the rewind slider,
 // the call stack, the trace and a timeline, and the live robot view.
 
-import { useMemo, useState } from "react";
+import { lazy, Suspense, useMemo, useState } from "react";
 import { useEditor, type Highlight } from "./store";
 import { api } from "./api";
 import type { Detection, SessionState, TraceRecord } from "./types";
-import { View3D } from "./components/View3D";
+// three.js is half the editor's code: loaded when a sim session first shows its place
+const View3D = lazy(() => import("./components/View3D").then((m) => ({ default: m.View3D })));
 
 export type WorldChoice = { kind: "dry" | "sim"; scene: string; seed: number };
 
@@ -210,7 +211,9 @@ export function RobotView({ session, version, state, onLook, onPick }: {
   const picking = useEditor((s) => s.picking);
   return (
     <div className="robot-view" data-testid="robot-view">
-      <View3D session={session} version={version} state={state} onPick={picking ? onPick : undefined} />
+      <Suspense fallback={<p className="muted">loading the 3D view…</p>}>
+        <View3D session={session} version={version} state={state} onPick={picking ? onPick : undefined} />
+      </Suspense>
       <figure>
         <div className={`camera${picking ? " picking" : ""}`} data-testid="camera-head-view">
           <img src={api.cameraUrl(session, "head", version)} alt="head camera" data-testid="camera-head"

@@ -127,6 +127,10 @@ class Cluster:
     mask: np.ndarray = field(repr=False, compare=False)  # HxW bool: its pixels
     handle: bool = False  # a handle on a vertical face (surface is then -1)
     middle: tuple[float, float] | None = None  # x y of its top's middle (None: the centre's)
+    sample: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False,
+                               compare=False)
+    """Up to SAMPLE of its points (base frame), evenly through its pixels: what a
+    viewer draws of the cloud (the 3D view), not what perception decides by."""
 
     @property
     def role(self) -> str:
@@ -1000,6 +1004,10 @@ def find_handles(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     return out
 
 
+SAMPLE = 60
+"""Points of each cluster kept for viewers (Cluster.sample)."""
+
+
 def perceive(rgb: np.ndarray, depth: np.ndarray, camera: pin.SE3, fov: float,
              sigma: float = 0.0,
              robot: Sequence[Box] = ()) -> Perceived:
@@ -1020,4 +1028,10 @@ def perceive(rgb: np.ndarray, depth: np.ndarray, camera: pin.SE3, fov: float,
         taken |= c.mask
     handles = find_handles(points, rgb, valid, distance, normal, camera.translation, taken,
                            surfaces, edge)
-    return Perceived(surfaces, clusters + handles)
+    return Perceived(surfaces, [sampled(c, points) for c in clusters + handles])
+
+
+def sampled(c: Cluster, points: np.ndarray) -> Cluster:
+    """The cluster with :attr:`Cluster.sample` of its points."""
+    own = points[c.mask]
+    return replace(c, sample=own[:: max(1, len(own) // SAMPLE)][:SAMPLE])

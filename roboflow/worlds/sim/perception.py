@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -71,6 +71,9 @@ class Detection:
     yaw: float = 0.0  # of its longer side in the world, in (-pi/2, pi/2]
     fill: float = 1.0  # of its footprint's box its footprint covers
     middle: tuple[float, float] | None = None  # x y of its top's middle, if not over position
+    points: tuple[tuple[float, float, float], ...] = field(default=(), compare=False,
+                                                           repr=False)
+    """Some of its points in the world (cloud.SAMPLE), for the 3D view to draw."""
 
     @property
     def top(self) -> np.ndarray:
@@ -111,7 +114,8 @@ class Detection:
         return {"name": self.name, "shape": self.shape, "size": list(self.size),
                 "color": list(self.color), "position": list(self.position),
                 "yaw": self.yaw, "pixels": self.pixels, "role": self.role,
-                "bbox": list(self.bbox), "image": [WIDTH, HEIGHT]}
+                "bbox": list(self.bbox), "image": [WIDTH, HEIGHT],
+                "points": [list(q) for q in self.points]}
 
 
 @dataclass
@@ -343,5 +347,7 @@ def describe(clusters: list[cloud.Cluster], base: pin.SE3) -> list[Detection]:
             position=tuple(float(v) for v in base.act(np.array(c.centre))),  # type: ignore[arg-type]
             pixels=c.pixels, role=c.role, bbox=c.bbox, yaw=yaw, fill=c.fill,
             middle=None if c.middle is None else tuple(  # type: ignore[arg-type]
-                float(v) for v in base.act(np.array([*c.middle, c.top]))[:2])))
+                float(v) for v in base.act(np.array([*c.middle, c.top]))[:2]),
+            points=tuple(tuple(round(float(v), 3) for v in q)  # type: ignore[misc]
+                         for q in c.sample @ base.rotation.T + base.translation)))
     return out

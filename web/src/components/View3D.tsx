@@ -58,7 +58,7 @@ export function View3D({ session, version, state, onPick }: {
     const lit = new Set(highlight?.objects ?? []);
     const similarity: Record<string, number> = w?.similarity ?? {};
     const items: Perceived[] = (w?.detections ?? []).filter((d) => d.size && d.position).map((d) => ({
-      name: d.name, size: d.size!, position: d.position!, yaw: d.yaw ?? 0, role: d.role,
+      name: d.name, size: d.size!, position: d.position!, yaw: d.yaw ?? 0, role: d.role, points: d.points ?? [],
       landmark: byObject[d.name], similarity: byObject[d.name] ? similarity[byObject[d.name]] : undefined,
       lit: lit.has(d.name), found: (w?.found ?? []).includes(d.name),
     }));

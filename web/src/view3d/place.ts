@@ -22,6 +22,8 @@ export type Scene3D = {
 };
 export type Perceived = {
   name: string; size: number[]; position: number[]; yaw: number; role: string;
+  /** some of the cluster's points, in the world */
+  points?: number[][];
   landmark?: string; similarity?: number; lit?: boolean; found?: boolean;
 };
 export type ViewKind = "third" | "top" | "head";
@@ -85,6 +87,7 @@ export class PlaceView {
     this.scene.add(this.world);
     this.world.add(this.perceived);
     this.scene.add(new THREE.HemisphereLight(0xffffff, 0x667788, 2.2));
+    this.scene.add(new THREE.AmbientLight(0xffffff, 0.6));
     const sun = new THREE.DirectionalLight(0xffffff, 1.6);
     sun.position.set(3, 6, 2);
     this.scene.add(sun);
@@ -108,7 +111,11 @@ export class PlaceView {
     const loader = new URDFLoader(manager);
     const stl = new STLLoader(manager);
     loader.loadMeshCb = (path, _manager, material, done) => {
-      stl.load(this.meshUrl(path), (geometry) => done(new THREE.Mesh(geometry, material)),
+      // normals from the faces: some of the STL files carry none (zeros: drawn black)
+      stl.load(this.meshUrl(path), (geometry) => {
+        geometry.computeVertexNormals();
+        done(new THREE.Mesh(geometry, material));
+      },
         undefined, (err) => done(new THREE.Object3D(), err as Error));
     };
     return new Promise((resolve, reject) => {
@@ -116,7 +123,8 @@ export class PlaceView {
         manager.onLoad = () => {
           robot.traverse((o) => {
             const m = o as THREE.Mesh;
-            if (m.isMesh && !(m.material instanceof THREE.MeshLambertMaterial)) m.material = new THREE.MeshLambertMaterial({ color: 0x8a939c });
+            // grey, both sides lit: some of the PR2's light meshes face inwards
+            if (m.isMesh) m.material = new THREE.MeshLambertMaterial({ color: 0x8a939c, side: THREE.DoubleSide });
           });
           this.robot = robot;
           this.world.add(robot);
@@ -231,6 +239,12 @@ export class PlaceView {
       box.rotation.z = d.yaw;
       box.name = `perceived:${d.name}`;
       box.userData = { ...d };
+      if (d.points?.length) {
+        const cloud = new THREE.Points(new THREE.BufferGeometry().setFromPoints(d.points.map((q) => new THREE.Vector3(q[0], q[1], q[2]))),
+          new THREE.PointsMaterial({ color: colour, size: 3, sizeAttenuation: false }));
+        cloud.name = `cluster:${d.name}`;
+        this.perceived.add(cloud);
+      }
       const label = this.label(d.landmark ? `${d.name} = ${d.landmark}${d.similarity !== undefined ? ` (${d.similarity.toFixed(2)})` : ""}` : d.name, colour);
       label.position.set(d.position[0], d.position[1], d.position[2] + d.size[2] / 2 + 0.05);
       this.perceived.add(box, label);
