@@ -137,6 +137,11 @@ def test_a_relation_hovered_is_drawn_and_a_kept_proposal_is_saved_with_the_actio
     expect(icon).to_have_count(1)
     assert icon.get_attribute("data-testid").startswith(f"relation-on-{on[0]}-")
     expect(page.get_by_test_id(f"detection-{on[0]}")).to_have_class(LIT)
+    # and in the 3D view (issue 20): an arrow from the block to the tray
+    page.wait_for_function(
+        "(b) => { let found = false; window.__roboflow3d.scene.traverse((o) => {"
+        " if (o.name.startsWith(`relation:on:${b}:`)) found = true; }); return found; }",
+        arg=on[0], timeout=10_000)
     page.mouse.move(5, 5)
     expect(icon).to_have_count(0)
 
