@@ -6,10 +6,9 @@ frame times while panning the canvas and while dragging a box (p50 and p95 from
 requestAnimationFrame), against the goal of a p95 frame within 33 ms (GOAL_MS).
 ``--editor DIR`` measures another build (an older one, to compare).
 
-Then the 3D view of a sim session (issue 20): the PR2 and 20 objects (the blocks
-scene's three, and 17 more blocks added to the drawing, on the floor around the
-robot, as the view draws any body), drawn at every animation frame for 3 s,
-idle and while the robot runs (its frames streaming): frames drawn a second,
+Then the 3D view of a sim session (issue 20): the PR2 and the 20 blocks of the
+clutter scene, drawn at every animation frame for 3 s idle and for 2 s while
+the robot runs blocks_into_box (its frames streaming): frames drawn a second,
 against the goal of 30 (GOAL_FPS). WebGL is SwiftShader's, on the CPU.
 
 Needs the built editor (make editor) and /usr/bin/chromium (make browser).
@@ -164,24 +163,6 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
     return out
 
 
-MORE_BLOCKS = """(n) => {
-  // n more blocks, copies of a block of the scene, on the floor around the robot
-  const v = window.__roboflow3d;
-  const model = window.__roboflow3d_model;
-  const block = model.visuals.find((x) => x.role === 'object');
-  const extra = [];
-  const poses = {...model.poses};
-  for (let i = 0; i < n; i++) {
-    const body = 1000 + i;
-    extra.push({...block, body, name: `extra${i}`});
-    poses[`${body}:-1`] = [1.0 + 0.15 * (i % 6), -0.6 + 0.2 * Math.floor(i / 6), 0.025, 0, 0, 0, 1];
-  }
-  v.setScene({...model, visuals: [...model.visuals, ...extra], poses});
-  return v.scene.getObjectsByProperty('isMesh', true)
-    .filter((m) => m.userData.role === 'object').length;
-}"""
-
-
 def frames_drawn(page: Page, seconds: float) -> float:
     """Frames the 3D view drew a second over ``seconds``, drawing at every frame."""
     page.evaluate("() => { window.__roboflow3d.continuous = true; }")
@@ -199,16 +180,14 @@ def measure_3d(page: Page, url: str) -> dict[str, float]:
     page.goto(f"{url}/?program=blocks_into_box")
     page.wait_for_function("() => document.querySelectorAll('.react-flow__node').length >= 5")
     page.get_by_test_id("world").select_option("sim")
-    page.get_by_test_id("scene").select_option("blocks")
+    page.get_by_test_id("scene").select_option("clutter")
     page.get_by_test_id("seed").fill("1")
     page.get_by_test_id("run").click()
     page.wait_for_selector("[data-testid=view3d-canvas][data-ready=true]", timeout=120_000)
-    page.wait_for_timeout(1000)
-    sid = page.evaluate("() => fetch('/api/sessions').then((r) => r.json()).then((s) => s[0].id)")
-    page.evaluate("(sid) => fetch(`/api/sessions/${sid}/scene3d`).then((r) => r.json())"
-                  ".then((m) => { window.__roboflow3d_model = m; })", sid)
-    objects = page.evaluate(MORE_BLOCKS, 17)
-    assert objects == 20, objects
+    page.wait_for_function("() => window.__roboflow3d.scene.getObjectsByProperty('isMesh', true)"
+                           ".filter((m) => m.userData.role === 'object').length === 20",
+                           timeout=60_000)
+    objects = 20
     idle = frames_drawn(page, 3.0)
     page.get_by_test_id("continue").click()
     page.wait_for_timeout(300)

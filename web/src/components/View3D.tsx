@@ -51,9 +51,13 @@ export function View3D({ session, version, state, onPick }: {
     return () => { live = false; };
   }, [view, ready, session, version, state?.running]);
 
+  const world = state?.world;
+  // the perceived part of the state, as a key: a state message that changes none of
+  // it (most steps of a run) draws nothing again
+  const seen = JSON.stringify([world?.detections, world?.matched, world?.similarity, world?.found, highlight]);
   useEffect(() => { // what the robot perceived
     if (!view) return;
-    const w = state?.world;
+    const w = world;
     const byObject = Object.fromEntries(Object.entries(w?.matched ?? {}).map(([lm, obj]) => [obj, lm]));
     const lit = new Set(highlight?.objects ?? []);
     const similarity: Record<string, number> = w?.similarity ?? {};
@@ -64,7 +68,7 @@ export function View3D({ session, version, state, onPick }: {
     }));
     view.setPerceived(items);
     view.setRelations(highlight?.links ?? [], items);
-  }, [view, state?.world, highlight]);
+  }, [view, seen]); // eslint-disable-line react-hooks/exhaustive-deps -- seen is world's key
 
   useEffect(() => {
     if (!view) return;

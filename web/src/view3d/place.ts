@@ -230,7 +230,7 @@ export class PlaceView {
    *  those a hovered criterion lets in marked. */
   setPerceived(items: Perceived[]) {
     this.invalidate();
-    this.perceived.clear();
+    this.clearPerceived();
     for (const d of items) {
       const colour = d.lit ? 0xffb000 : d.landmark ? 0x14a44d : d.found ? 0x3d8bfd : 0x222222;
       const box = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(d.size[0], d.size[1], d.size[2])),
@@ -249,6 +249,23 @@ export class PlaceView {
       label.position.set(d.position[0], d.position[1], d.position[2] + d.size[2] / 2 + 0.05);
       this.perceived.add(box, label);
     }
+  }
+
+  /** Take the perceived boxes, points, labels and relations away, and free what
+   *  they held on the GPU (a label is a texture of its own). */
+  private clearPerceived() {
+    for (const o of [...this.perceived.children]) {
+      o.traverse((x) => {
+        const m = x as THREE.Mesh;
+        m.geometry?.dispose();
+        const mats = Array.isArray(m.material) ? m.material : m.material ? [m.material] : [];
+        for (const mat of mats) {
+          (mat as THREE.SpriteMaterial).map?.dispose();
+          mat.dispose();
+        }
+      });
+    }
+    this.perceived.clear();
   }
 
   /** Arrows (on, in) and lines (near, and the rest) between perceived objects. */
