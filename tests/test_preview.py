@@ -79,6 +79,10 @@ def test_a_preview_predicts_each_step_and_leaves_no_trace(
                 assert record["predicted"] == result["outcome"] == record["outcome"], record
                 assert result["frames"] and len(result["frames"][0]["joints"]) == len(
                     result["joints"])
+                if result["outcome"] == "success" and \
+                        previewed.program.graph(record["graph"]).node(
+                            record["node"]).operation.type == "Navigate":
+                    assert len(result["base_path"]) >= 2  # the base's way there
                 ops += 1
             else:
                 previewed.step()
@@ -126,6 +130,7 @@ def test_a_preview_of_a_call_runs_it_to_its_return_and_undoes_it() -> None:
         result = previewed.preview("call")
         assert result["outcome"] in ("success", "failure")
         assert result["sim_seconds"] > 1.0 and len(result["frames"]) > 30
+        assert len(result["base_path"]) >= 1 and len(result["base_path"][0]) == 3
         assert _differs(before, checkpoint.state_parts(world)) == []
         depth = previewed.machine.depth
         previewed.step_over()

@@ -531,6 +531,8 @@ def test_a_sim_session_shows_its_place_previews_and_streams_frames(client: TestC
     assert find["outcome"] == "success" and find["sim_seconds"] > 1 and len(find["frames"]) > 30
     arm = scene["joints"].index("r_shoulder_pan_joint")
     assert len({f["joints"][arm] for f in find["frames"]}) > 10  # the arm moves in it
+    x, y, yaw = find["base_path"][0]  # the base stays where it is for a Manipulate
+    assert len(find["base_path"]) <= 3 and abs(x - s["state"]["world"]["base"]["x"]) < 0.01
     problem(client.post(f"/api/sessions/{sid}/preview", json={"scope": "call"}), 409)
     problem(client.post(f"/api/sessions/{sid}/preview", json={"scope": "all"}), 422)
     step = client.post(f"/api/sessions/{sid}/step").json()

@@ -47,6 +47,8 @@ class PreviewOut(BaseModel):
     sim_seconds: float = Field(description="how long it would take, simulated")
     joints: list[str]
     frames: list[PoseFrame] = Field(description="the robot on its way, 30 a simulated second")
+    base_path: list[list[float]] = Field(description="where the base goes: x, y, yaw, a "
+                                                     "point each cm or 0.01 rad (one: it stays)")
 
 
 class Visual(BaseModel):

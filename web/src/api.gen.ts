@@ -1436,6 +1436,11 @@ export interface components {
              * @description the robot on its way, 30 a simulated second
              */
             frames: components["schemas"]["PoseFrame"][];
+            /**
+             * Base Path
+             * @description where the base goes: x, y, yaw, a point each cm or 0.01 rad (one: it stays)
+             */
+            base_path: number[][];
         };
         /**
          * ProblemDocument

@@ -8,6 +8,7 @@ passes ``config`` through untouched.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -107,7 +108,8 @@ class SimWorld:
         against a checkpoint of this world, which is then put back exactly
         (:mod:`.checkpoint`). Returns the outcome it answered with its reason, and
         the robot's trajectory: its joints 30 times a simulated second
-        (:data:`live.PREVIEW_EVERY`), with the joints' names."""
+        (:data:`live.PREVIEW_EVERY`), with the joints' names, and the base's path
+        (x, y, yaw each centimetre or hundredth of a radian)."""
         sim = self.sim
         frames: list[dict[str, Any]] = []
         shown = sim.on_frame  # the live view sees none of it
@@ -128,9 +130,17 @@ class SimWorld:
                 took = sim.time - start
         finally:
             sim.on_frame = shown
+        names = live.joint_names(sim)
+        base = [names.index(n) for n in ("base_x_joint", "base_y_joint", "base_yaw_joint")]
+        path: list[list[float]] = []
+        for f in frames:  # where the base goes: the frames' base joints, as it moves
+            at = [f["joints"][i] for i in base]
+            if not path or math.dist(at[:2], path[-1][:2]) > 0.01 \
+                    or abs(at[2] - path[-1][2]) > 0.01:
+                path.append(at)
         return {"outcome": str(outcome), "detail": getattr(outcome, "detail", None),
-                "sim_seconds": round(took, 3), "joints": live.joint_names(sim),
-                "frames": frames}
+                "sim_seconds": round(took, 3), "joints": names, "frames": frames,
+                "base_path": path}
 
     def look_at(self, params: Any) -> None:
         sim = self.sim

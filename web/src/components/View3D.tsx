@@ -72,7 +72,7 @@ export function View3D({ session, version, state, onPick }: {
 
   useEffect(() => {
     if (!view) return;
-    if (preview) view.playGhost(preview.frames, preview.joints); else view.hideGhost();
+    if (preview) view.playGhost(preview.frames, preview.joints, preview.base_path); else view.hideGhost();
   }, [view, preview]);
 
   useEffect(() => { view?.setView(kind); }, [view, kind, ready]);

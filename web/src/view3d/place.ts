@@ -201,16 +201,34 @@ export class PlaceView {
 
   /** Play a preview's trajectory on the ghost, over its simulated duration (at most
    *  4 s of wall time); the ghost stays at its end until ``hideGhost``. */
-  playGhost(frames: PoseFrame[], joints: string[]) {
+  playGhost(frames: PoseFrame[], joints: string[], basePath: number[][] = []) {
     if (!this.ghost || !frames.length) return;
     this.ghost.visible = true;
+    this.setPath(basePath);
     this.ghostPlay = { frames, joints, start: performance.now() };
   }
 
   hideGhost() {
     this.invalidate();
+    this.setPath([]);
     this.ghostPlay = null;
     if (this.ghost) this.ghost.visible = false;
+  }
+
+  private path: THREE.Line | null = null;
+
+  /** The base's path of a preview, drawn on the floor (none when it stays). */
+  private setPath(points: number[][]) {
+    if (this.path) {
+      this.world.remove(this.path);
+      this.path.geometry.dispose();
+      this.path = null;
+    }
+    if (points.length < 2) return;
+    this.path = new THREE.Line(new THREE.BufferGeometry().setFromPoints(points.map((q) => new THREE.Vector3(q[0], q[1], 0.01))),
+      new THREE.LineBasicMaterial({ color: 0x3d8bfd }));
+    this.path.name = "ghost-path";
+    this.world.add(this.path);
   }
 
   private stepGhost(now: number) {
