@@ -5,7 +5,8 @@ count are unchanged), and what it predicts is what the step then does when
 nothing changes in between; a previewed run ends in the very state of a run
 never previewed. Also the 3D view's stream of frames during a long Manipulate.
 
-`make test` runs the first scenario of three programs; --all-scenarios (make
+`make test` runs the first scenario of three programs (with perception, a grasp, a
+drawer and a Navigate among them); --all-scenarios (make
 test-all) the first scenario of every sample program with scenarios."""
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from roboflow.worlds.sim.world import SimWorld
 
 SCENARIOS = PROGRAMS / "scenarios"
 ALL = sorted(p.stem for p in SCENARIOS.glob("*.json"))
-QUICK = ("blocks_into_box", "drawer_open", "navigate_with_recovery")
+QUICK = ("two_blocks_into_box", "drawer_open", "navigate_with_recovery")
 
 
 def _session(name: str, which: int = 0) -> tuple[Session, Session]:

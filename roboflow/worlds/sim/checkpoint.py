@@ -26,6 +26,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from pydantic import BaseModel
 
 from .bullet import p
@@ -174,4 +175,7 @@ class _Fields(pickle.Pickler):
             return str, (f"{type(obj).__name__}{obj.model_dump_json()}",)
         if isinstance(obj, (set, frozenset)):  # as their members come, sorted
             return tuple, (tuple(sorted(obj, key=repr)),)
+        if isinstance(obj, np.ndarray):  # by value: a view and its copy pickle unalike
+            return bytes, (f"{obj.dtype.str}{obj.shape}".encode()
+                           + np.ascontiguousarray(obj).tobytes(),)
         return NotImplemented

@@ -1034,4 +1034,4 @@ def perceive(rgb: np.ndarray, depth: np.ndarray, camera: pin.SE3, fov: float,
 def sampled(c: Cluster, points: np.ndarray) -> Cluster:
     """The cluster with :attr:`Cluster.sample` of its points."""
     own = points[c.mask]
-    return replace(c, sample=own[:: max(1, len(own) // SAMPLE)][:SAMPLE])
+    return replace(c, sample=np.ascontiguousarray(own[:: max(1, len(own) // SAMPLE)][:SAMPLE]))
