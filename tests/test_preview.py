@@ -2,8 +2,9 @@
 scenes: a preview plans and performs the operation on a checkpoint of the world,
 which is then put back exactly (the world's state hash, the trace and the step
 count are unchanged), and what it predicts is what the step then does when
-nothing changes in between; a previewed run ends in the very state of a run
-never previewed. Also the 3D view's stream of frames during a long Manipulate.
+nothing changes in between; until bodies press on each other (PRESSING), a
+previewed run is bit for bit the run never previewed. Also the 3D view's stream
+of frames during a long Manipulate.
 
 `make test` runs the first scenario of three programs (with perception, a grasp, a
 drawer and a Navigate among them); --all-scenarios (make
