@@ -503,6 +503,18 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_SUCCESS
 
 
+def _add_runner_args(p: argparse.ArgumentParser) -> None:
+    """Where and how eval's and fuzz's simulated runs go: one set of options."""
+    p.add_argument("--workers", type=_limit(1, "--workers"), default=1, metavar="K",
+                   help="runs at once (default 1)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: processes of this machine; ray: Ray tasks (default local)")
+    p.add_argument("--address", metavar="ADDR",
+                   help="ray backend: the cluster to join (default: start a local Ray)")
+    p.add_argument("--library", metavar="DIR",
+                   help="the procedure library (default: library/ beside PROGRAM)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="roboflow",
@@ -576,14 +588,7 @@ def build_parser() -> argparse.ArgumentParser:
                         '"set", "grasp_slip", "max_steps"}, ...]} (see docs/evaluation.md)')
     p.add_argument("--scene", metavar="SCENE", help="instead of --scenarios: one scene ...")
     p.add_argument("--seeds", metavar="A..B", help="... over the seeds A to B (default 0)")
-    p.add_argument("--workers", type=_limit(1, "--workers"), default=1, metavar="K",
-                   help="runs at once (default 1)")
-    p.add_argument("--backend", choices=["local", "ray"], default="local",
-                   help="local: processes of this machine; ray: Ray tasks (default local)")
-    p.add_argument("--address", metavar="ADDR",
-                   help="ray backend: the cluster to join (default: start a local Ray)")
-    p.add_argument("--library", metavar="DIR",
-                   help="the procedure library (default: library/ beside PROGRAM)")
+    _add_runner_args(p)
     p.add_argument("--json", metavar="FILE", help="write the JSON report to FILE (- stdout)")
     p.add_argument("--html", metavar="FILE", help="write the HTML report to FILE (- stdout)")
     p.add_argument("--perception-noise", type=_perception_noise, default="default",
@@ -608,14 +613,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a shipped scene's name or a .json scene file")
     p.add_argument("--budget", type=_limit(1, "--budget"), default=50, metavar="N",
                    help="runs to search at most, before reducing (default 50)")
-    p.add_argument("--workers", type=_limit(1, "--workers"), default=1, metavar="K",
-                   help="runs at once (default 1)")
-    p.add_argument("--backend", choices=["local", "ray"], default="local",
-                   help="local: processes of this machine; ray: Ray tasks (default local)")
-    p.add_argument("--address", metavar="ADDR",
-                   help="ray backend: the cluster to join (default: start a local Ray)")
-    p.add_argument("--library", metavar="DIR",
-                   help="the procedure library (default: library/ beside PROGRAM)")
+    _add_runner_args(p)
     p.add_argument("--seed", type=_limit(0, "--seed"), default=0, metavar="N",
                    help="the scene's seed before any variation (default 0)")
     p.add_argument("--rng-seed", type=_limit(0, "--rng-seed"), default=0, metavar="N",
