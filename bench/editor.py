@@ -4,12 +4,14 @@ Measures, against a baseline of the same page with the 4-box sample program in
 the same run: the time to open the program (until every box is drawn), and the
 frame times while panning the canvas and while dragging a box (p50 and p95 from
 requestAnimationFrame), against the goal of a p95 frame within 33 ms (GOAL_MS).
-``--editor DIR`` measures another build (an older one, to compare).
+``--editor DIR`` measures another build (an older one, to compare; its 3D view
+with ``--only-3d``).
 
 Then the 3D view of a sim session (issue 20): the PR2 and the 20 blocks of the
 clutter scene, drawn at every animation frame for 3 s idle and for 2 s while
-the robot runs blocks_into_box (its frames streaming): frames drawn a second,
-against the goal of 30 (GOAL_FPS). WebGL is SwiftShader's, on the CPU.
+the robot moves in blocks_into_box (its frames streaming): frames drawn a second,
+against the goal of 30 (GOAL_FPS), and the frames of the robot streamed and
+applied a second (the goal is 20). WebGL is SwiftShader's, on the CPU.
 
 Needs the built editor (make editor) and /usr/bin/chromium (make browser).
 """
@@ -33,6 +35,9 @@ ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = os.environ.get("ROBOFLOW_CHROMIUM", "/usr/bin/chromium")
 GOAL_FPS = 30.0
 """Frames a second of the 3D view with the PR2 and 20 objects (issue 20)."""
+SEED_3D = 4
+"""The clutter scene's seed the 3D view is measured on: blocks_into_box looks, then
+puts a block into the box (20 s of the robot's time moving its arm and the block)."""
 GOAL_MS = 33.0
 """Frames of a pan or a drag at 500 boxes, p95 (issue 16): two frames at 60 Hz.
 Frame intervals come in steps of 16.7 ms, so 33.4 is within it."""
@@ -163,15 +168,20 @@ def measure(page: Page, url: str, name: str, boxes: int) -> dict[str, float]:
     return out
 
 
-def frames_drawn(page: Page, seconds: float) -> float:
-    """Frames the 3D view drew a second over ``seconds``, drawing at every frame."""
+def frames_drawn(page: Page, seconds: float) -> tuple[float, float]:
+    """Frames the 3D view drew a second over ``seconds``, drawing at every frame,
+    and the milliseconds each took to draw (three.js's render call alone: the rest
+    of a frame's time is the page's and the other processes')."""
     page.evaluate("() => { window.__roboflow3d.continuous = true; }")
     page.wait_for_timeout(300)
-    before = page.evaluate("() => [window.__roboflow3d.drawn, performance.now()]")
+    probe = "() => [window.__roboflow3d.drawn, performance.now(), window.__roboflow3d.drawMs ?? 0]"
+    before = page.evaluate(probe)
     page.wait_for_timeout(seconds * 1000)
-    after = page.evaluate("() => [window.__roboflow3d.drawn, performance.now()]")
+    after = page.evaluate(probe)
     page.evaluate("() => { window.__roboflow3d.continuous = false; }")
-    return float((after[0] - before[0]) / ((after[1] - before[1]) / 1000))
+    frames = after[0] - before[0]
+    seconds_taken = (after[1] - before[1]) / 1000
+    return float(frames / seconds_taken), float((after[2] - before[2]) / max(frames, 1))
 
 
 def measure_3d(page: Page, url: str) -> dict[str, float]:
@@ -181,25 +191,32 @@ def measure_3d(page: Page, url: str) -> dict[str, float]:
     page.wait_for_function("() => document.querySelectorAll('.react-flow__node').length >= 5")
     page.get_by_test_id("world").select_option("sim")
     page.get_by_test_id("scene").select_option("clutter")
-    page.get_by_test_id("seed").fill("1")
+    page.get_by_test_id("seed").fill(str(SEED_3D))
     page.get_by_test_id("run").click()
     page.wait_for_selector("[data-testid=view3d-canvas][data-ready=true]", timeout=120_000)
     page.wait_for_function("() => window.__roboflow3d.scene.getObjectsByProperty('isMesh', true)"
                            ".filter((m) => m.userData.role === 'object').length === 20",
                            timeout=60_000)
     objects = 20
-    idle = frames_drawn(page, 3.0)
+    idle, idle_ms = frames_drawn(page, 3.0)
+    # (an older build counts no fresh frames apart: all of them then)
+    counts = ("() => [window.__roboflow3d.applied, "
+              "window.__roboflow3d.fresh ?? window.__roboflow3d.applied]")
+    start = page.evaluate(counts)[1]
     page.get_by_test_id("continue").click()
-    page.wait_for_timeout(300)
-    applied = page.evaluate("() => window.__roboflow3d.applied")
+    # the robot looks first and then moves: measure while it moves
+    page.wait_for_function(f"() => ({counts})()[1] >= {start + 3}", timeout=60_000)
+    applied, fresh = page.evaluate(counts)
     t0 = time.perf_counter()
-    running = frames_drawn(page, 2.0)
-    streamed = (page.evaluate("() => window.__roboflow3d.applied") - applied) / (
-        time.perf_counter() - t0)
+    running, running_ms = frames_drawn(page, 2.0)
+    applied_after, fresh_after = page.evaluate(counts)
+    seconds = time.perf_counter() - t0
+    streamed, moving = (applied_after - applied) / seconds, (fresh_after - fresh) / seconds
     still = page.get_by_test_id("pause").is_enabled()  # the run went on all along
     assert still, "the run ended before the measure did: use a longer one"
     return {"objects": objects, "idle_fps": idle, "running_fps": running,
-            "streamed": streamed}
+            "idle_ms": idle_ms, "running_ms": running_ms, "streamed": streamed,
+            "moving": moving}
 
 
 def main() -> None:
@@ -207,6 +224,7 @@ def main() -> None:
     parser.add_argument("--boxes", type=int, default=500)
     parser.add_argument("--editor", type=Path, help="another build of the editor to measure "
                         "(default: the one roboflow serve serves, web/dist)")
+    parser.add_argument("--only-3d", action="store_true", help="measure the 3D view alone")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         programs = Path(tmp) / "programs"
@@ -217,11 +235,20 @@ def main() -> None:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=[
                 "--no-sandbox", "--disable-gpu", "--disable-background-networking"])
             page = browser.new_page(viewport={"width": 1500, "height": 920})
-            base = measure(page, url, "blocks_into_box", 4)
-            big = measure(page, url, "big", args.boxes)
-            view = measure_3d(page, url) if not args.editor else None
+            if not args.only_3d:
+                base = measure(page, url, "blocks_into_box", 4)
+                big = measure(page, url, "big", args.boxes)
+            view = measure_3d(page, url) if args.only_3d or not args.editor else None
             browser.close()
-    print(f"{'measure':34} {'4 boxes':>10} {f'{args.boxes} boxes':>10}  ratio")
+    if not args.only_3d:
+        print_canvas(base, big, args.boxes)
+    if view is not None:
+        print_3d(view)
+
+
+def print_canvas(base: dict[str, float], big: dict[str, float], boxes: int) -> None:
+    """The 500-box canvas's figures against the 4-box program's."""
+    print(f"{'measure':34} {'4 boxes':>10} {f'{boxes} boxes':>10}  ratio")
     labels = {"open_s": "open (s)"}
     for zoom, where in (("fit", "all in view"), ("1", "zoom 1")):
         for gesture in ("pan", "drag"):
@@ -233,15 +260,21 @@ def main() -> None:
     for zoom, where in (("fit", "all in view"), ("1", "zoom 1")):
         for gesture in ("pan", "drag"):
             p95 = big[f"{gesture}_{zoom}_p95"]
-            print(f"{gesture} at {args.boxes} boxes, {where}: p95 frame {p95:.1f} ms, "
+            print(f"{gesture} at {boxes} boxes, {where}: p95 frame {p95:.1f} ms, "
                   f"{'within' if p95 <= GOAL_MS + 0.5 else 'OVER'} the goal of {GOAL_MS:.0f} ms")
-    if view is not None:
-        n = int(view["objects"])
-        for key, what in (("idle_fps", "idle"), ("running_fps", "while the robot runs")):
-            fps = view[key]
-            print(f"3D view, PR2 and {n} objects, {what}: {fps:.1f} frames/s, "
-                  f"{'within' if fps >= GOAL_FPS else 'UNDER'} the goal of {GOAL_FPS:.0f}")
-        print(f"3D view: {view['streamed']:.1f} frames/s of the robot applied while it runs")
+
+
+def print_3d(view: dict[str, float]) -> None:
+    """The 3D view's frames a second, idle and while the robot runs."""
+    n = int(view["objects"])
+    for key, what in (("idle_fps", "idle"), ("running_fps", "while the robot runs")):
+        fps = view[key]
+        ms = view[key.replace("fps", "ms")]
+        print(f"3D view, PR2 and {n} objects, {what}: {fps:.1f} frames/s "
+              f"({ms:.1f} ms of drawing each), "
+              f"{'within' if fps >= GOAL_FPS else 'UNDER'} the goal of {GOAL_FPS:.0f}")
+    print(f"3D view: {view['streamed']:.1f} frames/s of the robot applied while it runs, "
+          f"{view['moving']:.1f} of them fresh (the others repeat the last while it stands)")
 
 
 if __name__ == "__main__":

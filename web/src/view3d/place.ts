@@ -8,7 +8,8 @@
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { STLLoader } from "three/examples/jsm/loaders/STLLoader.js";
-import URDFLoader, { type URDFRobot } from "urdf-loader";
+import { mergeGeometries } from "three/examples/jsm/utils/BufferGeometryUtils.js";
+import URDFLoader, { type URDFJoint, type URDFRobot } from "urdf-loader";
 
 export type Visual = {
   body: number; link: number; name: string | null; role: string;
@@ -52,6 +53,58 @@ function shape(v: Visual): THREE.BufferGeometry {
   }
 }
 
+// grey, front faces only: with normals computed from the faces, drawing both sides
+// changed at most 2 pixels of 96,571 in five views of the PR2, and took a fifth longer
+const ROBOT_MATERIAL = new THREE.MeshLambertMaterial({ color: 0x8a939c });
+
+/** Free what an object and those below it hold on the GPU: geometries, materials
+ *  and their textures (a label is a texture of its own). */
+function disposeAll(root: THREE.Object3D) {
+  root.traverse((x) => {
+    const m = x as THREE.Mesh;
+    m.geometry?.dispose();
+    const mats = Array.isArray(m.material) ? m.material : m.material ? [m.material] : [];
+    for (const mat of mats) {
+      (mat as THREE.SpriteMaterial).map?.dispose();
+      mat.dispose();
+    }
+  });
+}
+
+/** Make the robot's meshes one per part that moves: all the meshes below a moving
+ *  joint, down to the next one, are fixed to each other, so they are merged into a
+ *  mesh of that joint, drawn with one material. The PR2's 64 meshes become 22, and
+ *  in software WebGL each draw call costs more than its few hundred triangles. */
+function mergeRigid(robot: URDFRobot, material: THREE.Material) {
+  robot.updateMatrixWorld(true);
+  const meshes: THREE.Mesh[] = [];
+  robot.traverse((o) => { if ((o as THREE.Mesh).isMesh) meshes.push(o as THREE.Mesh); });
+  const parts = new Map<THREE.Object3D, THREE.BufferGeometry[]>();
+  for (const m of meshes) {
+    let anchor: THREE.Object3D = m.parent ?? robot;
+    while (anchor !== robot && !((anchor as URDFJoint).isURDFJoint && (anchor as URDFJoint).jointType !== "fixed")) {
+      anchor = anchor.parent ?? robot;
+    }
+    const geometry = new THREE.BufferGeometry();
+    for (const name of ["position", "normal"]) geometry.setAttribute(name, m.geometry.getAttribute(name));
+    geometry.setIndex(m.geometry.getIndex());
+    const inAnchor = anchor.matrixWorld.clone().invert().multiply(m.matrixWorld);
+    const part = parts.get(anchor) ?? [];
+    part.push((geometry.index ? geometry.toNonIndexed() : geometry.clone()).applyMatrix4(inAnchor));
+    parts.set(anchor, part);
+    m.removeFromParent();
+    m.geometry.dispose();
+  }
+  for (const [anchor, geometries] of parts) {
+    const merged = mergeGeometries(geometries);
+    geometries.forEach((g) => g.dispose());
+    if (!merged) continue;
+    const mesh = new THREE.Mesh(merged, material);
+    mesh.name = `part:${anchor.name}`;
+    anchor.add(mesh);
+  }
+}
+
 export class PlaceView {
   readonly renderer: THREE.WebGLRenderer;
   readonly scene = new THREE.Scene();
@@ -62,11 +115,14 @@ export class PlaceView {
   ghost: URDFRobot | null = null;
   joints: string[] = [];
   view: ViewKind = "third";
-  /** frames drawn in the last whole second, and the frames streamed that were applied */
+  /** frames drawn in the last whole second; the frames streamed that were applied,
+   *  and of those the fresh ones (not a repeat of the last while the robot stood) */
   fps = 0;
   applied = 0;
-  /** frames drawn since the view was made */
+  fresh = 0;
+  /** frames drawn since the view was made, and the milliseconds their drawing took */
   drawn = 0;
+  drawMs = 0;
   /** draw at every animation frame, not only when something changed (benchmarks) */
   continuous = false;
   private dirty = true;
@@ -78,9 +134,10 @@ export class PlaceView {
   private running = true;
   private ghostPlay: { frames: PoseFrame[]; joints: string[]; start: number } | null = null;
   private floor: THREE.Mesh | null = null;
+  private sceneKey = "";
 
   constructor(readonly canvas: HTMLCanvasElement, private meshUrl: (path: string) => string) {
-    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: false });
     this.renderer.setPixelRatio(1);
     this.scene.background = new THREE.Color(0xe8ecef);
     this.world.rotation.x = -Math.PI / 2;
@@ -121,11 +178,7 @@ export class PlaceView {
     return new Promise((resolve, reject) => {
       loader.load(url, (robot) => {
         manager.onLoad = () => {
-          robot.traverse((o) => {
-            const m = o as THREE.Mesh;
-            // grey, both sides lit: some of the PR2's light meshes face inwards
-            if (m.isMesh) m.material = new THREE.MeshLambertMaterial({ color: 0x8a939c, side: THREE.DoubleSide });
-          });
+          mergeRigid(robot, ROBOT_MATERIAL);
           this.robot = robot;
           this.world.add(robot);
           this.invalidate();
@@ -149,43 +202,78 @@ export class PlaceView {
     return ghost;
   }
 
-  /** The place's bodies, as the server describes them. */
+  /** The place's bodies, as the server describes them. The same bodies again (the
+   *  model comes after each command) only move: nothing is built anew. A link's
+   *  visuals of one colour are merged into one mesh (a table is a top and four legs:
+   *  one draw call, not five). */
   setScene(model: Scene3D) {
     this.invalidate();
-    for (const g of this.links.values()) this.world.remove(g);
+    this.joints = model.joints;
+    const key = JSON.stringify([model.floor, model.visuals]);
+    if (key !== this.sceneKey) {
+      this.sceneKey = key;
+      this.build(model);
+    }
+    for (const [link, pose] of Object.entries(model.poses)) {
+      const g = this.links.get(link);
+      if (g) poseOf(g, pose);
+    }
+    this.applyFrame(model.frame);
+  }
+
+  private build(model: Scene3D) {
+    for (const g of this.links.values()) {
+      this.world.remove(g);
+      disposeAll(g);
+    }
     this.links.clear();
     this.pickable = [];
-    this.joints = model.joints;
-    if (this.floor) this.world.remove(this.floor);
+    if (this.floor) {
+      this.world.remove(this.floor);
+      disposeAll(this.floor);
+    }
     this.floor = new THREE.Mesh(new THREE.PlaneGeometry(model.floor[0], model.floor[1]),
       new THREE.MeshLambertMaterial({ color: 0xdcdcd6 }));
     this.world.add(this.floor);
+    const parts = new Map<string, Visual[]>(); // by link and colour
     for (const v of model.visuals) {
+      const part = `${v.body}:${v.link}|${v.color.join(",")}|${v.geometry === "cup"}`;
+      parts.set(part, [...(parts.get(part) ?? []), v]);
+    }
+    for (const visuals of parts.values()) {
+      const v = visuals[0];
       const key = `${v.body}:${v.link}`;
       let group = this.links.get(key);
       if (!group) {
         group = new THREE.Group();
         group.name = key;
-        const pose = model.poses[key];
-        if (pose) poseOf(group, pose);
         this.links.set(key, group);
         this.world.add(group);
       }
+      const pieces = visuals.map((u) => {
+        const g = shape(u);
+        const at = new THREE.Object3D();
+        poseOf(at, u.local);
+        at.updateMatrix();
+        return (g.index ? g.toNonIndexed() : g).applyMatrix4(at.matrix);
+      });
+      const geometry = pieces.length === 1 ? pieces[0] : mergeGeometries(pieces);
+      if (pieces.length > 1) pieces.forEach((g) => g.dispose());
+      if (!geometry) continue;
       const [r, g, b, a] = v.color;
       const material = new THREE.MeshLambertMaterial({ color: new THREE.Color(r, g, b), transparent: a < 1, opacity: a, side: v.geometry === "cup" ? THREE.DoubleSide : THREE.FrontSide });
-      const mesh = new THREE.Mesh(shape(v), material);
-      poseOf(mesh, v.local);
+      const mesh = new THREE.Mesh(geometry, material);
       mesh.userData = { body: v.body, name: v.name, role: v.role };
       group.add(mesh);
       if (v.name && (v.role === "object" || v.role === "container")) this.pickable.push(mesh);
     }
-    this.applyFrame(model.frame);
   }
 
   /** The robot's joints and the moving links where a frame has them. */
   applyFrame(frame: PoseFrame) {
     this.invalidate();
     this.applied++;
+    if (!frame.repeat) this.fresh++;
     if (this.robot) this.setJoints(this.robot, this.joints, frame.joints);
     for (const [key, pose] of Object.entries(frame.links)) {
       const g = this.links.get(key);
@@ -270,19 +358,9 @@ export class PlaceView {
   }
 
   /** Take the perceived boxes, points, labels and relations away, and free what
-   *  they held on the GPU (a label is a texture of its own). */
+   *  they held on the GPU. */
   private clearPerceived() {
-    for (const o of [...this.perceived.children]) {
-      o.traverse((x) => {
-        const m = x as THREE.Mesh;
-        m.geometry?.dispose();
-        const mats = Array.isArray(m.material) ? m.material : m.material ? [m.material] : [];
-        for (const mat of mats) {
-          (mat as THREE.SpriteMaterial).map?.dispose();
-          mat.dispose();
-        }
-      });
-    }
+    disposeAll(this.perceived);
     this.perceived.clear();
   }
 
@@ -407,7 +485,9 @@ export class PlaceView {
     } else {
       this.controls.update();
     }
+    const t0 = performance.now();
     this.renderer.render(this.scene, this.camera);
+    this.drawMs += performance.now() - t0;
     this.frames++;
     this.drawn++;
     if (now - this.second >= 1000) {
