@@ -103,6 +103,61 @@ def test_a_preview_draws_a_ghost_and_marks_the_predicted_wire(page: Page, server
     assert record["predicted"] == record["outcome"] == "success"
 
 
+def on_canvas(page: Page, point: list[float]) -> dict[str, float]:
+    """Where a point of the place (x, y, z, z up) is drawn on the page."""
+    at: dict[str, float] = page.evaluate("""(q) => { const v = window.__roboflow3d;
+        v.world.updateMatrixWorld();
+        const p = v.camera.position.clone().set(q[0], q[1], q[2])
+          .applyMatrix4(v.world.matrixWorld).project(v.camera);
+        const r = v.canvas.getBoundingClientRect();
+        return {x: r.left + (p.x + 1) / 2 * r.width, y: r.top + (1 - p.y) / 2 * r.height}; }""",
+                                          point)
+    return at
+
+
+def test_blocks_moved_by_hand_after_a_preview_make_the_step_say_it_adapted(
+        page: Page, server: str) -> None:
+    """The preview of find says success; the user then drags the three blocks off
+    the table in 3D, the simulator puts them on the floor, and the step finds what
+    the robot finds: its trace row says the program adapted."""
+    start_sim(page, server, "blocks_into_box", "blocks", 1)
+    page.get_by_test_id("step").click()  # look: now at find
+    expect(page.get_by_test_id("status")).to_contain_text("main.find", timeout=60_000)
+    page.get_by_test_id("preview").click()
+    expect(page.get_by_test_id("view3d-ghost")).to_contain_text("find → success",
+                                                                timeout=60_000)
+    page.get_by_test_id("view3d-move").click()
+    sid = sessions(server)[-1]["id"]
+    for i, name in enumerate(("block1", "block2", "block3")):
+        page.wait_for_function("(n) => window.__roboflow3d.screenOf(n) !== null", arg=name)
+        start = page.evaluate("(n) => window.__roboflow3d.screenOf(n)", name)
+        end = on_canvas(page, [0.1 + 0.12 * i, 0.75, 0.75])  # beside the table, at its height
+        page.mouse.move(start["x"], start["y"])
+        page.mouse.down()
+        page.mouse.move((start["x"] + end["x"]) / 2, (start["y"] + end["y"]) / 2, steps=4)
+        page.mouse.move(end["x"], end["y"], steps=4)
+        page.mouse.up()
+        expect(page.get_by_test_id("view3d-moved")).to_contain_text(f"{name} put at",
+                                                                    timeout=30_000)
+    place = httpx.get(f"{server}/api/sessions/{sid}/scene3d").json()
+    blocks = [v for v in place["visuals"] if v["role"] == "object"]
+    for v in blocks:  # on the floor now, beside the table
+        pose = place["poses"][f"{v['body']}:{v['link']}"]
+        assert pose[2] < 0.1 and pose[1] > 0.5, (v["name"], pose)
+    # the 3D view draws them where the simulator has them
+    page.wait_for_function("""(want) => want.every(([key, z]) => {
+        const g = window.__roboflow3d.scene.getObjectByName(key);
+        return g && Math.abs(g.position.z - z) < 0.01; })""",
+                           arg=[[f"{v['body']}:{v['link']}",
+                                 place["poses"][f"{v['body']}:{v['link']}"][2]] for v in blocks])
+    page.get_by_test_id("view3d-move").click()
+    page.get_by_test_id("step").click()  # find, where the robot saw the blocks
+    expect(page.get_by_test_id("adapted-2")).to_contain_text("preview said success: adapted",
+                                                             timeout=120_000)
+    record = httpx.get(f"{server}/api/sessions/{sid}/trace").json()["records"][1]
+    assert record["predicted"] == "success" and record["outcome"] != "success", record
+
+
 def test_clicking_a_block_in_3d_selects_it_as_the_camera_does(page: Page, server: str) -> None:
     page.goto(server)
     teach_in(page, "blocks")

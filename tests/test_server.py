@@ -544,6 +544,38 @@ def test_a_sim_session_shows_its_place_previews_and_streams_frames(client: TestC
     problem(client.get(f"/api/sessions/{dry['id']}/scene3d"), 409)
 
 
+def test_an_object_put_elsewhere_by_hand_moves_in_the_simulator(client: TestClient) -> None:
+    """POST put moves an object as a person would: it falls and rests where the
+    simulator has it; what is not a movable object, or not on the floor, is a 422
+    that names what to do; the robot's perception stays as it was."""
+    sid = start(client, program="blocks_into_box", world={"kind": "sim", "scene": "blocks",
+                                                          "seed": 1})["id"]
+    before = client.get(f"/api/sessions/{sid}").json()["state"]
+    put = client.post(f"/api/sessions/{sid}/put", json={"object": "block2",
+                                                        "position": [0.3, 1.0]})
+    assert put.status_code == 200, put.text
+    x, y, z = put.json()["position"]
+    assert abs(x - 0.3) < 0.02 and abs(y - 1.0) < 0.02 and z < 0.05  # fell to the floor
+    scene = client.get(f"/api/sessions/{sid}/scene3d").json()
+    body = next(v for v in scene["visuals"] if v["name"] == "block2")
+    assert abs(scene["poses"][f"{body['body']}:{body['link']}"][2] - z) < 1e-3
+    after = client.get(f"/api/sessions/{sid}").json()["state"]
+    assert after["steps"] == before["steps"] and after["world"].get("detections") == \
+        before["world"].get("detections")
+    assert "containers are block1, block2, block3, box" in problem(client.post(
+        f"/api/sessions/{sid}/put", json={"object": "table", "position": [0, 0]}), 422)["detail"]
+    assert "off the floor" in problem(client.post(
+        f"/api/sessions/{sid}/put", json={"object": "block1", "position": [5, 0]}), 422)["detail"]
+    problem(client.post(f"/api/sessions/{sid}/put", json={"object": "block1",
+                                                          "position": [0.5]}), 422)
+    assert "the box is fixed in place: move one of block1, block2, block3" in problem(
+        client.post(f"/api/sessions/{sid}/put", json={"object": "box", "position": [0, 0]}),
+        409)["detail"]
+    dry = start(client, program="blocks_into_box")
+    problem(client.post(f"/api/sessions/{dry['id']}/put",
+                        json={"object": "block1", "position": [0, 0]}), 409)
+
+
 def test_the_websocket_streams_frames_at_20_hz_during_a_manipulate(client: TestClient) -> None:
     """The pose messages a watcher of the session's WebSocket gets while a Manipulate
     (find, on blocks) runs: at least 20 a second of its wall time."""

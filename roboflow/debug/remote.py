@@ -205,6 +205,8 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
                 value: Any = world().camera_png(*args)
             elif cmd == "scene3d":
                 value = live.scene_model(world().sim)
+            elif cmd == "put":
+                value = world().sim.put(*args)
             elif cmd == "state":
                 value = state()
             elif cmd == "teach":
@@ -446,6 +448,14 @@ class RemoteSession:
     def scene3d(self) -> dict[str, Any]:
         """The place's bodies for the 3D view (:func:`roboflow.worlds.sim.live.scene_model`)."""
         return dict(self._call("scene3d"))
+
+    def put(self, name: str, position: list[float]) -> list[float]:
+        """Put an object elsewhere by hand (:meth:`Simulation.put`); where it rests."""
+        self.running = True
+        try:
+            return list(self._call("put", name, position))
+        finally:
+            self.running = False
 
     def default_program(self) -> str:
         """The default program of the demonstrated run, as .rf text."""

@@ -73,6 +73,18 @@ class Scene3DOut(BaseModel):
     frame: PoseFrame
 
 
+class PutIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    object: str = Field(max_length=200, description="an object or container of the place")
+    position: list[float] = Field(min_length=2, max_length=3, description=(
+        "x, y in metres (it is put 1 cm above where it is, and falls), or x, y, z"))
+
+
+class PutOut(BaseModel):
+    object: str
+    position: list[float] = Field(description="where it came to rest, after a second")
+
+
 def _sim(manager: Any, sid: str) -> tuple[Any, RemoteSession]:
     entry = manager.get(sid)
     if not isinstance(entry.session, RemoteSession):
@@ -90,6 +102,27 @@ async def preview(sid: SessionId, body: PreviewIn, manager: SessionsDep) -> dict
         raise ApiError(409, f"the preview took longer than {PREVIEW_WAIT:.0f} s; it goes on, "
                             f"and the session is busy until it ends")
     return result
+
+
+@router.post("/sessions/{sid}/put", response_model=PutOut,
+             summary="Move an object by hand, as a person would: the robot sees it when it "
+                     "looks again", responses=problem_responses(404, 409, 422))
+async def put(sid: SessionId, body: PutIn, manager: SessionsDep) -> dict[str, Any]:
+    entry, session = _sim(manager, sid)
+    place = await manager.read(entry, session.scene3d)
+    names = {v["name"] for v in place["visuals"] if v["role"] in ("object", "container")}
+    if body.object not in names:
+        raise ApiError(422, f"no object {body.object!r} here: the place's objects and "
+                            f"containers are {', '.join(sorted(names)) or 'none'}")
+    half = [f / 2 for f in place["floor"]]
+    if abs(body.position[0]) > half[0] or abs(body.position[1]) > half[1]:
+        raise ApiError(422, f"position: ({body.position[0]:.2f}, {body.position[1]:.2f}) is "
+                            f"off the floor, which spans ±{half[0]:.1f} m by ±{half[1]:.1f} m")
+    rest = await manager.run(entry, lambda: session.put(body.object, body.position))
+    if rest is None:
+        raise ApiError(409, "moving it takes longer than it should; it goes on, and the "
+                            "session is busy until it ends")
+    return {"object": body.object, "position": rest}
 
 
 @router.get("/sessions/{sid}/scene3d", response_model=Scene3DOut,

@@ -92,6 +92,9 @@ export const api = {
   closeSession: async (id: string) => call<string>("DELETE", `/api/sessions/${id}`),
   preview: async (id: string, scope: "op" | "call") =>
     (await call<components["schemas"]["PreviewOut"]>("POST", `/api/sessions/${id}/preview`, { scope })).data,
+  /** Move an object of a sim session's place by hand; where it came to rest */
+  put: async (id: string, object: string, position: number[]) =>
+    (await call<components["schemas"]["PutOut"]>("POST", `/api/sessions/${id}/put`, { object, position })).data,
   scene3d: async (id: string) => (await call<components["schemas"]["Scene3DOut"]>("GET", `/api/sessions/${id}/scene3d`)).data,
   /** The robot's URDF and a mesh of it (the token in the query: loaders fetch them) */
   robotUrl: () => `/api/robot/pr2.urdf${token ? `?token=${encodeURIComponent(token)}` : ""}`,

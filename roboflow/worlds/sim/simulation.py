@@ -233,6 +233,44 @@ class Simulation:
                 return True
         return False
 
+    # -- a person's hand ------------------------------------------------------------
+
+    def put(self, name: str, position: Sequence[float]) -> list[float]:
+        """Put an object elsewhere by hand, as a person would while the robot waits
+        (to try a program against a changed place): at x, y, and z if given, else
+        1 cm above where it is; then the physics runs a second, for it to settle.
+        What the robot perceived stays as it was: it knows of the change when it
+        looks again. Answers where the object came to rest. Raises ValueError, with
+        what to do, for a body that is not a free object, one a hand holds, or a
+        place off the floor."""
+        c = self.client
+        movable = sorted(n for n, b in self.bodies.items() if b.role in ("object", "container")
+                         and p.getDynamicsInfo(b.id, -1, physicsClientId=c)[0] > 0)
+        if name not in movable:
+            what = f"the {name} is fixed in place" if name in self.bodies else \
+                f"no object {name!r} here"
+            raise ValueError(f"{what}: move one of "
+                             f"{', '.join(movable) or 'none (this place has none)'}")
+        held = {g.body.name for g in self.grasps.values()} | {
+            g.body.name for g, _ in self.loose.values()}
+        if name in held:
+            raise ValueError(f"the robot holds {name}: run on until it lets go, or move "
+                             f"another object")
+        if len(position) not in (2, 3):
+            raise ValueError("a position is x, y or x, y, z in metres")
+        half = (self.scene.floor[0] / 2, self.scene.floor[1] / 2)
+        if abs(position[0]) > half[0] or abs(position[1]) > half[1]:
+            raise ValueError(f"({position[0]:.2f}, {position[1]:.2f}) is off the floor, "
+                             f"which spans ±{half[0]:.1f} m by ±{half[1]:.1f} m")
+        body = self.bodies[name].id
+        where, quat = p.getBasePositionAndOrientation(body, physicsClientId=c)
+        z = position[2] if len(position) == 3 else where[2] + 0.01
+        p.resetBasePositionAndOrientation(body, (position[0], position[1], z), quat,
+                                          physicsClientId=c)
+        p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+        self.settle(1.0)
+        return [round(v, 4) for v in p.getBasePositionAndOrientation(body, physicsClientId=c)[0]]
+
     # -- poses ---------------------------------------------------------------------
 
     def base_transform(self) -> pin.SE3:

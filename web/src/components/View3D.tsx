@@ -27,6 +27,9 @@ export function View3D({ session, version, state, onPick }: {
   const preview = useEditor((s) => s.preview);
   const highlight = useEditor((s) => s.highlight);
   const picking = useEditor((s) => s.picking);
+  const nextFrame = useEditor((s) => s.nextFrame);
+  const [moving, setMoving] = useState(false); // dragging objects by hand
+  const [moved, setMoved] = useState<string | null>(null);
 
   useEffect(() => { // one view per canvas, with the robot loaded once
     if (!canvas.current) return;
@@ -81,11 +84,25 @@ export function View3D({ session, version, state, onPick }: {
     <figure className="view3d" data-testid="view3d">
       <div className={`view3d-stage${picking ? " picking" : ""}`}>
         <canvas ref={canvas} data-testid="view3d-canvas" data-ready={ready ? "true" : "false"}
-          title={picking ? "click an object to describe it" : "drag to orbit, right-drag to pan, wheel to zoom"}
+          className={moving ? "moving" : undefined}
+          title={picking ? "click an object to describe it" : moving ? "drag an object to put it elsewhere" : "drag to orbit, right-drag to pan, wheel to zoom"}
           onClick={(e) => {
             if (!view || !picking || !onPick) return;
             const hit = view.pick(e.clientX, e.clientY);
             if (hit) onPick(hit.u, hit.v);
+          }}
+          onPointerDown={(e) => {
+            if (!view || !moving || state?.running) return;
+            if (view.grab(e.clientX, e.clientY)) e.currentTarget.setPointerCapture(e.pointerId);
+          }}
+          onPointerMove={(e) => { if (moving) view?.drag(e.clientX, e.clientY); }}
+          onPointerUp={() => {
+            const put = moving ? view?.drop() : null;
+            if (!put) return;
+            api.put(session, put.name, [put.x, put.y])
+              .then((r) => setMoved(`${r.object} put at (${r.position[0].toFixed(2)}, ${r.position[1].toFixed(2)}): the robot sees it when it looks again`))
+              .catch((err) => setMoved(`${put.name} stays where it was: ${(err as Error).message}`))
+              .finally(nextFrame); // the place and the head camera again, as the simulator has them
           }} />
         <img className="inset" src={api.cameraUrl(session, "head", version)} alt="head camera" data-testid="view3d-inset" />
       </div>
@@ -95,6 +112,10 @@ export function View3D({ session, version, state, onPick }: {
             {k === "third" ? "third person" : k === "top" ? "top" : "head camera"}
           </button>
         ))}
+        <button className={moving ? "on" : ""} data-testid="view3d-move" disabled={!!state?.running}
+          title="drag objects in the 3D view to put them elsewhere by hand, as a person would: the program meets a changed place"
+          onClick={() => setMoving(!moving)}>move objects</button>
+        {moved && <span className="muted" data-testid="view3d-moved"> · {moved}</span>}
         {preview && <span className="muted" data-testid="view3d-ghost"> · ghost: {preview.node} → {preview.outcome}</span>}
         {failed && <span className="error" data-testid="view3d-error"> {failed}</span>}
       </figcaption>

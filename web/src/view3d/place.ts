@@ -434,15 +434,66 @@ export class PlaceView {
   /** The body under a pointer position (client coordinates), with the point hit and
    *  where that point is in the head camera's image (pixels of 320 x 240). */
   pick(clientX: number, clientY: number): { name: string; role: string; u: number; v: number } | null {
-    const r = this.canvas.getBoundingClientRect();
-    const ndc = new THREE.Vector2(((clientX - r.left) / r.width) * 2 - 1, -((clientY - r.top) / r.height) * 2 + 1);
-    const ray = new THREE.Raycaster();
-    ray.setFromCamera(ndc, this.camera);
-    const hit = ray.intersectObjects(this.pickable, false)[0];
+    const hit = this.hitAt(clientX, clientY);
     const head = this.headCamera();
     if (!hit || !head) return null;
     const p = hit.point.clone().project(head);
     return { name: hit.object.userData.name, role: hit.object.userData.role, u: ((p.x + 1) / 2) * 320, v: ((1 - p.y) / 2) * 240 };
+  }
+
+  private caster(clientX: number, clientY: number): THREE.Raycaster {
+    const r = this.canvas.getBoundingClientRect();
+    const ndc = new THREE.Vector2(((clientX - r.left) / r.width) * 2 - 1, -((clientY - r.top) / r.height) * 2 + 1);
+    const caster = new THREE.Raycaster();
+    caster.setFromCamera(ndc, this.camera);
+    return caster;
+  }
+
+  /** The nearest object or container under a pointer position. */
+  private hitAt(clientX: number, clientY: number): THREE.Intersection | undefined {
+    return this.caster(clientX, clientY).intersectObjects(this.pickable, false)[0];
+  }
+
+  /** The ray under a pointer position, in the world's frame (z up). */
+  private rayAt(clientX: number, clientY: number): THREE.Ray {
+    this.world.updateMatrixWorld();
+    return this.caster(clientX, clientY).ray.clone().applyMatrix4(this.world.matrixWorld.clone().invert());
+  }
+
+  private dragging: { name: string; group: THREE.Object3D; plane: THREE.Plane; grip: THREE.Vector3 } | null = null;
+
+  /** Take hold of the object under the pointer, to move it by hand: its name, or
+   *  null where there is none. It then slides on the level it stands at. */
+  grab(clientX: number, clientY: number): string | null {
+    const hit = this.hitAt(clientX, clientY);
+    const group = hit?.object.parent;
+    if (!hit || !group) return null;
+    const plane = new THREE.Plane(new THREE.Vector3(0, 0, 1), -group.position.z);
+    const at = this.rayAt(clientX, clientY).intersectPlane(plane, new THREE.Vector3());
+    if (!at) return null;
+    this.dragging = { name: hit.object.userData.name, group, plane, grip: group.position.clone().sub(at) };
+    this.controls.enabled = false;
+    return this.dragging.name;
+  }
+
+  /** Slide the held object under the pointer (drawn only: the simulator moves it
+   *  when it is let go); where its centre would be, x and y. */
+  drag(clientX: number, clientY: number): [number, number] | null {
+    const d = this.dragging;
+    if (!d) return null;
+    const at = this.rayAt(clientX, clientY).intersectPlane(d.plane, new THREE.Vector3());
+    if (!at) return null;
+    d.group.position.set(at.x + d.grip.x, at.y + d.grip.y, d.group.position.z);
+    this.invalidate();
+    return [d.group.position.x, d.group.position.y];
+  }
+
+  /** Let go: the object's name and where it was put, or null if none was held. */
+  drop(): { name: string; x: number; y: number } | null {
+    const d = this.dragging;
+    this.dragging = null;
+    this.controls.enabled = this.view !== "head";
+    return d ? { name: d.name, x: d.group.position.x, y: d.group.position.y } : null;
   }
 
   /** Where a body's centre is drawn on the canvas (client pixels), for tests and labels. */
