@@ -9,7 +9,8 @@ with ``--only-3d``).
 
 Then the 3D view of a sim session (issue 20): the PR2 and the 20 blocks of the
 clutter scene, drawn at every animation frame for 3 s idle and for 2 s while
-the robot moves in blocks_into_box (its frames streaming): frames drawn a second,
+the robot moves in blocks_into_box (its frames streaming), as fast as the
+simulator can and at the real robot's pace (the editor's speed): frames drawn a second,
 against the goal of 30 (GOAL_FPS), and the frames of the robot streamed and
 applied a second (the goal is 20). WebGL is SwiftShader's, on the CPU.
 
@@ -184,14 +185,17 @@ def frames_drawn(page: Page, seconds: float) -> tuple[float, float]:
     return float(frames / seconds_taken), float((after[2] - before[2]) / max(frames, 1))
 
 
-def measure_3d(page: Page, url: str) -> dict[str, float]:
+def measure_3d(page: Page, url: str, speed: str = "fastest") -> dict[str, float]:
     """The 3D view's frames a second with the PR2 and 20 objects, idle and while
-    the robot runs, and the stream's frames applied a second while it runs."""
+    the robot runs at ``speed`` (the editor's choice: fastest, real time), and the
+    stream's frames applied a second while it runs."""
     page.goto(f"{url}/?program=blocks_into_box")
     page.wait_for_function("() => document.querySelectorAll('.react-flow__node').length >= 5")
     page.get_by_test_id("world").select_option("sim")
     page.get_by_test_id("scene").select_option("clutter")
     page.get_by_test_id("seed").fill(str(SEED_3D))
+    if page.get_by_test_id("speed").count():  # (an older build has no choice: fastest)
+        page.get_by_test_id("speed").select_option(label=speed)
     page.get_by_test_id("run").click()
     page.wait_for_selector("[data-testid=view3d-canvas][data-ready=true]", timeout=120_000)
     page.wait_for_function("() => window.__roboflow3d.scene.getObjectsByProperty('isMesh', true)"
@@ -214,6 +218,7 @@ def measure_3d(page: Page, url: str) -> dict[str, float]:
     streamed, moving = (applied_after - applied) / seconds, (fresh_after - fresh) / seconds
     still = page.get_by_test_id("pause").is_enabled()  # the run went on all along
     assert still, "the run ended before the measure did: use a longer one"
+    page.get_by_test_id("stop").click()  # its simulator takes no more of the machine
     return {"objects": objects, "idle_fps": idle, "running_fps": running,
             "idle_ms": idle_ms, "running_ms": running_ms, "streamed": streamed,
             "moving": moving}
@@ -238,12 +243,13 @@ def main() -> None:
             if not args.only_3d:
                 base = measure(page, url, "blocks_into_box", 4)
                 big = measure(page, url, "big", args.boxes)
-            view = measure_3d(page, url) if args.only_3d or not args.editor else None
+            views = {speed: measure_3d(page, url, speed) for speed in ("fastest", "real time")
+                     } if args.only_3d or not args.editor else {}
             browser.close()
     if not args.only_3d:
         print_canvas(base, big, args.boxes)
-    if view is not None:
-        print_3d(view)
+    for speed, view in views.items():
+        print_3d(view, speed)
 
 
 def print_canvas(base: dict[str, float], big: dict[str, float], boxes: int) -> None:
@@ -264,16 +270,17 @@ def print_canvas(base: dict[str, float], big: dict[str, float], boxes: int) -> N
                   f"{'within' if p95 <= GOAL_MS + 0.5 else 'OVER'} the goal of {GOAL_MS:.0f} ms")
 
 
-def print_3d(view: dict[str, float]) -> None:
+def print_3d(view: dict[str, float], speed: str) -> None:
     """The 3D view's frames a second, idle and while the robot runs."""
     n = int(view["objects"])
-    for key, what in (("idle_fps", "idle"), ("running_fps", "while the robot runs")):
+    for key, what in (("idle_fps", "idle"), ("running_fps", f"while the robot runs, {speed}")):
         fps = view[key]
         ms = view[key.replace("fps", "ms")]
         print(f"3D view, PR2 and {n} objects, {what}: {fps:.1f} frames/s "
               f"({ms:.1f} ms of drawing each), "
               f"{'within' if fps >= GOAL_FPS else 'UNDER'} the goal of {GOAL_FPS:.0f}")
-    print(f"3D view: {view['streamed']:.1f} frames/s of the robot applied while it runs, "
+    print(f"3D view: {view['streamed']:.1f} frames/s of the robot applied while it runs "
+          f"{speed}, "
           f"{view['moving']:.1f} of them fresh (the others repeat the last while it stands)")
 
 

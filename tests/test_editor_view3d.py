@@ -19,12 +19,14 @@ from test_editor_criteria import teach_in
 PREDICTED = re.compile(r"\bpredicted\b")
 
 
-def start_sim(page: Page, server: str, program: str, scene: str, seed: int) -> None:
+def start_sim(page: Page, server: str, program: str, scene: str, seed: int,
+              speed: str = "fastest") -> None:
     page.goto(f"{server}/?program={program}")
     expect(page.get_by_test_id("rf-text")).to_contain_text("main {")
     page.get_by_test_id("world").select_option("sim")
     page.get_by_test_id("scene").select_option(scene)
     page.get_by_test_id("seed").fill(str(seed))
+    page.get_by_test_id("speed").select_option(label=speed)
     page.get_by_test_id("run").click()
     expect(page.get_by_test_id("view3d-canvas")).to_have_attribute("data-ready", "true",
                                                                     timeout=60_000)
@@ -72,6 +74,15 @@ def test_the_3d_view_draws_the_pr2_and_follows_the_simulator(page: Page, server:
         page.get_by_test_id(f"view3d-{view}").click()
         expect(page.get_by_test_id(f"view3d-{view}")).to_have_class(re.compile(r"\bon\b"))
     expect(page.get_by_test_id("view3d-inset")).to_be_visible()
+
+
+def test_a_run_at_the_real_robots_pace(page: Page, server: str) -> None:
+    """The speed chosen before a run holds its session to it: real time, here."""
+    start_sim(page, server, "blocks_into_box", "blocks", 1, speed="real time")
+    expect(page.get_by_test_id("speed")).to_be_disabled()
+    sid = sessions(server)[-1]["id"]
+    state = httpx.get(f"{server}/api/sessions/{sid}").json()["state"]
+    assert state["world"]["speed"] == 1
 
 
 def test_a_preview_draws_a_ghost_and_marks_the_predicted_wire(page: Page, server: str) -> None:

@@ -206,6 +206,38 @@ def test_frames_stream_while_a_long_manipulate_runs() -> None:
         session.close()
 
 
+def test_a_paced_session_moves_at_its_speed_and_previews_at_full_speed() -> None:
+    """A session started with speed 2 steps a Manipulate at two simulated seconds a
+    wall second at most, and streams a fresh frame about every 1/30 s of it (the
+    robot's motion in up to 15 frames a simulated second, not in the 3 to 6 of an
+    unpaced run); its preview of the same operation runs as fast as it can."""
+    checked = check_file(PROGRAMS / "blocks_into_box.json", REGISTRY)
+    assert checked.program is not None
+    spec = SimSpec(print_program(checked.program), "blocks", 1, str(PROGRAMS / "library"),
+                   max_steps=1000, max_depth=DEFAULT_MAX_DEPTH, speed=2.0)
+    session = RemoteSession(spec)
+    fresh: list[float] = []
+    session.listeners.append(lambda kind, data: fresh.append(data["t"])
+                             if kind == "pose" and not data.get("repeat") else None)
+    try:
+        session.step()  # look: now at find, a Manipulate
+        t0 = time.monotonic()
+        preview = session.preview("op")
+        previewed = time.monotonic() - t0
+        sim_seconds = preview["sim_seconds"]
+        assert preview["outcome"] == "success" and sim_seconds > 3
+        assert previewed < sim_seconds / 2 * 0.6, (previewed, sim_seconds)
+        fresh.clear()
+        t0 = time.monotonic()
+        session.step()
+        took = time.monotonic() - t0
+        assert session.trace[-1]["outcome"] == "success"
+        assert took >= sim_seconds / 2 * 0.9, (took, sim_seconds)
+        assert len(fresh) / sim_seconds >= 12, (len(fresh), sim_seconds)  # 13.5 measured
+    finally:
+        session.close()
+
+
 def test_the_state_hash_sees_a_change() -> None:
     """The hash the preview tests rely on tells a moved block and a motor command."""
     world = SimWorld("blocks", 0)

@@ -34,7 +34,11 @@ _CTX = mp.get_context("spawn")
 FRAME_EVERY = 0.5  # s of wall time between camera frames pushed while a command runs
 HEARTBEAT = 1.0  # s between the child's "alive" messages
 DEFAULT_STALL_TIMEOUT = 15.0  # s of silence after which a child counts as hung
-DEFAULT_CALL_TIMEOUT = 600.0  # s one command may take in all
+DEFAULT_CALL_TIMEOUT = 600.0  # s one command may take in all (unpaced; see RemoteSession)
+UNPACED_SPEED = 5.0
+"""Simulated seconds a wall second the physics runs at here when nothing holds it
+back, at the least (measured: 5 to 10): a paced session's commands may take as
+much longer as its speed is below this."""
 
 
 class SessionCrashed(RuntimeError):
@@ -58,6 +62,7 @@ class SimSpec:
     grasp_slip: float | None = None
     perception_noise: str = "default"
     follow: dict[str, list[str]] = field(default_factory=dict)  # outcomes to follow
+    speed: float | None = None  # simulated seconds a wall second at most; None: all it can
 
 
 class _Pipe:
@@ -131,7 +136,7 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
 
     def make_world() -> SimWorld:
         return SimWorld(spec.scene, spec.seed, library, grasp_slip=spec.grasp_slip,
-                        perception_noise=spec.perception_noise)
+                        perception_noise=spec.perception_noise, speed=spec.speed)
 
     last_frame = [0.0]
     pushed = [0]
@@ -241,7 +246,7 @@ class RemoteSession:
         self.listeners: list[Listener] = []
         self.crashed: str | None = None
         self._failing = False  # _fail under way (from the reader thread or a caller)
-        self.call_timeout = call_timeout
+        self.call_timeout = call_timeout * max(1.0, UNPACED_SPEED / (spec.speed or UNPACED_SPEED))
         self.stall_timeout = stall_timeout
         self.running = False
         self._replies: queue.Queue[tuple[bool, Any]] = queue.Queue()

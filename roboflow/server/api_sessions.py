@@ -65,6 +65,10 @@ class SimWorldIn(_In):
                               description="A shipped scene; the server's default if left out")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     grasp_slip: float | None = Field(None, ge=0, le=1)
+    speed: float | None = Field(
+        None, gt=0, le=100, description="At most this many simulated seconds a wall second, "
+        "to watch the robot: 1 is the real PR2's pace; left out, the physics runs as fast as "
+        "it can (5 to 10 times that here). Previews always run as fast as they can")
     perception_noise: str | None = Field(
         None, pattern=r"^(default|none|(10(\.0+)?|\d(\.\d+)?))$",
         description="The head camera's sensor model: default (a Kinect-class sensor), "
@@ -216,7 +220,7 @@ async def create_session(body: SessionIn, settings: SettingsDep, store: StoreDep
         spec = SimSpec(None if program is None else print_program(program), scene_name,
                        world.seed, str(settings.library_dir), body.max_steps, body.max_depth,
                        world.grasp_slip, world.perception_noise or settings.perception_noise,
-                       follow)
+                       follow, world.speed)
 
         def make() -> Session | RemoteSession:
             return RemoteSession(spec, call_timeout=settings.sim_call_timeout,

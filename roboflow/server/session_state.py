@@ -104,6 +104,8 @@ class WorldOut(_Out):
         "the objects of the last look that fit the last Detect (or the object clicked), "
         "the one found first"))
     sim_time: float | None = None
+    speed: float | None = Field(None, description=(
+        "simulated seconds a wall second the session is held to; none: as fast as it can"))
     config: Any = None
 
 

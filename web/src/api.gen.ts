@@ -1914,6 +1914,11 @@ export interface components {
             /** Grasp Slip */
             grasp_slip?: number | null;
             /**
+             * Speed
+             * @description At most this many simulated seconds a wall second, to watch the robot: 1 is the real PR2's pace; left out, the physics runs as fast as it can (5 to 10 times that here). Previews always run as fast as they can
+             */
+            speed?: number | null;
+            /**
              * Perception Noise
              * @description The head camera's sensor model: default (a Kinect-class sensor), none (perfect depth), or a factor of the default noise from 0 to 10; the server's (serve --perception-noise) if left out
              */
@@ -2029,6 +2034,11 @@ export interface components {
             found: string[] | null;
             /** Sim Time */
             sim_time: number | null;
+            /**
+             * Speed
+             * @description simulated seconds a wall second the session is held to; none: as fast as it can
+             */
+            speed: number | null;
             /** Config */
             config: unknown;
         } & {
@@ -2317,6 +2327,11 @@ export interface components {
             found: string[] | null;
             /** Sim Time */
             sim_time: number | null;
+            /**
+             * Speed
+             * @description simulated seconds a wall second the session is held to; none: as fast as it can
+             */
+            speed: number | null;
             /** Config */
             config: unknown;
         } & {

@@ -73,8 +73,8 @@ export const api = {
     (await call<VerifyOut>("POST", "/api/verify", { inline: program, properties })).data,
   startSession: async (program: ProgramFile, world: WorldSpec, breakpoints: { graph: string; node: string; condition?: string | null }[]) =>
     (await call<SessionOut>("POST", "/api/sessions", { inline: program, world, breakpoints, max_steps: 100000 })).data,
-  startTeaching: async (scene: string, seed: number) =>
-    (await call<SessionOut>("POST", "/api/sessions", { world: { kind: "sim", scene, seed } })).data,
+  startTeaching: async (scene: string, seed: number, speed: number | null = null) =>
+    (await call<SessionOut>("POST", "/api/sessions", { world: { kind: "sim", scene, seed, ...(speed ? { speed } : {}) } })).data,
   /** One library entry (an action's landmarks, for its criteria). */
   libraryEntry: async <T>(kind: "actions" | "locations" | "head_poses", name: string) =>
     (await call<T>("GET", `/api/library/${kind}/${encodeURIComponent(name)}`)).data,

@@ -8,7 +8,11 @@ import type { Detection, SessionState, TraceRecord } from "./types";
 // three.js is half the editor's code: loaded when a sim session first shows its place
 const View3D = lazy(() => import("./components/View3D").then((m) => ({ default: m.View3D })));
 
-export type WorldChoice = { kind: "dry" | "sim"; scene: string; seed: number };
+/** ``speed``: at most that many simulated seconds a second (1: the real PR2's
+ *  pace, to watch it); null: as fast as the simulator can */
+export type WorldChoice = { kind: "dry" | "sim"; scene: string; seed: number; speed?: number | null };
+
+const SPEEDS: [string, number | null][] = [["fastest", null], ["real time", 1], ["2×", 2], ["½×", 0.5]];
 
 export function Controls({ session, teaching, state, choice, scenes, onChoice, onStart, onTeach, onCommand, onStop, onRewind, onPreview }: {
   session: string | null;
@@ -45,6 +49,11 @@ export function Controls({ session, teaching, state, choice, scenes, onChoice, o
             </select>
             <input type="number" className="seed" value={choice.seed} data-testid="seed" disabled={!!session}
               title="seed" onChange={(e) => onChoice({ ...choice, seed: Number(e.target.value) })} />
+            <select value={String(choice.speed ?? "")} data-testid="speed" disabled={!!session}
+              title="how fast the simulated robot moves: as fast as the simulator can, or at the real PR2's pace to watch it (previews always run fastest)"
+              onChange={(e) => onChoice({ ...choice, speed: e.target.value ? Number(e.target.value) : null })}>
+              {SPEEDS.map(([label, v]) => <option key={label} value={String(v ?? "")}>{label}</option>)}
+            </select>
           </>
         )}
         {!session ? (

@@ -35,7 +35,7 @@ from .simulation import Grasp
 if TYPE_CHECKING:
     from .world import SimWorld
 
-_SKIP = {"on_progress", "on_frame", "_wall_start", "_last_frame", "client"}
+_SKIP = {"on_progress", "on_frame", "pacer", "_wall_start", "_last_frame", "client"}
 """Fields that are the session's hooks, wall-clock times or the physics client's
 number (which never changes), not the world's state."""
 

@@ -134,3 +134,31 @@ class Throttle:
         if now - self.last >= self.period:
             self.last = now
             self.send(frame(self.sim))
+
+
+class Pace:
+    """Holds a simulation to at most ``speed`` simulated seconds a wall second, for
+    someone watching it (1: the real PR2's pace; unpaced, the physics here runs 5
+    to 10 times faster than that, and a watcher sees an arm's motion in a few
+    frames). Wall time in which the physics does not step (the robot plans or
+    looks) is not made up for afterwards: after a gap of more than :attr:`GAP`
+    the count starts again. Called after each step (``Simulation.pacer``)."""
+
+    GAP = 0.1  # s of wall time without a step that start the count again
+
+    def __init__(self, sim: Simulation, speed: float) -> None:
+        if not speed > 0:
+            raise ValueError(f"a speed is more than 0 simulated seconds a second, not {speed}")
+        self.sim = sim
+        self.speed = speed
+        self.wall0 = self.sim0 = self.last = 0.0
+
+    def __call__(self) -> None:
+        now = time.monotonic()
+        if now - self.last > self.GAP:
+            self.wall0, self.sim0 = now, self.sim.time
+        ahead = (self.sim.time - self.sim0) / self.speed - (now - self.wall0)
+        if ahead > 0.002:  # sleep in slices of a few steps, not after each
+            time.sleep(ahead)
+            now = time.monotonic()
+        self.last = now

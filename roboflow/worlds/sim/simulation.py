@@ -90,6 +90,9 @@ class Simulation:
         self.on_frame: Callable[[], None] | None = None
         """Called after each step: the 3D view's frames, a preview's trajectory
         (:mod:`.live`)."""
+        self.pacer: Callable[[], None] | None = None
+        """Called after each step to hold the physics to a watchable pace
+        (:class:`.live.Pace`); none: as fast as it can."""
         self.bodies: dict[str, Body] = {}
         self.started: dict[str, np.ndarray] = {}
         """Where each object's centre was when it was put into the scene (for goals:
@@ -200,11 +203,14 @@ class Simulation:
             self.steps += 1
             if (self.loose or self.closing) and self.steps % GRIP_TICK == 0:
                 self._gripper_tick()
+            # each step, not each call: a call of several steps is a frame's time
+            if self.on_frame is not None:
+                self.on_frame()
+            if self.pacer is not None:
+                self.pacer()
         now = self.time
         if self.on_progress and self.steps // PROGRESS_EVERY != before // PROGRESS_EVERY:
             self.on_progress(round(now, 4))
-        if self.on_frame is not None:
-            self.on_frame()
         while self.pending and (self.pending[0].appear_at or 0.0) <= now:
             self._add(bodies.movable(c, self.pending.pop(0)))
         for side, g in list(self.grasps.items()):

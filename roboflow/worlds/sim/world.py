@@ -33,16 +33,21 @@ class SimWorld:
 
     def __init__(self, scene: Scene | str, seed: int = 0, library: Library | None = None,
                  *, gui: bool = False, perception_noise: str | float = "default",
-                 grasp_slip: float | None = None) -> None:
+                 grasp_slip: float | None = None, speed: float | None = None) -> None:
         """``perception_noise`` is the head camera's sensor model (see
         :meth:`SensorModel.parse`); ``grasp_slip`` overrides the scene's fault
-        injection (a run option)."""
+        injection (a run option); ``speed`` holds the physics to that many
+        simulated seconds a wall second, for watching (:class:`live.Pace`; none:
+        as fast as it can)."""
         self.scene = load_scene(scene) if isinstance(scene, str) else scene
         if grasp_slip is not None:
             self.scene = self.scene.model_copy(update={"faults": Faults(grasp_slip=grasp_slip)})
         self.seed = seed
         self.library = add_scene_locations(library or Library(), self.scene)
         self.sim = Simulation(self.scene, seed, gui=gui)
+        self.speed = speed
+        if speed is not None:
+            self.sim.pacer = live.Pace(self.sim, speed)
         self.scene = self.sim.scene  # as this seed placed it
         self.camera = Camera(self.sim, SensorModel.parse(perception_noise), seed)
         self._detections: list[Detection] = []
@@ -112,7 +117,8 @@ class SimWorld:
         (x, y, yaw each centimetre or hundredth of a radian)."""
         sim = self.sim
         frames: list[dict[str, Any]] = []
-        shown = sim.on_frame  # the live view sees none of it
+        shown, pacer = sim.on_frame, sim.pacer  # the live view sees none of it,
+        sim.pacer = None  # and it runs as fast as it can
         last = [sim.steps]
 
         def record() -> None:
@@ -129,7 +135,7 @@ class SimWorld:
                 frames.append(live.frame(sim))
                 took = sim.time - start
         finally:
-            sim.on_frame = shown
+            sim.on_frame, sim.pacer = shown, pacer
         names = live.joint_names(sim)
         base = [names.index(n) for n in ("base_x_joint", "base_y_joint", "base_yaw_joint")]
         path: list[list[float]] = []
@@ -319,6 +325,7 @@ class SimWorld:
             if current else {},
             "found": list(self.last_found) if current else [],
             "sim_time": round(sim.time, 4),
+            "speed": self.speed,
         }
 
 

@@ -12,7 +12,7 @@ const store = () => useEditor.getState();
 export async function startTeaching() {
   const { choice, set, fail, nextFrame } = store();
   try {
-    const s = await api.startTeaching(choice.scene, choice.seed);
+    const s = await api.startTeaching(choice.scene, choice.seed, choice.speed ?? null);
     set({ session: s.id, teaching: true, teachState: { ...s.state.world, ...(s.state.teach ?? {}) } as TeachState, sstate: null, trace: [] });
     nextFrame();
   } catch (e) { fail(e); }

@@ -128,7 +128,7 @@ export async function startRun(script?: Record<string, string[]>) {
     const errors = checked.problems.filter((p) => p.severity === "error");
     if (errors.length) { flash(`Fix ${errors.length} problem${errors.length > 1 ? "s" : ""} before running.`); return; }
     const world = choice.kind === "dry" ? { kind: "dry" as const, outcomes: script ?? scripted(doc, store().outcomes) }
-      : { kind: "sim" as const, scene: choice.scene, seed: choice.seed, ...(script ? { outcomes: script } : {}) };
+      : { kind: "sim" as const, scene: choice.scene, seed: choice.seed, ...(choice.speed ? { speed: choice.speed } : {}), ...(script ? { outcomes: script } : {}) };
     const bps = live(doc, breakpoints);
     const s = await api.startSession({ ...doc, name: name || "untitled" }, world, bps);
     set({ session: s.id, teaching: false, trace: [], breakpoints: bps });
