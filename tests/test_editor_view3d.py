@@ -15,6 +15,7 @@ import httpx
 from editor_browser import SHOTS
 from playwright.sync_api import Page, expect
 from test_editor_criteria import teach_in
+from test_editor_e2e import build_fig8a
 
 PREDICTED = re.compile(r"\bpredicted\b")
 
@@ -112,6 +113,33 @@ def test_a_preview_draws_a_ghost_and_marks_the_predicted_wire(page: Page, server
     sid = sessions(server)[-1]["id"]
     record = httpx.get(f"{server}/api/sessions/{sid}/trace").json()["records"][-1]
     assert record["predicted"] == record["outcome"] == "success"
+
+
+def test_a_program_built_in_the_browser_previews_on_a_crowded_scene(
+        page: Page, server: str) -> None:
+    """Fig. 8(a) built box by box in the editor, never saved, run on the 20 blocks
+    of clutter (a scene it was not built for): the preview of each of its first
+    three operations says what the step then does."""
+    build_fig8a(page, server)
+    page.get_by_test_id("world").select_option("sim")
+    page.get_by_test_id("scene").select_option("clutter")
+    page.get_by_test_id("seed").fill("4")
+    page.get_by_test_id("run").click()
+    expect(page.get_by_test_id("view3d-canvas")).to_have_attribute("data-ready", "true",
+                                                                    timeout=60_000)
+    sid = sessions(server)[-1]["id"]
+    for step, node in ((1, "look"), (2, "find"), (3, "look")):
+        expect(page.get_by_test_id("status")).to_contain_text(f"main.{node}", timeout=120_000)
+        page.get_by_test_id("preview").click()
+        expect(page.get_by_test_id("view3d-ghost")).to_contain_text(f"{node} → ",
+                                                                    timeout=120_000)
+        said = page.get_by_test_id("view3d-ghost").inner_text().split("→ ")[-1].strip()
+        page.get_by_test_id("step").click()
+        expect(page.get_by_test_id(f"trace-{step}")).to_be_visible(timeout=120_000)
+        record = httpx.get(f"{server}/api/sessions/{sid}/trace").json()["records"][-1]
+        assert record["node"] == node and record["predicted"] == record["outcome"] == said, \
+            record
+        expect(page.get_by_test_id(f"adapted-{step}")).to_have_count(0)
 
 
 def on_canvas(page: Page, point: list[float]) -> dict[str, float]:

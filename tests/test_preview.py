@@ -8,7 +8,8 @@ of frames during a long Manipulate.
 
 `make test` runs the first scenario of three programs (with perception, a grasp, a
 drawer and a Navigate among them); --all-scenarios (make
-test-all) the first scenario of every sample program with scenarios."""
+test-all) the first and the last scenario of every sample program with
+scenarios (the last is a varied scene of each)."""
 
 from __future__ import annotations
 
@@ -56,12 +57,16 @@ def _differs(a: dict[str, bytes], b: dict[str, bytes]) -> list[str]:
     return sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
 
 
-@pytest.mark.parametrize("name", ALL)
+@pytest.mark.parametrize(("name", "which"), [(n, 0) for n in ALL] + [(n, -1) for n in ALL],
+                         ids=[f"{n}-first" for n in ALL] + [f"{n}-last" for n in ALL])
 def test_a_preview_predicts_each_step_and_leaves_no_trace(
-        name: str, request: pytest.FixtureRequest) -> None:
-    if name not in QUICK and not request.config.getoption("--all-scenarios"):
+        name: str, which: int, request: pytest.FixtureRequest) -> None:
+    """At each operation of a scenario's run: its first (three programs in make
+    test, every one with --all-scenarios), and its last, a varied scene of its
+    own (--all-scenarios), never looked at while previews were built."""
+    if (which != 0 or name not in QUICK) and not request.config.getoption("--all-scenarios"):
         pytest.skip("every sample program: make test-all (pytest --all-scenarios)")
-    previewed, plain = _session(name)
+    previewed, plain = _session(name, which)
     ops = 0
     exact = True  # the run is still the very run of one never previewed
     try:

@@ -37,8 +37,9 @@ DEFAULT_STALL_TIMEOUT = 15.0  # s of silence after which a child counts as hung
 DEFAULT_CALL_TIMEOUT = 600.0  # s one command may take in all (unpaced; see RemoteSession)
 UNPACED_SPEED = 5.0
 """Simulated seconds a wall second the physics runs at here when nothing holds it
-back, at the least (measured: 5 to 10): a paced session's commands may take as
-much longer as its speed is below this."""
+back, at the least (measured: about 5 with the 20 blocks of clutter, 31 in
+blocks_into_box on blocks): a paced session's commands may take as much longer as
+its speed is below this."""
 
 
 class SessionCrashed(RuntimeError):

@@ -68,7 +68,7 @@ class SimWorldIn(_In):
     speed: float | None = Field(
         None, gt=0, le=100, description="At most this many simulated seconds a wall second, "
         "to watch the robot: 1 is the real PR2's pace; left out, the physics runs as fast as "
-        "it can (5 to 10 times that here). Previews always run as fast as they can")
+        "it can (5 to 30 times that here). Previews always run as fast as they can")
     perception_noise: str | None = Field(
         None, pattern=r"^(default|none|(10(\.0+)?|\d(\.\d+)?))$",
         description="The head camera's sensor model: default (a Kinect-class sensor), "

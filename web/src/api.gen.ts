@@ -1915,7 +1915,7 @@ export interface components {
             grasp_slip?: number | null;
             /**
              * Speed
-             * @description At most this many simulated seconds a wall second, to watch the robot: 1 is the real PR2's pace; left out, the physics runs as fast as it can (5 to 10 times that here). Previews always run as fast as they can
+             * @description At most this many simulated seconds a wall second, to watch the robot: 1 is the real PR2's pace; left out, the physics runs as fast as it can (5 to 30 times that here). Previews always run as fast as they can
              */
             speed?: number | null;
             /**

@@ -139,7 +139,7 @@ class Throttle:
 class Pace:
     """Holds a simulation to at most ``speed`` simulated seconds a wall second, for
     someone watching it (1: the real PR2's pace; unpaced, the physics here runs 5
-    to 10 times faster than that, and a watcher sees an arm's motion in a few
+    to 30 times faster than that, and a watcher sees an arm's motion in a few
     frames). Wall time in which the physics does not step (the robot plans or
     looks) is not made up for afterwards: after a gap of more than :attr:`GAP`
     the count starts again. Called after each step (``Simulation.pacer``)."""
