@@ -210,6 +210,12 @@ def test_clicking_a_block_in_3d_selects_it_as_the_camera_does(page: Page, server
                 box: !!s.getObjectByName('perceived:block1'),
                 label: !!s.getObjectByName('label:block1')}; }""")
     assert drawn["points"] >= 20 and drawn["box"] and drawn["label"], drawn
+    page.get_by_test_id("view3d-canvas").scroll_into_view_if_needed()
+    page.evaluate("""() => { const v = window.__roboflow3d;  // close, over the table
+        v.camera.position.set(0.25, 1.35, 0.55); v.controls.target.set(0.8, 0.74, 0);
+        v.controls.update(); v.invalidate(); }""")
+    page.wait_for_timeout(300)
+    page.get_by_test_id("view3d").screenshot(path=str(SHOTS / "view3d-perceived.png"))
     page.get_by_test_id("view3d-top").click()
     page.get_by_test_id("pick-object").click()
     page.get_by_test_id("view3d-canvas").scroll_into_view_if_needed()
