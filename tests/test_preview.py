@@ -178,6 +178,31 @@ def test_a_step_that_does_other_than_its_preview_says_so() -> None:
         previewed.close()
 
 
+def test_a_rewind_moves_again_what_a_hand_moved_before_and_forgets_the_rest() -> None:
+    """An object moved by hand after the look is part of the run: a rewind to after
+    the next step moves it again where it was moved, and the world is bit for bit
+    the one the run had there; a rewind to before the move forgets it."""
+    session, plain = _session("blocks_into_box", 2)
+    plain.close()
+    try:
+        world = session.world
+        assert isinstance(world, SimWorld)
+        session.step()  # look
+        on_table = checkpoint.state_parts(world)
+        rest = session.put("block1", [0.3, 1.0])
+        assert rest[2] < 0.05
+        session.step()
+        after = checkpoint.state_parts(session.world)  # type: ignore[arg-type]
+        session.rewind(2)
+        assert _differs(after, checkpoint.state_parts(session.world)) == []  # type: ignore[arg-type]
+        session.rewind(1)
+        assert _differs(on_table, checkpoint.state_parts(session.world)) == []  # type: ignore[arg-type]
+        with pytest.raises(SessionError, match="fixed in place"):
+            session.put("box", [0.5, 0.0])
+    finally:
+        session.close()
+
+
 def test_frames_stream_while_a_long_manipulate_runs() -> None:
     """The pose events of a sim session's process during a Manipulate: at least 20 a
     wall second over the whole operation, planning and looking included (frames

@@ -568,6 +568,9 @@ def test_an_object_put_elsewhere_by_hand_moves_in_the_simulator(client: TestClie
         f"/api/sessions/{sid}/put", json={"object": "block1", "position": [5, 0]}), 422)["detail"]
     problem(client.post(f"/api/sessions/{sid}/put", json={"object": "block1",
                                                           "position": [0.5]}), 422)
+    assert "between the floor" in problem(client.post(
+        f"/api/sessions/{sid}/put", json={"object": "block1", "position": [0.5, 0, -3]}),
+        422)["detail"]
     assert "the box is fixed in place: move one of block1, block2, block3" in problem(
         client.post(f"/api/sessions/{sid}/put", json={"object": "box", "position": [0, 0]}),
         409)["detail"]

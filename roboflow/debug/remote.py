@@ -211,8 +211,8 @@ def _worker(conn: Connection, spec: SimSpec) -> None:  # pragma: no cover - chil
                 value: Any = world().camera_png(*args)
             elif cmd == "scene3d":
                 value = live.scene_model(world().sim)
-            elif cmd == "put":
-                value = world().sim.put(*args)
+            elif cmd == "put":  # remembered by a run's session, for its rewinds
+                value = world().sim.put(*args) if session is None else session.put(*args)
             elif cmd == "state":
                 value = state()
             elif cmd == "teach":

@@ -154,6 +154,8 @@ class Session:
         self.listeners: list[Listener] = []
         self._forces: dict[tuple[str, str], str] = {}
         self._forced_at: dict[int, str] = {}
+        self._puts: list[tuple[int, str, list[float]]] = []
+        """Objects moved by hand (:meth:`put`): after how many steps, which, where."""
         self._pause = threading.Event()
         self._replaying = False
         self.running = False
@@ -303,9 +305,11 @@ class Session:
         self._pause.set()
 
     def restart(self) -> dict[str, Any]:
-        """A fresh run from the start; breakpoints stay, forced outcomes go."""
+        """A fresh run from the start; breakpoints stay, forced outcomes and objects
+        moved by hand go."""
         self._forces.clear()
         self._forced_at.clear()
+        self._puts.clear()
         self._start()
         state = self.state()
         self._emit("state", state)
@@ -313,16 +317,22 @@ class Session:
 
     def rewind(self, step: int) -> dict[str, Any]:
         """Back to the state after ``step`` steps, world restored; the run goes on
-        from there (outcomes forced later than ``step`` are forgotten)."""
+        from there (outcomes forced later than ``step`` are forgotten, and so are
+        objects moved by hand after it ran; those moved before are moved again
+        where they were)."""
         if not 0 <= step <= self.machine.steps:
             raise SessionError(f"step {step} is not in this run: rewind to 0..{self.machine.steps}")
         forced = {k: v for k, v in self._forced_at.items() if k <= step}
         pending = dict(self._forces)
         self._forced_at = forced
+        self._puts = [u for u in self._puts if u[0] < step]
         self._start()
         self._replaying = True
         try:
             while self.machine.steps < step:
+                for at, name, position in self._puts:
+                    if at == self.machine.steps:
+                        self._world_put(name, position)
                 if self.machine.step() is not None:
                     break
         finally:
@@ -331,6 +341,22 @@ class Session:
         state = self.state()
         self._emit("state", state)
         return state
+
+    def put(self, name: str, position: list[float]) -> list[float]:
+        """Move an object of the world by hand (a sim world's ``Simulation.put``),
+        remembered at this step: a rewind past it moves it again where it did."""
+        rest = self._world_put(name, position)
+        self._puts.append((self.machine.steps, name, list(position)))
+        return rest
+
+    def _world_put(self, name: str, position: list[float]) -> list[float]:
+        put = getattr(getattr(self.world, "sim", None), "put", None)
+        if put is None:
+            raise SessionError("this world has no objects to move by hand: start a sim session")
+        try:
+            return list(put(name, position))
+        except ValueError as exc:
+            raise SessionError(str(exc)) from None
 
     # -- breakpoints and forced outcomes ------------------------------------------------
 

@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from roboflow.debug import RemoteSession
 from roboflow.worlds.sim.live import meshes_root, robot_urdf
+from roboflow.worlds.sim.simulation import PUT_HEIGHT
 
 from .api_sessions import SessionId
 from .deps import SessionsDep
@@ -114,6 +115,9 @@ async def put(sid: SessionId, body: PutIn, manager: SessionsDep) -> dict[str, An
     if body.object not in names:
         raise ApiError(422, f"no object {body.object!r} here: the place's objects and "
                             f"containers are {', '.join(sorted(names)) or 'none'}")
+    if len(body.position) == 3 and not 0.0 <= body.position[2] <= PUT_HEIGHT:
+        raise ApiError(422, f"position: z {body.position[2]:.2f} m: put it between the floor "
+                            f"(0) and {PUT_HEIGHT:.1f} m up")
     half = [f / 2 for f in place["floor"]]
     if abs(body.position[0]) > half[0] or abs(body.position[1]) > half[1]:
         raise ApiError(422, f"position: ({body.position[0]:.2f}, {body.position[1]:.2f}) is "

@@ -53,6 +53,10 @@ ROBOT_GROUP = 1 << 6
 FLOOR_GROUP = 1 << 7
 
 
+PUT_HEIGHT = 2.5
+"""m: the highest a hand puts an object (:meth:`Simulation.put`)."""
+
+
 @dataclass
 class Grasp:
     constraint: int
@@ -268,6 +272,9 @@ class Simulation:
         if abs(position[0]) > half[0] or abs(position[1]) > half[1]:
             raise ValueError(f"({position[0]:.2f}, {position[1]:.2f}) is off the floor, "
                              f"which spans ±{half[0]:.1f} m by ±{half[1]:.1f} m")
+        if len(position) == 3 and not 0.0 <= position[2] <= PUT_HEIGHT:
+            raise ValueError(f"z {position[2]:.2f} m: put it between the floor (0) and "
+                             f"{PUT_HEIGHT:.1f} m up")
         body = self.bodies[name].id
         where, quat = p.getBasePositionAndOrientation(body, physicsClientId=c)
         z = position[2] if len(position) == 3 else where[2] + 0.01
