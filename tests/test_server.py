@@ -546,8 +546,9 @@ def test_a_sim_session_shows_its_place_previews_and_streams_frames(client: TestC
 
 def test_an_object_put_elsewhere_by_hand_moves_in_the_simulator(client: TestClient) -> None:
     """POST put moves an object as a person would: it falls and rests where the
-    simulator has it; what is not a movable object, or not on the floor, is a 422
-    that names what to do; the robot's perception stays as it was."""
+    simulator has it; what is not a movable object (a fixed one too), or not on
+    the floor, is a 422 that names what to do; the robot's perception stays as it
+    was."""
     sid = start(client, program="blocks_into_box", world={"kind": "sim", "scene": "blocks",
                                                           "seed": 1})["id"]
     before = client.get(f"/api/sessions/{sid}").json()["state"]
@@ -562,8 +563,11 @@ def test_an_object_put_elsewhere_by_hand_moves_in_the_simulator(client: TestClie
     after = client.get(f"/api/sessions/{sid}").json()["state"]
     assert after["steps"] == before["steps"] and after["world"].get("detections") == \
         before["world"].get("detections")
-    assert "containers are block1, block2, block3, box" in problem(client.post(
-        f"/api/sessions/{sid}/put", json={"object": "table", "position": [0, 0]}), 422)["detail"]
+    assert "the table is fixed in place: move one of block1, block2, block3" in problem(
+        client.post(f"/api/sessions/{sid}/put", json={"object": "table", "position": [0, 0]}),
+        422)["detail"]
+    assert "no object 'cup' here: move one of block1" in problem(client.post(
+        f"/api/sessions/{sid}/put", json={"object": "cup", "position": [0, 0]}), 422)["detail"]
     assert "off the floor" in problem(client.post(
         f"/api/sessions/{sid}/put", json={"object": "block1", "position": [5, 0]}), 422)["detail"]
     problem(client.post(f"/api/sessions/{sid}/put", json={"object": "block1",
@@ -573,7 +577,7 @@ def test_an_object_put_elsewhere_by_hand_moves_in_the_simulator(client: TestClie
         422)["detail"]
     assert "the box is fixed in place: move one of block1, block2, block3" in problem(
         client.post(f"/api/sessions/{sid}/put", json={"object": "box", "position": [0, 0]}),
-        409)["detail"]
+        422)["detail"]
     dry = start(client, program="blocks_into_box")
     problem(client.post(f"/api/sessions/{dry['id']}/put",
                         json={"object": "block1", "position": [0, 0]}), 409)

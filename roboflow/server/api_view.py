@@ -12,9 +12,9 @@ from fastapi import APIRouter, Path, Response
 from fastapi.responses import FileResponse
 from pydantic import BaseModel, ConfigDict, Field
 
-from roboflow.debug import RemoteSession
+from roboflow.debug import RemoteSession, SessionError
+from roboflow.debug.remote import SessionBusy
 from roboflow.worlds.sim.live import meshes_root, robot_urdf
-from roboflow.worlds.sim.simulation import PUT_HEIGHT
 
 from .api_sessions import SessionId
 from .deps import SessionsDep
@@ -110,19 +110,18 @@ async def preview(sid: SessionId, body: PreviewIn, manager: SessionsDep) -> dict
                      "looks again", responses=problem_responses(404, 409, 422))
 async def put(sid: SessionId, body: PutIn, manager: SessionsDep) -> dict[str, Any]:
     entry, session = _sim(manager, sid)
-    place = await manager.read(entry, session.scene3d)
-    names = {v["name"] for v in place["visuals"] if v["role"] in ("object", "container")}
-    if body.object not in names:
-        raise ApiError(422, f"no object {body.object!r} here: the place's objects and "
-                            f"containers are {', '.join(sorted(names)) or 'none'}")
-    if len(body.position) == 3 and not 0.0 <= body.position[2] <= PUT_HEIGHT:
-        raise ApiError(422, f"position: z {body.position[2]:.2f} m: put it between the floor "
-                            f"(0) and {PUT_HEIGHT:.1f} m up")
-    half = [f / 2 for f in place["floor"]]
-    if abs(body.position[0]) > half[0] or abs(body.position[1]) > half[1]:
-        raise ApiError(422, f"position: ({body.position[0]:.2f}, {body.position[1]:.2f}) is "
-                            f"off the floor, which spans ±{half[0]:.1f} m by ±{half[1]:.1f} m")
-    rest = await manager.run(entry, lambda: session.put(body.object, body.position))
+
+    def put_it() -> list[float]:
+        # the simulator says what it refuses and what to do (Simulation.put): a
+        # request that does not fit this place, so 422; a busy session stays 409
+        try:
+            return session.put(body.object, body.position)
+        except SessionBusy:
+            raise
+        except SessionError as exc:
+            raise ApiError(422, str(exc)) from None
+
+    rest = await manager.run(entry, put_it)
     if rest is None:
         raise ApiError(409, "moving it takes longer than it should; it goes on, and the "
                             "session is busy until it ends")
