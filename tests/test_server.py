@@ -588,25 +588,25 @@ def test_the_websocket_streams_frames_at_20_hz_during_a_manipulate(client: TestC
     (find, on blocks) runs: at least 20 a second of its wall time."""
     sid = start(client, program="blocks_into_box", world={"kind": "sim", "scene": "blocks",
                                                           "seed": 1})["id"]
-    client.post(f"/api/sessions/{sid}/step")  # look: now at find
+    steps = client.post(f"/api/sessions/{sid}/step").json()["state"]["steps"]  # now at find
     got: list[float] = []
     with client.websocket_connect(f"/api/sessions/{sid}/events") as ws:
         assert ws.receive_json()["type"] == "state"
-        done = threading.Event()
         took: list[float] = []
 
         def step() -> None:
             t0 = time.monotonic()
             client.post(f"/api/sessions/{sid}/step")
             took.append(time.monotonic() - t0)
-            done.set()
 
-        threading.Thread(target=step).start()
-        while True:
-            msg = ws.receive_json()
+        stepping = threading.Thread(target=step)
+        stepping.start()
+        while True:  # until the state that says the find was done: the POST's answer
+            msg = ws.receive_json()  # may come before or after it
             if msg["type"] == "pose":
                 got.append(time.monotonic())
-            if done.is_set() and msg["type"] == "state" and msg["data"].get("running") is False:
+            if msg["type"] == "state" and msg["data"].get("steps", 0) > steps:
                 break
+        stepping.join(60)
     assert took and took[0] > 0.5
     assert len(got) / took[0] >= 20, (len(got), took[0])
