@@ -218,10 +218,25 @@ def measure_3d(page: Page, url: str, speed: str = "fastest") -> dict[str, float]
     streamed, moving = (applied_after - applied) / seconds, (fresh_after - fresh) / seconds
     still = page.get_by_test_id("pause").is_enabled()  # the run went on all along
     assert still, "the run ended before the measure did: use a longer one"
-    page.get_by_test_id("stop").click()  # its simulator takes no more of the machine
+    page.get_by_test_id("pause").click()  # its simulator takes no more of the machine
+    # paused, the state says what the robot perceived (the blocks and the box as
+    # boxes, points and labels): drawn at every frame again, with them
+    page.wait_for_function("() => window.__roboflow3d.scene.getObjectsByProperty("
+                           "'type', 'LineSegments').length > 0", timeout=60_000)
+    seen, seen_ms = frames_drawn(page, 3.0)
+    calls = page.evaluate("() => window.__roboflow3d.renderer.info.render.calls")
+    # a frame drawn to the end: the render call, then waiting for SwiftShader to
+    # finish it (the frames above end when the render call does)
+    finished = page.evaluate("""() => { const v = window.__roboflow3d;
+        const gl = v.renderer.getContext(); v.continuous = false;
+        const t0 = performance.now();
+        for (let i = 0; i < 40; i++) { v.renderer.render(v.scene, v.camera); gl.finish(); }
+        return (performance.now() - t0) / 40; }""")
+    page.get_by_test_id("stop").click()
     return {"objects": objects, "idle_fps": idle, "running_fps": running,
             "idle_ms": idle_ms, "running_ms": running_ms, "streamed": streamed,
-            "moving": moving}
+            "moving": moving, "seen_fps": seen, "seen_ms": seen_ms, "seen_calls": calls,
+            "seen_finished_ms": finished}
 
 
 def main() -> None:
@@ -273,12 +288,16 @@ def print_canvas(base: dict[str, float], big: dict[str, float], boxes: int) -> N
 def print_3d(view: dict[str, float], speed: str) -> None:
     """The 3D view's frames a second, idle and while the robot runs."""
     n = int(view["objects"])
-    for key, what in (("idle_fps", "idle"), ("running_fps", f"while the robot runs, {speed}")):
+    for key, what in (("idle_fps", "idle"), ("running_fps", f"while the robot runs, {speed}"),
+                      ("seen_fps", f"stopped, with what it perceived ({view['seen_calls']:.0f}"
+                                   " draw calls a frame)")):
         fps = view[key]
         ms = view[key.replace("fps", "ms")]
         print(f"3D view, PR2 and {n} objects, {what}: {fps:.1f} frames/s "
               f"({ms:.1f} ms of drawing each), "
               f"{'within' if fps >= GOAL_FPS else 'UNDER'} the goal of {GOAL_FPS:.0f}")
+    print(f"3D view, with what it perceived: {view['seen_finished_ms']:.1f} ms a frame drawn "
+          f"to the end (the render call and SwiftShader's rasterizing)")
     print(f"3D view: {view['streamed']:.1f} frames/s of the robot applied while it runs "
           f"{speed}, "
           f"{view['moving']:.1f} of them fresh (the others repeat the last while it stands)")

@@ -202,14 +202,23 @@ def test_clicking_a_block_in_3d_selects_it_as_the_camera_does(page: Page, server
     teach_in(page, "blocks")
     expect(page.get_by_test_id("view3d-canvas")).to_have_attribute("data-ready", "true",
                                                                     timeout=60_000)
-    # what the robot perceived, in 3D: each cluster's box, label and some of its points
-    page.wait_for_function("() => window.__roboflow3d.scene.getObjectByName('cluster:block1')")
+    # what the robot perceived, in 3D: each cluster's box, label and some of its
+    # points, all the boxes one set of lines, all the points one cloud, all the
+    # labels one mesh
+    page.wait_for_function("() => window.__roboflow3d.scene.getObjectByName('perceived-points')")
     drawn = page.evaluate("""() => { const s = window.__roboflow3d.scene;
-        const c = s.getObjectByName('cluster:block1');
-        return {points: c.geometry.attributes.position.count,
-                box: !!s.getObjectByName('perceived:block1'),
-                label: !!s.getObjectByName('label:block1')}; }""")
-    assert drawn["points"] >= 20 and drawn["box"] and drawn["label"], drawn
+        const boxes = s.getObjectByName('perceived-boxes');
+        const points = s.getObjectByName('perceived-points');
+        const labels = s.getObjectByName('perceived-labels');
+        return {names: boxes.userData.names, lines: boxes.geometry.attributes.position.count,
+                points: points.userData.ranges.block1[1],
+                cloud: points.geometry.attributes.position.count,
+                labels: labels.userData.labels, quads: labels.geometry.index.count / 6}; }""")
+    n = len(drawn["names"])
+    assert "block1" in drawn["names"] and drawn["lines"] == 24 * n, drawn
+    assert drawn["points"] >= 20 and drawn["cloud"] >= 20 * n, drawn
+    assert "block1" in [t.split(" ")[0] for t in drawn["labels"]], drawn
+    assert drawn["quads"] == n == len(drawn["labels"]), drawn
     page.get_by_test_id("view3d-canvas").scroll_into_view_if_needed()
     page.evaluate("""() => { const v = window.__roboflow3d;  // close, over the table
         v.camera.position.set(0.25, 1.35, 0.55); v.controls.target.set(0.8, 0.74, 0);

@@ -1,7 +1,7 @@
 // The 3D view of a simulated place, in plain three.js (no React): the PR2 from the
 // simulator's own URDF and meshes (urdf-loader), the scene's bodies from their
 // shapes, moved by the frames the session streams; a translucent ghost robot that
-// plays a preview's trajectory; what the robot perceived, as boxes and labels; and
+// plays a preview's trajectory; what the robot perceived (perceived.ts); and
 // picking a body with the pointer. Everything is put in a group turned so that
 // the simulator's z-up world stands in three.js's y-up one.
 
@@ -10,6 +10,7 @@ import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { STLLoader } from "three/examples/jsm/loaders/STLLoader.js";
 import { mergeGeometries } from "three/examples/jsm/utils/BufferGeometryUtils.js";
 import URDFLoader, { type URDFJoint, type URDFRobot } from "urdf-loader";
+import { boxesOf, labelsOf, type Mark, pointsOf } from "./perceived";
 
 export type Visual = {
   body: number; link: number; name: string | null; role: string;
@@ -21,11 +22,8 @@ export type Scene3D = {
   joints: string[]; floor: number[]; visuals: Visual[]; poses: Record<string, number[]>;
   moving: string[]; frame: PoseFrame;
 };
-export type Perceived = {
-  name: string; size: number[]; position: number[]; yaw: number; role: string;
-  /** some of the cluster's points, in the world */
-  points?: number[][];
-  landmark?: string; similarity?: number; lit?: boolean; found?: boolean;
+export type Perceived = Mark & {
+  role: string; landmark?: string; similarity?: number; lit?: boolean; found?: boolean;
 };
 export type ViewKind = "third" | "top" | "head";
 
@@ -58,14 +56,17 @@ function shape(v: Visual): THREE.BufferGeometry {
 const ROBOT_MATERIAL = new THREE.MeshLambertMaterial({ color: 0x8a939c });
 
 /** Free what an object and those below it hold on the GPU: geometries, materials
- *  and their textures (a label is a texture of its own). */
+ *  and their textures (the labels' is a uniform). */
 function disposeAll(root: THREE.Object3D) {
   root.traverse((x) => {
     const m = x as THREE.Mesh;
     m.geometry?.dispose();
     const mats = Array.isArray(m.material) ? m.material : m.material ? [m.material] : [];
     for (const mat of mats) {
-      (mat as THREE.SpriteMaterial).map?.dispose();
+      (mat as THREE.MeshBasicMaterial).map?.dispose();
+      for (const u of Object.values((mat as THREE.ShaderMaterial).uniforms ?? {})) {
+        if (u.value instanceof THREE.Texture) u.value.dispose();
+      }
       mat.dispose();
     }
   });
@@ -332,29 +333,20 @@ export class PlaceView {
     if (i === play.frames.length - 1) this.ghostPlay = null; // it stays at the end
   }
 
-  /** What the robot perceived: a box per detection, outlined, the matched ones and
-   *  those a hovered criterion lets in marked. */
+  /** What the robot perceived: a box per detection, outlined, some of its cluster's
+   *  points, and a label; the matched ones and those a hovered criterion lets in
+   *  marked by colour. All the boxes are one set of lines, all the points one cloud
+   *  and all the labels one mesh on one texture, coloured per vertex: three draw
+   *  calls however many objects were seen (18 detections were 54 in software WebGL,
+   *  where each costs more than its few hundred vertices). */
   setPerceived(items: Perceived[]) {
     this.invalidate();
     this.clearPerceived();
-    for (const d of items) {
-      const colour = d.lit ? 0xffb000 : d.landmark ? 0x14a44d : d.found ? 0x3d8bfd : 0x222222;
-      const box = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(d.size[0], d.size[1], d.size[2])),
-        new THREE.LineBasicMaterial({ color: colour }));
-      box.position.set(d.position[0], d.position[1], d.position[2]);
-      box.rotation.z = d.yaw;
-      box.name = `perceived:${d.name}`;
-      box.userData = { ...d };
-      if (d.points?.length) {
-        const cloud = new THREE.Points(new THREE.BufferGeometry().setFromPoints(d.points.map((q) => new THREE.Vector3(q[0], q[1], q[2]))),
-          new THREE.PointsMaterial({ color: colour, size: 3, sizeAttenuation: false }));
-        cloud.name = `cluster:${d.name}`;
-        this.perceived.add(cloud);
-      }
-      const label = this.label(d.landmark ? `${d.name} = ${d.landmark}${d.similarity !== undefined ? ` (${d.similarity.toFixed(2)})` : ""}` : d.name, colour);
-      label.position.set(d.position[0], d.position[1], d.position[2] + d.size[2] / 2 + 0.05);
-      this.perceived.add(box, label);
-    }
+    if (!items.length) return;
+    const colours = items.map((d) => new THREE.Color(d.lit ? 0xffb000 : d.landmark ? 0x14a44d : d.found ? 0x3d8bfd : 0x222222));
+    this.perceived.add(boxesOf(items, colours), pointsOf(items, colours),
+      labelsOf(items.map((d) => d.landmark ? `${d.name} = ${d.landmark}${d.similarity !== undefined ? ` (${d.similarity.toFixed(2)})` : ""}` : d.name),
+        items.map((d) => new THREE.Vector3(d.position[0], d.position[1], d.position[2] + d.size[2] / 2 + 0.05)), colours));
   }
 
   /** Take the perceived boxes, points, labels and relations away, and free what
@@ -383,22 +375,6 @@ export class PlaceView {
         this.perceived.add(line);
       }
     }
-  }
-
-  private label(text: string, colour: number): THREE.Sprite {
-    const c = document.createElement("canvas");
-    c.width = 256;
-    c.height = 48;
-    const g = c.getContext("2d")!;
-    g.fillStyle = "rgba(255,255,255,0.85)";
-    g.fillRect(0, 0, c.width, c.height);
-    g.fillStyle = `#${colour.toString(16).padStart(6, "0")}`;
-    g.font = "26px sans-serif";
-    g.fillText(text, 8, 33);
-    const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(c), depthTest: false }));
-    sprite.scale.set(0.24, 0.045, 1);
-    sprite.name = `label:${text}`;
-    return sprite;
   }
 
   setView(kind: ViewKind) {
