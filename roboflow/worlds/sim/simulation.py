@@ -270,10 +270,10 @@ class Simulation:
             raise ValueError("a position is x, y or x, y, z in metres")
         half = (self.scene.floor[0] / 2, self.scene.floor[1] / 2)
         if abs(position[0]) > half[0] or abs(position[1]) > half[1]:
-            raise ValueError(f"({position[0]:.2f}, {position[1]:.2f}) is off the floor, "
+            raise ValueError(f"({position[0]:.3g}, {position[1]:.3g}) is off the floor, "
                              f"which spans ±{half[0]:.1f} m by ±{half[1]:.1f} m")
         if len(position) == 3 and not 0.0 <= position[2] <= PUT_HEIGHT:
-            raise ValueError(f"z {position[2]:.2f} m: put it between the floor (0) and "
+            raise ValueError(f"z {position[2]:.3g} m: put it between the floor (0) and "
                              f"{PUT_HEIGHT:.1f} m up")
         body = self.bodies[name].id
         where, quat = p.getBasePositionAndOrientation(body, physicsClientId=c)
