@@ -5,6 +5,7 @@ forced outcome, rewind) and run it on the simulated PR2. Screenshots go to docs/
 
 from __future__ import annotations
 
+import re
 import sys
 
 import httpx
@@ -139,6 +140,37 @@ def test_a_save_conflict_is_shown_not_overwritten(page: Page, server: str) -> No
     assert kept["metadata"] == {"description": "changed elsewhere"}
     page.get_by_test_id("conflict-reload").click()
     expect(page.get_by_test_id("conflict")).to_have_count(0)
+
+
+def _place_of_a_run(page: Page, server: str) -> set[str]:
+    """Run the open program on the simulated PR2 and answer the names of its place's
+    objects, as the simulator has them; then stop."""
+    before = {s["id"] for s in httpx.get(f"{server}/api/sessions").json()}
+    page.get_by_test_id("run").click()
+    expect(page.get_by_test_id("stop")).to_be_visible(timeout=30_000)
+    sid = next(s["id"] for s in httpx.get(f"{server}/api/sessions").json()
+               if s["id"] not in before)
+    visuals = httpx.get(f"{server}/api/sessions/{sid}/scene3d").json()["visuals"]
+    page.get_by_test_id("stop").click()
+    expect(page.get_by_test_id("run")).to_be_visible()
+    return {re.sub(r"\d+$", "", v["name"]) for v in visuals if v["role"] == "object"}
+
+
+def test_a_program_runs_in_its_own_scene_unless_told_otherwise(page: Page,
+                                                               server: str) -> None:
+    """stack_cups opened while the server's default scene (blocks) was chosen ran
+    where there is no cup, and its first Manipulate said not_found: a program is
+    run in the first scene its scenarios name, unless the user chooses another."""
+    open_program(page, server, "stack_cups")
+    page.get_by_test_id("world").select_option("sim")
+    scene = page.get_by_test_id("scene")
+    expect(scene).to_have_value("stack_cups")
+    assert _place_of_a_run(page, server) == {"cup"}
+    scene.select_option("blocks")  # the user's choice is the user's
+    assert _place_of_a_run(page, server) == {"block"}
+    page.get_by_test_id("program-select").select_option("drawer_open")
+    expect(page.get_by_test_id("rf-text")).to_contain_text("open_drawer")
+    expect(scene).to_have_value("drawer")
 
 
 def test_run_on_the_simulated_robot_and_watch_the_camera(page: Page, server: str) -> None:

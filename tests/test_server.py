@@ -50,6 +50,25 @@ def test_list_and_read_programs(client: TestClient) -> None:
     problem(client.get("/api/programs/nothing"), 404)
 
 
+def test_a_program_names_the_scenes_its_scenarios_run_in(client: TestClient,
+                                                         programs: Path) -> None:
+    """From scenarios/NAME.json beside the programs: its scenes in order, once each,
+    only the shipped ones; none without a file, or with one that cannot be read."""
+    def scenes(name: str) -> list[str]:
+        return list(client.get(f"/api/programs/{name}").json()["scenes"])
+
+    assert scenes("stack_cups") == ["stack_cups", "stack_cups_late"]
+    assert scenes("navigate_with_recovery")[:2] == ["corridor", "corridor_blocked"]
+    client.put("/api/programs/calls", json=doc(CALLS))
+    assert scenes("calls") == []
+    (programs / "scenarios" / "calls.json").write_text('{"scenarios": [{"name": "x"}]}')
+    assert scenes("calls") == []  # no scene given: not a scenarios file
+    (programs / "scenarios" / "calls.json").write_text(json.dumps({"scenarios": [
+        {"name": "own", "scene": "my_place.json", "seed": 0},
+        {"name": "shipped", "scene": "drawer", "seed": 1}]}))
+    assert scenes("calls") == ["drawer"]
+
+
 def test_save_keeps_every_version_and_checks_etags(client: TestClient) -> None:
     first = client.put("/api/programs/calls", json=doc(CALLS))
     assert first.status_code == 201 and first.json()["valid"] is True

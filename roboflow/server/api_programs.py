@@ -26,6 +26,10 @@ class ProgramOut(BaseModel):
                                                 "layout, metadata)")
     problems: list[ProblemModel]
     valid: bool
+    scenes: list[str] = Field(default=[], description=(
+        "the simulator's scenes this program is evaluated in (its scenarios file, "
+        "scenarios/NAME.json beside the programs), its first scenario's first: the "
+        "editor runs it there unless told otherwise; none without such a file"))
 
 
 class ProgramSummary(BaseModel):
@@ -59,13 +63,32 @@ def problems_of(store: ProgramStore, data: dict[str, Any]) -> list[dict[str, Any
     return [p.to_json() for p in check_document(doc, store.find, REGISTRY).problems]
 
 
+def scenes_of(store: ProgramStore, name: str) -> list[str]:
+    """The shipped scenes a program's scenarios run in, in their order, once each. A
+    scenarios file that cannot be read, or a scene that is a file of its own, gives
+    none: the scene is only a default for the editor's choice."""
+    from roboflow.evaluation.scenarios import ScenarioError, load_scenarios
+    from roboflow.worlds.sim.scene import list_scenes
+
+    path = store.dir / "scenarios" / f"{name}.json"
+    if not path.is_file():
+        return []
+    try:
+        named = [s.scene for s in load_scenarios(path)]
+    except (ScenarioError, OSError):
+        return []
+    shipped = set(list_scenes())
+    return list(dict.fromkeys(s for s in named if s in shipped))
+
+
 def _out(store: ProgramStore, saved: Saved, response: Response) -> ProgramOut:
     data = saved.data
     problems = problems_of(store, data)
     response.headers["ETag"] = saved.etag
     return ProgramOut(name=saved.name, etag=saved.etag, version=saved.version, program=data,
                       problems=[ProblemModel(**p) for p in problems],
-                      valid=not any(p["severity"] == "error" for p in problems))
+                      valid=not any(p["severity"] == "error" for p in problems),
+                      scenes=scenes_of(store, saved.name))
 
 
 @router.get("", response_model=list[ProgramSummary], summary="List saved programs")

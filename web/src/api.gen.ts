@@ -1539,6 +1539,12 @@ export interface components {
             problems: components["schemas"]["ProblemModel"][];
             /** Valid */
             valid: boolean;
+            /**
+             * Scenes
+             * @description the simulator's scenes this program is evaluated in (its scenarios file, scenarios/NAME.json beside the programs), its first scenario's first: the editor runs it there unless told otherwise; none without such a file
+             * @default []
+             */
+            scenes: string[];
         };
         /** ProgramSummary */
         ProgramSummary: {

@@ -38,6 +38,11 @@ export function useProgramFile() {
     try {
       const s = await api.program(n);
       store.load(n, s.etag, s.program, graphId, keepCrumbs);
+      // a program made for other scenes than the one chosen is run in its own first
+      // (stack_cups on blocks sees no cup); not while a session shows its scene, nor
+      // for a called program opened from its caller
+      const { choice, session } = useEditor.getState();
+      if (!session && !keepCrumbs && s.scenes?.length && !s.scenes.includes(choice.scene)) store.set({ choice: { ...choice, scene: s.scenes[0] } });
       showInUrl(n);
       api.outcomes(n).then((outcomes) => { if (useEditor.getState().name === n) store.set({ outcomes }); }, () => undefined);
       const raw = localStorage.getItem(DRAFT(n));
