@@ -165,12 +165,16 @@ def test_a_program_runs_in_its_own_scene_unless_told_otherwise(page: Page,
     page.get_by_test_id("world").select_option("sim")
     scene = page.get_by_test_id("scene")
     expect(scene).to_have_value("stack_cups")
+    own = scene.locator("optgroup[label=\"this program's scenes\"] option")
+    expect(own).to_have_text(["stack_cups", "stack_cups_late"])  # first, in their order
+    assert scene.locator("optgroup[label='other scenes'] option").count() >= 10
     assert _place_of_a_run(page, server) == {"cup"}
     scene.select_option("blocks")  # the user's choice is the user's
     assert _place_of_a_run(page, server) == {"block"}
     page.get_by_test_id("program-select").select_option("drawer_open")
     expect(page.get_by_test_id("rf-text")).to_contain_text("open_drawer")
     expect(scene).to_have_value("drawer")
+    expect(own).to_have_text(["drawer"])
 
 
 def test_run_on_the_simulated_robot_and_watch_the_camera(page: Page, server: str) -> None:

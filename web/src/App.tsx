@@ -53,6 +53,7 @@ export default function App() {
   const message = useEditor((s) => s.message);
   const choice = useEditor((s) => s.choice);
   const scenes = useEditor((s) => s.scenes);
+  const ownScenes = useEditor((s) => s.ownScenes);
   const session = useEditor((s) => s.session);
   const teaching = useEditor((s) => s.teaching);
   const teachState = useEditor((s) => s.teachState);
@@ -202,7 +203,7 @@ export default function App() {
           </details>
           <details open>
             <summary>Debugger</summary>
-            <Controls session={session} teaching={teaching} state={sstate} choice={choice} scenes={scenes} onChoice={(c) => set({ choice: c })}
+            <Controls session={session} teaching={teaching} state={sstate} choice={choice} scenes={scenes} ownScenes={ownScenes} onChoice={(c) => set({ choice: c })}
               onStart={() => void startRun()} onTeach={() => void startTeaching()} onCommand={(c) => void command(c)} onStop={() => void stopSession()}
               onRewind={(k) => void command("rewind", { step: k })}
               onPreview={choice.kind === "sim" ? (scope) => void previewNext(scope) : undefined} />

@@ -12,15 +12,19 @@ const View3D = lazy(() => import("./components/View3D").then((m) => ({ default: 
  *  pace, to watch it); null: as fast as the simulator can */
 export type WorldChoice = { kind: "dry" | "sim"; scene: string; seed: number; speed?: number | null };
 
+const sceneOption = (s: { name: string; description: string }) => <option key={s.name} value={s.name} title={s.description}>{s.name}</option>;
+
 const SPEEDS: [string, number | null][] = [["fastest", null], ["real time", 1], ["2×", 2], ["½×", 0.5]];
 
-export function Controls({ session, teaching, state, choice, scenes, onChoice, onStart, onTeach, onCommand, onStop, onRewind, onPreview }: {
+export function Controls({ session, teaching, state, choice, scenes, ownScenes = [], onChoice, onStart, onTeach, onCommand, onStop, onRewind, onPreview }: {
   session: string | null;
   teaching: boolean;
   onTeach: () => void;
   state: SessionState | null;
   choice: WorldChoice;
   scenes: { name: string; description: string }[];
+  /** the open program's scenes (its scenarios'), listed first */
+  ownScenes?: string[];
   onChoice: (c: WorldChoice) => void;
   onStart: () => void;
   onCommand: (cmd: string) => void;
@@ -45,7 +49,12 @@ export function Controls({ session, teaching, state, choice, scenes, onChoice, o
           <>
             <select value={choice.scene} data-testid="scene" disabled={!!session}
               onChange={(e) => onChoice({ ...choice, scene: e.target.value })}>
-              {scenes.map((s) => <option key={s.name} value={s.name} title={s.description}>{s.name}</option>)}
+              {ownScenes.length ? (
+                <>
+                  <optgroup label="this program's scenes">{ownScenes.flatMap((n) => scenes.filter((s) => s.name === n)).map(sceneOption)}</optgroup>
+                  <optgroup label="other scenes">{scenes.filter((s) => !ownScenes.includes(s.name)).map(sceneOption)}</optgroup>
+                </>
+              ) : scenes.map(sceneOption)}
             </select>
             <input type="number" className="seed" value={choice.seed} data-testid="seed" disabled={!!session}
               title="seed" onChange={(e) => onChoice({ ...choice, seed: Number(e.target.value) })} />

@@ -55,6 +55,8 @@ type EditorState = {
   registry: Registry | null;
   programs: ProgramEntry[];
   scenes: Scene[];
+  /** the scenes the open program's scenarios run in (listed first in the choice) */
+  ownScenes: string[];
   // checks of the document as it is now
   problems: Problem[];
   rf: string;
@@ -145,6 +147,7 @@ export const useEditor = create<Store>()((set, get) => ({
   registry: null,
   programs: [],
   scenes: [],
+  ownScenes: [],
   problems: [],
   rf: "",
   message: null,

@@ -42,6 +42,7 @@ export function useProgramFile() {
       // (stack_cups on blocks sees no cup); not while a session shows its scene, nor
       // for a called program opened from its caller
       const { choice, session } = useEditor.getState();
+      if (!keepCrumbs) store.set({ ownScenes: s.scenes ?? [] });
       if (!session && !keepCrumbs && s.scenes?.length && !s.scenes.includes(choice.scene)) store.set({ choice: { ...choice, scene: s.scenes[0] } });
       showInUrl(n);
       api.outcomes(n).then((outcomes) => { if (useEditor.getState().name === n) store.set({ outcomes }); }, () => undefined);
