@@ -52,14 +52,15 @@ demo: setup
 
 ## test: every test: the linters (ruff, mypy --strict over roboflow, ESLint with React's
 ## rules of hooks over the editor), the editor's API types against the server's
-## OpenAPI, the editor's unit tests, then the Python, server and browser tests
+## OpenAPI, the editor's unit tests, then the Python, server and browser tests (the ten
+## slowest named at the end, to keep the whole under about 20 minutes)
 test: setup browser
 	$(VENV)/bin/ruff check roboflow tests bench scripts
 	$(VENV)/bin/mypy roboflow
 	cd web && npx eslint src --max-warnings 0
 	$(PY) scripts/api_types.py --check
 	cd web && npx vitest run
-	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest $(PYTEST_ARGS)
+	ROBOFLOW_CHROMIUM=$(CHROMIUM) $(PY) -m pytest --durations=10 $(PYTEST_ARGS)
 
 ## test-all: every test, and the sample programs over sweeps of seeds of their scenes
 test-all: setup browser
