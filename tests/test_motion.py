@@ -254,4 +254,4 @@ def test_a_path_that_cuts_a_corner_between_ompl_checks_is_searched_for_finer(
                    for a, b in zip(found.waypoints, found.waypoints[1:], strict=False))
         monkeypatch.setattr(motion, "OMPL_STEPS", motion.OMPL_STEPS[:2])
         assert motion.plan_path(check, sim.arms["r"], start, goal) \
-            == "no collision-free path found in 2.0 s of planning"
+            == "no collision-free path found in 60,000 collision checks of planning"

@@ -7,9 +7,11 @@ A motion between two arm postures is, in order of preference:
    (the shortest path there is, and the one a demonstration's short steps mean);
 2. else a path found by OMPL's RRT-Connect in the arm's seven-dimensional joint
    space, then shortcut by OMPL's path simplifier (vertex reduction and rope
-   shortcutting, bounded in steps, so that the path does not depend on how busy
-   the machine is), within ``BUDGET`` seconds of planning; no path within it
-   is ``unreachable``, with what was in the way.
+   shortcutting, bounded in steps), within ``BUDGET`` collision checks of
+   planning; no path within it is ``unreachable``. Both are counted in steps
+   and checks, not seconds, so that whether a path is found, and which, does
+   not depend on how fast or busy the machine is: a preview, the step after it
+   and a run on another machine plan the same.
 
 A start that collides (within the margins kept from everything, as a fingertip
 left on the table) is left first by a short move to a free posture near it
@@ -59,7 +61,10 @@ checks fall at other points of a line than ours do, so at its 0.02 a path can
 still cut the corner of the table that ours meets between them: the right
 hand raised over an empty table, folding, found a path at 0.035 and at 0.02
 that failed ours, and one at 0.01 that passed (0.8 s)."""
-BUDGET = 2.0  # s of planning time per motion
+BUDGET = 60_000
+"""Collision checks of planning per motion: about 2 s of it here (30,000 a second).
+A time budget made the same seed's plan succeed or not with the machine's load:
+bottle seed 318's push needed 2.08 s, just over the 2 s it had."""
 HAND_STEP = 0.01  # m between checked postures along a straight hand line
 JUMP = 0.3  # rad: IK along a hand line that jumps further has left the line
 VELOCITY = 0.9  # rad/s, every arm joint (the PR2's limits are 2.1 to 3.6; replays go slower)
@@ -124,7 +129,7 @@ def _in_the_way(checker: ArmCollision, q: np.ndarray) -> str:
 
 
 def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
-              goal: np.ndarray, budget: float = BUDGET) -> Path | str:
+              goal: np.ndarray, budget: int = BUDGET) -> Path | str:
     """A collision-free path from ``start`` to ``goal`` (see the module docstring),
     or why there is none."""
     t0, checks0 = time.perf_counter(), checker.checks
@@ -148,7 +153,7 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
     for resolution in OMPL_STEPS:
         # OMPL checks at its own step; a path that runs through something thin
         # between two of its checks is searched for again at a finer step
-        left = budget - (time.perf_counter() - t0)
+        left = budget - (checker.checks - checks0)
         if left <= 0:
             break
         waypoints = _rrt_connect(checker, lower, upper, start, goal, left, resolution)
@@ -158,12 +163,12 @@ def plan_path(checker: ArmCollision, arm: ArmKinematics, start: np.ndarray,
         waypoints = None
     seconds = time.perf_counter() - t0
     if waypoints is None:
-        return f"no collision-free path found in {budget:.1f} s of planning"
+        return f"no collision-free path found in {budget:,} collision checks of planning"
     return Path([*first, *waypoints], True, seconds, checker.checks - checks0)
 
 
 def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
-                 start: np.ndarray, goal: np.ndarray, budget: float, resolution: float
+                 start: np.ndarray, goal: np.ndarray, budget: int, resolution: float
                  ) -> list[np.ndarray] | None:
     """OMPL's RRT-Connect and path simplifier on the arm's joint space. OMPL's
     random numbers are seeded afresh for each plan, so a plan depends on its
@@ -186,7 +191,8 @@ def _rrt_connect(checker: ArmCollision, lower: np.ndarray, upper: np.ndarray,
         a[i], b[i] = float(start[i]), float(goal[i])
     setup.setStartAndGoalStates(a, b)
     setup.setPlanner(og.RRTConnect(info))
-    solved = setup.solve(budget)
+    until = checker.checks + budget
+    solved = setup.solve(ob.PlannerTerminationCondition(lambda: checker.checks >= until))
     if not solved or not setup.haveExactSolutionPath():
         setup.clear()
         return None
