@@ -255,3 +255,33 @@ def test_a_path_that_cuts_a_corner_between_ompl_checks_is_searched_for_finer(
         monkeypatch.setattr(motion, "OMPL_STEPS", motion.OMPL_STEPS[:2])
         assert motion.plan_path(check, sim.arms["r"], start, goal) \
             == "no collision-free path found in 60,000 collision checks of planning"
+
+
+def test_a_plan_is_the_same_on_a_slow_machine(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The planner's budget is collision checks, not seconds: with a clock that
+    runs 10 s at every reading (a machine loaded past reason), the same problem
+    as above still finds a path, the very same one. (With 2 s of wall time, the
+    same seed's plan succeeded or not with the machine's load.)"""
+    raised = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])
+    with SimWorld("trash_cleanup", 0) as world:
+        sim = world.sim
+        assert world.navigate({"x": 0.6, "y": 2.0, "yaw": 0.0}) == "success"
+        world.look_at({"pan": 0.0, "tilt": 0.7})
+        assert manipulation.move_arm(sim, "r", raised)
+        check = manipulation.planner(sim, "r", world.arm_map).checker(None, touching=False)
+        start, goal = sim.robot.arm_angles("r"), np.array(TUCKED["r"])
+        here = motion.plan_path(check, sim.arms["r"], start, goal)
+        assert not isinstance(here, str) and here.planned, here
+        now = [0.0]
+
+        def slow() -> float:
+            now[0] += 10.0
+            return now[0]
+
+        monkeypatch.setattr(motion.time, "perf_counter", slow)
+        there = motion.plan_path(check, sim.arms["r"], start, goal)
+        assert not isinstance(there, str), there
+        assert there.seconds >= 10.0  # it did read the slow clock
+        assert len(there.waypoints) == len(here.waypoints)
+        assert all(np.array_equal(a, b) for a, b in zip(here.waypoints, there.waypoints,
+                                                        strict=True))
