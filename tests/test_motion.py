@@ -5,6 +5,7 @@ down colliding solutions, and timed paths followed under PyBullet physics."""
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import Any
 
 import coal
 import numpy as np
@@ -234,54 +235,58 @@ def test_what_the_hand_lets_go_of_stays_in_the_scene_where_it_was_let_go(
     assert all(motion.line_free(with_it, a, b) for a, b in zip(to_b, to_b[1:], strict=False))
 
 
+@pytest.fixture
+def folding() -> Iterator[tuple[collision.ArmCollision, Any, np.ndarray, np.ndarray]]:
+    """The right hand raised in front over a table, to be folded (tucked): a
+    problem RRT-Connect must solve, the straight line being blocked. The checker,
+    the arm, where it starts and where it goes."""
+    raised = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])
+    with SimWorld("trash_cleanup", 0) as world:
+        sim = world.sim
+        assert world.navigate({"x": 0.6, "y": 2.0, "yaw": 0.0}) == "success"
+        world.look_at({"pan": 0.0, "tilt": 0.7})
+        assert manipulation.move_arm(sim, "r", raised)
+        check = manipulation.planner(sim, "r", world.arm_map).checker(None, touching=False)
+        yield check, sim.arms["r"], sim.robot.arm_angles("r"), np.array(TUCKED["r"])
+
+
 def test_a_path_that_cuts_a_corner_between_ompl_checks_is_searched_for_finer(
+        folding: tuple[collision.ArmCollision, Any, np.ndarray, np.ndarray],
         monkeypatch: pytest.MonkeyPatch) -> None:
-    """The right hand raised in front over a table, folding: at OMPL's steps of
-    0.035 and 0.02 rad the path found runs through the table's edge between two
-    of OMPL's checks, and fails ours; at 0.01 OMPL finds one that passes. (Before
-    the third step, a demonstration that put a cup down could not fold the arm.)"""
-    raised = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])
-    with SimWorld("trash_cleanup", 0) as world:
-        sim = world.sim
-        assert world.navigate({"x": 0.6, "y": 2.0, "yaw": 0.0}) == "success"
-        world.look_at({"pan": 0.0, "tilt": 0.7})
-        assert manipulation.move_arm(sim, "r", raised)
-        check = manipulation.planner(sim, "r", world.arm_map).checker(None, touching=False)
-        start, goal = sim.robot.arm_angles("r"), np.array(TUCKED["r"])
-        found = motion.plan_path(check, sim.arms["r"], start, goal)
-        assert not isinstance(found, str), found
-        assert all(motion.line_free(check, a, b)
-                   for a, b in zip(found.waypoints, found.waypoints[1:], strict=False))
-        monkeypatch.setattr(motion, "OMPL_STEPS", motion.OMPL_STEPS[:2])
-        assert motion.plan_path(check, sim.arms["r"], start, goal) \
-            == "no collision-free path found in 60,000 collision checks of planning"
+    """Folding the raised right hand: at OMPL's steps of 0.035 and 0.02 rad the
+    path found runs through the table's edge between two of OMPL's checks, and
+    fails ours; at 0.01 OMPL finds one that passes. (Before the third step, a
+    demonstration that put a cup down could not fold the arm.)"""
+    check, arm, start, goal = folding
+    found = motion.plan_path(check, arm, start, goal)
+    assert not isinstance(found, str), found
+    assert all(motion.line_free(check, a, b)
+               for a, b in zip(found.waypoints, found.waypoints[1:], strict=False))
+    monkeypatch.setattr(motion, "OMPL_STEPS", motion.OMPL_STEPS[:2])
+    assert motion.plan_path(check, arm, start, goal) \
+        == "no collision-free path found in 60,000 collision checks of planning"
 
 
-def test_a_plan_is_the_same_on_a_slow_machine(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_plan_is_the_same_on_a_slow_machine(
+        folding: tuple[collision.ArmCollision, Any, np.ndarray, np.ndarray],
+        monkeypatch: pytest.MonkeyPatch) -> None:
     """The planner's budget is collision checks, not seconds: with a clock that
-    runs 10 s at every reading (a machine loaded past reason), the same problem
-    as above still finds a path, the very same one. (With 2 s of wall time, the
-    same seed's plan succeeded or not with the machine's load.)"""
-    raised = np.array([-0.6, -0.35, -1.4, -1.9, 0.0, -0.9, 0.0])
-    with SimWorld("trash_cleanup", 0) as world:
-        sim = world.sim
-        assert world.navigate({"x": 0.6, "y": 2.0, "yaw": 0.0}) == "success"
-        world.look_at({"pan": 0.0, "tilt": 0.7})
-        assert manipulation.move_arm(sim, "r", raised)
-        check = manipulation.planner(sim, "r", world.arm_map).checker(None, touching=False)
-        start, goal = sim.robot.arm_angles("r"), np.array(TUCKED["r"])
-        here = motion.plan_path(check, sim.arms["r"], start, goal)
-        assert not isinstance(here, str) and here.planned, here
-        now = [0.0]
+    runs 10 s at every reading (a machine loaded past reason), folding the raised
+    hand still finds a path, the very same one. (With 2 s of wall time, the same
+    seed's plan succeeded or not with the machine's load.)"""
+    check, arm, start, goal = folding
+    here = motion.plan_path(check, arm, start, goal)
+    assert not isinstance(here, str) and here.planned, here
+    now = [0.0]
 
-        def slow() -> float:
-            now[0] += 10.0
-            return now[0]
+    def slow() -> float:
+        now[0] += 10.0
+        return now[0]
 
-        monkeypatch.setattr(motion.time, "perf_counter", slow)
-        there = motion.plan_path(check, sim.arms["r"], start, goal)
-        assert not isinstance(there, str), there
-        assert there.seconds >= 10.0  # it did read the slow clock
-        assert len(there.waypoints) == len(here.waypoints)
-        assert all(np.array_equal(a, b) for a, b in zip(here.waypoints, there.waypoints,
-                                                        strict=True))
+    monkeypatch.setattr(motion.time, "perf_counter", slow)
+    there = motion.plan_path(check, arm, start, goal)
+    assert not isinstance(there, str), there
+    assert there.seconds >= 10.0  # it did read the slow clock
+    assert len(there.waypoints) == len(here.waypoints)
+    assert all(np.array_equal(a, b) for a, b in zip(here.waypoints, there.waypoints,
+                                                    strict=True))
