@@ -244,7 +244,13 @@ def kill_rounds(root: Path, rounds: int) -> list[Row]:
                             acknowledged.append(counter[0])
 
             saver = threading.Thread(target=save)
+            before = counter[0]
             saver.start()
+            # The kill lands while saves go on: after this round's first acknowledged save
+            # (a slow machine may take longer than the random delay to serve one).
+            deadline = time.monotonic() + 30
+            while counter[0] == before and time.monotonic() < deadline:
+                time.sleep(0.01)
             time.sleep(rng.uniform(0.1, 0.6))
             assert live.pid is not None
             os.kill(live.pid, signal.SIGKILL)

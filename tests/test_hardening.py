@@ -449,7 +449,11 @@ def test_kill_9_during_saves_loses_no_acknowledged_save(tmp_path: Path) -> None:
                             acknowledged.append(n)
 
             saver = threading.Thread(target=save)
+            before = n
             saver.start()
+            deadline = time.monotonic() + 30  # kill while saves go on, even on a slow machine
+            while n == before and time.monotonic() < deadline:
+                time.sleep(0.01)
             time.sleep(rng.uniform(0.1, 0.6))
             os.kill(pid, signal.SIGKILL)
             stop.set()
