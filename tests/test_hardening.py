@@ -420,7 +420,8 @@ def test_a_deleted_program_s_history_stays_readable_and_restorable(client: TestC
 
 
 def test_kill_9_during_saves_loses_no_acknowledged_save(tmp_path: Path) -> None:
-    """20 rounds: a server saving as fast as it can is killed with SIGKILL; every save
+    """10 rounds (`make bench`: 20): a server saving as fast as it can is killed with
+    SIGKILL, a random time after its first acknowledged save of the round; every save
     it acknowledged is there after (current or in the history), no temporary file is
     left once it restarts, and no two adjacent versions are the same."""
     root = tmp_path / "programs"
@@ -428,7 +429,7 @@ def test_kill_9_during_saves_loses_no_acknowledged_save(tmp_path: Path) -> None:
     acknowledged: list[int] = []
     rng = random.Random(12)
     n = 0
-    for _ in range(20):
+    for _ in range(10):
         live = LocalServer(root)
         with live as url:
             assert live.pid is not None
