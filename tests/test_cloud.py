@@ -91,6 +91,30 @@ def test_a_box_with_blocks_packed_in_it_is_still_one_box() -> None:
                        and d.position[1] > -0.1 for d in seen), seed  # the one outside
 
 
+@pytest.mark.parametrize("seed", [3, 21, 23])
+def test_each_cup_on_a_tray_is_one_thing_and_the_tray_its_own_height(seed: int) -> None:
+    """A tray is 3 cm tall and the cups on it are near its colour. A cup standing
+    near its near wall was taken for a piece of the wall (the tray then seen 10 cm
+    tall, and clear_tray found no cup on it: seeds 3, 9, 21, 25, 46 of 50), and a
+    cup standing on two pieces of the tray's bottom (its own shadow in view splits
+    it) was seen as two things (bench/perception.py, seed 23)."""
+    with SimWorld("cups_tray", seed) as world:
+        scoring.look(world)
+        seen = world.camera.look()
+        sim = world.sim
+        tray = next(b for b in sim.bodies.values() if b.name == "tray")
+        trays = [d for d in seen if d.role == "container"
+                 and math.dist(d.position[:2], sim.position(tray)[:2]) < 0.03]
+        assert len(trays) == 1 and abs(trays[0].size[2] - 0.03) < 0.01, trays
+        for cup in (b for b in sim.bodies.values() if b.name.startswith("on_tray")):
+            where = sim.position(cup)[:2]
+            near = [d for d in seen if d.role == "object"
+                    and math.dist(d.position[:2], where) < 0.06]
+            assert len(near) == 1, (cup.name, [(d.name, d.position, d.size) for d in seen])
+            assert math.dist(near[0].position[:2], where) < 0.01
+            assert abs(near[0].size[0] - 0.06) < 0.01 and abs(near[0].size[1] - 0.06) < 0.01
+
+
 def test_perception_reads_the_image_not_the_bodies() -> None:
     """Scramble every body's name, role and shape: the robot's detections (its
     camera with the default noise, as Manipulate sees) are the same."""

@@ -32,7 +32,11 @@ surfaces, and the clusters of points that stand on them.
 
 Objects standing on one another touch, so they come out as one cluster (a
 pile); what stands in an open box stands on the box's bottom, a surface of its
-own. Nothing here reads the simulator's bodies or its segmentation mask.
+own (seen in pieces where what stands on it hides it, and what stands on two
+pieces is one thing). A box's walls are the pieces along its bottom's edge of
+the box's colour; what stands on the bottom and rises well over the rim is not
+one of them, near a wall or not. Nothing here reads the simulator's bodies or
+its segmentation mask.
 """
 
 from __future__ import annotations
@@ -615,9 +619,16 @@ def find_clusters(points: np.ndarray, rgb: np.ndarray, valid: np.ndarray,
     support[candidates] = best
     parts: list[tuple[int, np.ndarray]] = []  # (surface, pixels)
     edge = edges(points, rgb) if edge is None else edge
-    for i in range(len(surfaces)):
-        found = _parts(support == i, MIN_CLUSTER_PIXELS, edge, points)
-        parts.extend((i, pixels) for pixels in _rims_joined(found, points, rgb))
+    # a thing on a bottom seen in pieces may stand on two of them: one thing, on
+    # the piece most of it stands on
+    pieces = [group for _, group in _bottoms(surfaces)]
+    pieced = {i for group in pieces for i in group}
+    for group in pieces + [[i] for i in range(len(surfaces)) if i not in pieced]:
+        found = _parts(np.isin(support, group), MIN_CLUSTER_PIXELS, edge, points)
+        for pixels in _rims_joined(found, points, rgb):
+            on = group[0] if len(group) == 1 else \
+                group[int(np.argmax([(support[pixels] == i).sum() for i in group]))]
+            parts.append((on, pixels))
     out: list[Cluster] = []
     walls = _containers(points, rgb, surfaces, owner, parts)
     used = {id(px) for _, members, _ in walls for px in members}
@@ -761,15 +772,10 @@ def _hue(rgb: np.ndarray, pixels: np.ndarray) -> np.ndarray:
     return np.asarray((c / np.maximum(c.sum(axis=1, keepdims=True), 1.0)).mean(axis=0))
 
 
-def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface],
-                owner: np.ndarray, parts: Sequence[tuple[int, np.ndarray]]
-                ) -> list[tuple[int, list[np.ndarray], list[int]]]:
-    """Open containers: a surface that lies over another one (a box's bottom over
-    the table) together with the clusters along its edge (the box's walls, on the
-    outer surface or the inner one). Each: (outer surface, wall pixel sets, the
-    inner surfaces); what stands well inside the bottom stays a thing of its own.
-    Pieces of one bottom (split in view by what stands on it) are one container.
-    A box is of one colour: what differs in hue from its bottom stands in it."""
+def _bottoms(surfaces: Sequence[Surface]) -> list[tuple[int, list[int]]]:
+    """The bottoms of open containers: each a surface lying over another (the outer
+    one, under it: a box's bottom over the table) with the pieces of the same bottom,
+    split in view by what stands on it (one height, footprints near)."""
     inner_of: dict[int, int] = {}  # inner surface -> outer surface
     for t, inner in enumerate(surfaces):
         below = [i for i in _below(inner, surfaces) if inner.height - surfaces[i].height < 0.3]
@@ -785,13 +791,26 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
                 break
         else:
             groups.append([t])
+    return [(inner_of[group[0]], group) for group in groups]
+
+
+def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface],
+                owner: np.ndarray, parts: Sequence[tuple[int, np.ndarray]]
+                ) -> list[tuple[int, list[np.ndarray], list[int]]]:
+    """Open containers: a surface that lies over another one (a box's bottom over
+    the table) together with the clusters along its edge (the box's walls, on the
+    outer surface or the inner one). Each: (outer surface, wall pixel sets, the
+    inner surfaces); what stands well inside the bottom stays a thing of its own.
+    Pieces of one bottom (split in view by what stands on it) are one container.
+    A box is of one colour: what differs in hue from its bottom stands in it, and
+    so does what stands on its bottom and reaches well over its rim (a cup against
+    a tray's near wall, whose hue is near the tray's: :func:`_over_the_rim`)."""
     found = []
-    for group in groups:
-        outer = inner_of[group[0]]
+    for outer, group in _bottoms(surfaces):
         bottom = np.isin(owner, group)
         beside = _grown(bottom, 4)
         hue = _hue(rgb, bottom)
-        members = []
+        pieces = []
         for i, pixels in parts:
             if (i not in group and i != outer) or not (beside & pixels).any():
                 continue
@@ -803,11 +822,38 @@ def _containers(points: np.ndarray, rgb: np.ndarray, surfaces: Sequence[Surface]
             close = np.logical_or.reduce(
                 [surfaces[t].contains(xy, WALL_REACH) for t in group]).mean()
             if well_inside < 0.4 and close >= 0.8:
-                members.append(pixels)
+                pieces.append((i, pixels))
+        members = _over_the_rim(points, pieces, outer)
         if members:
             found.append((outer, members, group))
     return found
 
+
+RIM_CLEAR = 0.02  # m over a box's rim: what reaches higher from its bottom stands in it
+
+
+def _over_the_rim(points: np.ndarray, pieces: Sequence[tuple[int, np.ndarray]],
+                  outer: int) -> list[np.ndarray]:
+    """A box's wall pieces (each with its surface) without the things standing on its
+    bottom among them: a piece on the bottom that reaches ``RIM_CLEAR`` over the rim
+    and is no thin wall (``WALL_THICKNESS``). The rim is the height most of the
+    pieces' pixels reach up to (their tops' median, weighted by pixels): walls are
+    what there is most of, whichever parts of them are seen."""
+    flat = points.reshape(-1, 3)
+    seen = [flat[np.flatnonzero(px)] for _, px in pieces]
+    tops = np.array([np.percentile(q[:, 2], 98) for q in seen])
+    weights = np.array([len(q) for q in seen], dtype=np.float64)
+    order = np.argsort(tops)
+    half = np.searchsorted(np.cumsum(weights[order]), weights.sum() / 2)
+    rim = float(tops[order][min(half, len(order) - 1)])
+
+    def stands_in(k: int) -> bool:
+        if pieces[k][0] == outer or tops[k] <= rim + RIM_CLEAR:
+            return False
+        box = _min_area_box(seen[k][:, :2])
+        return box is not None and box[1][1] > WALL_THICKNESS
+
+    return [px for k, (_, px) in enumerate(pieces) if not stands_in(k)]
 
 
 def _grown(mask: np.ndarray, pixels: int) -> np.ndarray:
