@@ -839,6 +839,8 @@ def _over_the_rim(points: np.ndarray, pieces: Sequence[tuple[int, np.ndarray]],
     and is no thin wall (``WALL_THICKNESS``). The rim is the height most of the
     pieces' pixels reach up to (their tops' median, weighted by pixels): walls are
     what there is most of, whichever parts of them are seen."""
+    if not pieces:
+        return []
     flat = points.reshape(-1, 3)
     seen = [flat[np.flatnonzero(px)] for _, px in pieces]
     tops = np.array([np.percentile(q[:, 2], 98) for q in seen])
