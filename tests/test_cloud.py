@@ -95,7 +95,7 @@ def test_a_box_with_blocks_packed_in_it_is_still_one_box() -> None:
 def test_each_cup_on_a_tray_is_one_thing_and_the_tray_its_own_height(seed: int) -> None:
     """A tray is 3 cm tall and the cups on it are near its colour. A cup standing
     near its near wall was taken for a piece of the wall (the tray then seen 10 cm
-    tall, and clear_tray found no cup on it: seeds 3, 9, 21, 25, 46 of 50), and a
+    tall, and clear_tray found no cup on it: seeds 3, 9, 21 and 46 of 50), and a
     cup standing on two pieces of the tray's bottom (its own shadow in view splits
     it) was seen as two things (bench/perception.py, seed 23)."""
     with SimWorld("cups_tray", seed) as world:
